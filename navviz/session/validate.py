@@ -1,0 +1,109 @@
+"""The one session validator: every check the reader skips to stay O(1) at open time."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from navviz.errors import SessionError
+from navviz.session import layout as L
+from navviz.session.reader import Session
+
+
+def _finite(path: Path, arr: np.ndarray, what: str) -> list[SessionError]:
+    bad = ~np.isfinite(np.asarray(arr))
+    if bad.any():
+        rows = np.unique(np.nonzero(bad)[0])
+        return [SessionError(path, f"{what}: {len(rows)} rows with NaN or infinite values (first row {rows[0]})")]
+    return []
+
+
+def _increasing(path: Path, arr: np.ndarray, what: str) -> list[SessionError]:
+    if len(arr) > 1 and not np.all(np.diff(arr) > 0):
+        k = int(np.argmin(np.diff(arr) > 0))
+        return [SessionError(path, f"{what}: timestamps not strictly increasing at index {k + 1}")]
+    return []
+
+
+def _check_jpeg(path: Path) -> SessionError | None:
+    try:
+        with open(path, "rb") as f:
+            head = f.read(2)
+            f.seek(-2, 2)
+            tail = f.read(2)
+    except FileNotFoundError:
+        return SessionError(path, "missing camera image")
+    except OSError:
+        return SessionError(path, "truncated or unreadable camera image")
+    if head != b"\xff\xd8" or tail != b"\xff\xd9":
+        return SessionError(path, "truncated or not a JPEG (missing start or end marker)")
+    return None
+
+
+def validate(folder: Path | str, decode_every: int = 0) -> list[SessionError]:
+    """All problems of a session (empty list if it is sound).
+
+    Opens it with the reader, then checks timestamps, finite values, laser offsets, every
+    JPEG's markers (and fully decodes every ``decode_every``-th image when > 0), the map and
+    route, and the truth files the manifest promises.
+    """
+    try:
+        s = Session.open(folder)
+    except SessionError as exc:
+        return [exc]
+    f, errs = s.folder, []
+    errs += _increasing(f / L.FRAME_STAMPS, s.frame_stamp_s, "frame stamps")
+    errs += _increasing(f / L.POSE_STAMPS, s.pose_stamp_s, "pose stamps")
+    errs += _increasing(f / L.GPS_STAMPS, s.gps_stamp_s, "GPS stamps")
+    errs += _finite(f / L.POSES, s.poses_xyz_yaw, "poses")
+    errs += _finite(f / L.GPS_LAT_LON, s.gps_lat_lon, "GPS lat/lon")
+    errs += _finite(f / L.GPS_ENU, s.gps_enu_m, "GPS ENU")
+    off = np.asarray(s.laser_offsets)
+    if off[0] != 0 or off[-1] != s.manifest.counts.laser_points or np.any(np.diff(off) < 0):
+        errs.append(SessionError(f / L.LASER_OFFSETS, "offsets must start at 0, never decrease and end at the point count"))
+    for i in range(s.num_frames):
+        e = _check_jpeg(s.image_path(i))
+        if e is None and decode_every > 0 and i % decode_every == 0:
+            try:
+                s.image(i)
+            except SessionError as exc:
+                e = exc
+        if e is not None:
+            errs.append(e)
+        if s.manifest.has_truth and not (f / L.TRUTH_CLASSES.format(index=i)).is_file():
+            errs.append(SessionError(f / L.TRUTH_CLASSES.format(index=i), "missing truth class image"))
+    for load in (lambda: s.map_image, lambda: s.route):
+        try:
+            load()
+        except SessionError as exc:
+            errs.append(exc)
+    if s.truth_route_s_m is not None:
+        errs += _finite(f / L.TRUTH_ROUTE_S, s.truth_route_s_m, "truth route s")
+    return errs
+
+
+def summary(s: Session) -> dict[str, Any]:
+    """What ``navviz info`` prints: frames, duration, km driven, sensors, rates, provenance."""
+    m = s.manifest
+    return {
+        "name": m.name,
+        "folder": str(s.folder),
+        "schema_version": m.schema_version,
+        "frames": m.counts.frames,
+        "duration_s": round(s.duration_s, 3),
+        "km_driven": round(s.distance_m() / 1000.0, 4),
+        "sensors": {
+            "camera": {"image_hw": list(m.calibration.image_hw), "rate_hz": m.rates_hz["camera"]},
+            "laser": {
+                "points_total": m.counts.laser_points,
+                "points_per_scan": round(m.counts.laser_points / max(m.counts.frames, 1), 1),
+                "rate_hz": m.rates_hz["laser"],
+            },
+            "precise_pose": {"count": m.counts.poses, "rate_hz": m.rates_hz["pose"]},
+            "gps": {"count": m.counts.gps, "rate_hz": m.rates_hz["gps"]},
+        },
+        "provenance": m.provenance.to_dict(),
+        "has_truth": m.has_truth,
+    }
