@@ -72,3 +72,21 @@ def project_points(K: np.ndarray, points_camera: np.ndarray) -> tuple[np.ndarray
     u = K[0, 0] * points_camera[:, 0] / zs + K[0, 2]
     v = K[1, 1] * points_camera[:, 1] / zs + K[1, 2]
     return np.stack([u, v], axis=1), front
+
+
+def pixels_to_ground(
+    uv: np.ndarray, K: np.ndarray, T_vehicle_camera: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Back-project pixels (N, 2) onto the flat ground z = 0 of the vehicle frame.
+
+    Returns (N, 2) vehicle-frame x, y metres and an (N,) mask of rays that hit the ground
+    in front of the camera (pixels at or above the horizon do not).
+    """
+    uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
+    rays_cam = np.stack([(uv[:, 0] - K[0, 2]) / K[0, 0], (uv[:, 1] - K[1, 2]) / K[1, 1], np.ones(len(uv))], 1)
+    R, c = T_vehicle_camera[:3, :3], T_vehicle_camera[:3, 3]
+    rays = rays_cam @ R.T
+    hit = rays[:, 2] < -1e-9
+    t = np.where(hit, -c[2] / np.where(hit, rays[:, 2], -1.0), 0.0)
+    xy = c[:2] + rays[:, :2] * t[:, None]
+    return xy, hit

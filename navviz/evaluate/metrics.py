@@ -1,0 +1,93 @@
+"""The paper's path metrics: IOU, cover_rate, dyaw; and the turn a path takes.
+
+All take boolean masks ``(H, W)``; ``dyaw`` and ``turn_direction`` also need the camera
+calibration to project the path centre line onto the flat ground (vehicle frame).
+
+Definitions (the paper, "Evaluation Metrics"):
+- ``iou`` = |pred AND real| / |pred OR real|.
+- centre line of a mask = for each image row with path pixels, the mean column.
+- ``cover_rate`` = share of the predicted centre-line pixels that lie inside the real mask.
+- ``dyaw`` = |yaw(pred centre line) - yaw(real centre line)| in degrees, where the yaw of a
+  centre line is the heading, in the vehicle frame, of the chord from its nearest to its
+  farthest ground point within ``max_range_m``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from navviz.geometry import pixels_to_ground
+from navviz.session import Calibration
+
+Turn = Literal["straight", "left", "right"]
+
+
+def iou(pred: np.ndarray, real: np.ndarray) -> float:
+    """Intersection over union of two (H, W) bool masks; 1.0 when both are empty."""
+    pred, real = np.asarray(pred, bool), np.asarray(real, bool)
+    union = np.count_nonzero(pred | real)
+    return 1.0 if union == 0 else np.count_nonzero(pred & real) / union
+
+
+def centre_line(mask: np.ndarray) -> np.ndarray:
+    """(n, 2) float pixels (u, v): the mean column of each row with path pixels, bottom row first."""
+    mask = np.asarray(mask, bool)
+    counts = mask.sum(axis=1)
+    rows = np.nonzero(counts)[0][::-1]
+    if len(rows) == 0:
+        return np.zeros((0, 2))
+    cols = np.arange(mask.shape[1], dtype=np.float64)
+    u = (mask[rows] * cols).sum(axis=1) / counts[rows]
+    return np.stack([u, rows.astype(np.float64)], axis=1)
+
+
+def cover_rate(pred: np.ndarray, real: np.ndarray) -> float:
+    """Share of the predicted centre line inside the real mask; NaN if nothing is predicted."""
+    line = centre_line(pred)
+    if len(line) == 0:
+        return float("nan")
+    real = np.asarray(real, bool)
+    u = np.clip(np.round(line[:, 0]).astype(int), 0, real.shape[1] - 1)
+    v = line[:, 1].astype(int)
+    return float(real[v, u].mean())
+
+
+def ground_centre_line(mask: np.ndarray, calibration: Calibration, max_range_m: float = 25.0) -> np.ndarray:
+    """The centre line projected onto the ground: (n, 2) vehicle x, y metres, near to far."""
+    line = centre_line(mask)
+    if len(line) == 0:
+        return np.zeros((0, 2))
+    xy, hit = pixels_to_ground(line + 0.5, calibration.K, calibration.T_vehicle_camera)
+    xy = xy[hit]
+    return xy[np.linalg.norm(xy, axis=1) <= max_range_m]
+
+
+def path_yaw(mask: np.ndarray, calibration: Calibration, max_range_m: float = 25.0) -> float:
+    """Heading (radians, vehicle frame, CCW from forward) of a mask's ground centre line; NaN if too short."""
+    xy = ground_centre_line(mask, calibration, max_range_m)
+    if len(xy) < 2:
+        return float("nan")
+    d = xy[-1] - xy[0]
+    if np.hypot(*d) < 1.0:
+        return float("nan")
+    return float(np.arctan2(d[1], d[0]))
+
+
+def dyaw(pred: np.ndarray, real: np.ndarray, calibration: Calibration, max_range_m: float = 25.0) -> float:
+    """Absolute yaw difference of the two ground centre lines, degrees; NaN if either is missing."""
+    a, b = path_yaw(pred, calibration, max_range_m), path_yaw(real, calibration, max_range_m)
+    if np.isnan(a) or np.isnan(b):
+        return float("nan")
+    return float(np.degrees(abs((a - b + np.pi) % (2 * np.pi) - np.pi)))
+
+
+def turn_direction(mask: np.ndarray, calibration: Calibration, threshold_deg: float = 20.0,
+                   max_range_m: float = 25.0) -> Turn | None:
+    """Which way a predicted path goes: the yaw of its centre line against +/- ``threshold_deg``."""
+    yaw = path_yaw(mask, calibration, max_range_m)
+    if np.isnan(yaw):
+        return None
+    deg = np.degrees(yaw)
+    return "left" if deg > threshold_deg else "right" if deg < -threshold_deg else "straight"

@@ -1,0 +1,78 @@
+"""Metric functions against hand-computed cases."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from navviz.evaluate.metrics import centre_line, cover_rate, dyaw, iou, path_yaw, turn_direction
+from navviz.geometry import R_VEHICLE_CAMERA_NOMINAL, invert_T, make_T, project_points, transform_points
+from navviz.session import Calibration
+
+
+def _calib() -> Calibration:
+    K = np.array([[200.0, 0, 160], [0, 200.0, 80], [0, 0, 1]])
+    return Calibration(K, np.zeros(5), (160, 320), make_T(R_VEHICLE_CAMERA_NOMINAL, np.array([0, 0, 1.5])), np.eye(4))
+
+
+def _band(calib: Calibration, heading_rad: float, width: float = 2.0) -> np.ndarray:
+    """Mask of a straight ground band from 3 m to 20 m along ``heading_rad``, drawn pixel-exactly."""
+    h, w = calib.image_hw
+    vs, us = np.mgrid[0:h, 0:w]
+    from navviz.geometry import pixels_to_ground
+
+    xy, hit = pixels_to_ground(np.stack([us.ravel() + 0.5, vs.ravel() + 0.5], 1), calib.K, calib.T_vehicle_camera)
+    c, s = np.cos(heading_rad), np.sin(heading_rad)
+    along = xy[:, 0] * c + xy[:, 1] * s
+    across = -xy[:, 0] * s + xy[:, 1] * c
+    m = hit & (along > 3) & (along < 20) & (np.abs(across) < width / 2)
+    return m.reshape(h, w)
+
+
+def test_iou_hand_case() -> None:
+    a = np.zeros((4, 4), bool)
+    b = np.zeros((4, 4), bool)
+    a[0, :2] = True  # 2 px
+    b[0, 1:4] = True  # 3 px, overlap 1
+    assert iou(a, b) == pytest.approx(1 / 4)
+    assert iou(a, a) == 1.0
+    assert iou(np.zeros((2, 2), bool), np.zeros((2, 2), bool)) == 1.0
+
+
+def test_centre_line_and_cover_rate() -> None:
+    pred = np.zeros((4, 6), bool)
+    pred[1, 0:4] = True  # centre 1.5
+    pred[3, 2:5] = True  # centre 3
+    line = centre_line(pred)
+    assert line.tolist() == [[3.0, 3.0], [1.5, 1.0]]
+    real = np.zeros((4, 6), bool)
+    real[3, 3] = True  # covers the row-3 centre (u=3) only
+    assert cover_rate(pred, real) == pytest.approx(0.5)
+    assert np.isnan(cover_rate(np.zeros((4, 6), bool), real))
+
+
+def test_ground_centre_line_matches_projection() -> None:
+    calib = _calib()
+    # a ground point 10 m ahead, 0 m lateral must be on the image's centre column
+    p_cam = transform_points(invert_T(calib.T_vehicle_camera), np.array([[10.0, 0.0, 0.0]]))
+    uv, front = project_points(calib.K, p_cam)
+    assert front[0] and uv[0, 0] == pytest.approx(160.0)
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 15.0, -25.0])
+def test_path_yaw_recovers_band_heading(heading_deg: float) -> None:
+    calib = _calib()
+    yaw = np.degrees(path_yaw(_band(calib, np.radians(heading_deg)), calib))
+    # the per-row mean of a slanted band is biased near the image border; a few degrees is honest
+    assert yaw == pytest.approx(heading_deg, abs=4.0)
+
+
+def test_dyaw_and_turn_direction() -> None:
+    calib = _calib()
+    straight, left, right = (_band(calib, np.radians(a)) for a in (0.0, 35.0, -35.0))
+    assert dyaw(straight, straight, calib) == pytest.approx(0.0, abs=1e-6)
+    assert dyaw(left, straight, calib) == pytest.approx(35.0, abs=5.0)
+    assert turn_direction(straight, calib) == "straight"
+    assert turn_direction(left, calib) == "left"
+    assert turn_direction(right, calib) == "right"
+    assert turn_direction(np.zeros(calib.image_hw, bool), calib) is None
