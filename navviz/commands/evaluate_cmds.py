@@ -1,0 +1,65 @@
+"""``navviz evaluate``: the paper's tables on held-out drives, beside the paper's figures."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from navviz.errors import NavvizError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "evaluate", help="Tables I-III, IOU vs GPS error and junction compliance on test drives",
+        description="Evaluate every shipped variant, the L1-only baseline and the geometric baseline "
+        "(the drawn route placed with the erroneous pose) on held-out drives: Table I (precise pose), "
+        "Table II (minor/moderate/hard offsets), Table III (trajectory NLL over 5 m / 10 m, also at GPS "
+        "errors 0-8 m), IOU vs GPS error, and instruction compliance at junctions.")
+    p.add_argument("--sessions", nargs="+", required=True, help="test session folders")
+    p.add_argument("--weights", type=Path, default=None, help="folder of <variant>.safetensors (default: shipped)")
+    p.add_argument("--models", nargs="+", default=None,
+                   help="model names to evaluate (default: basic rand_navi rand_per l1_only, those present)")
+    p.add_argument("--stride", type=int, default=10, help="evaluate every K-th frame (default 10)")
+    p.add_argument("--max-frames", type=int, default=None, help="cap evaluated frames per session")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sampled offsets")
+    p.add_argument("--json", action="store_true", help="print the tables as JSON")
+    p.add_argument("--out", type=Path, default=None, help="write a Markdown report here (and .csv, .json beside)")
+    p.add_argument("--rrd", type=Path, default=None, help="also log the evaluation to this Rerun .rrd file")
+    p.set_defaults(func=run)
+
+
+def _load_models(weights: Path | None, names: list[str] | None) -> dict:
+    from navviz.model import Predictor, shipped_weights
+
+    names = names or ["basic", "rand_navi", "rand_per", "l1_only"]
+    models = {}
+    for n in names:
+        path = (weights / f"{n}.safetensors") if weights else shipped_weights(n)
+        if path.is_file():
+            models[n] = Predictor.load(path)
+        elif weights is not None or n != "l1_only":
+            raise NavvizError(f"{path}: no weights for model {n!r}")
+    return models
+
+
+def run(args: argparse.Namespace) -> int:
+    from navviz.evaluate.report import csv_text, markdown, tables
+    from navviz.evaluate.run import EvalConfig, evaluate_sessions
+
+    cfg = EvalConfig(stride=args.stride, max_frames=args.max_frames, seed=args.seed)
+    models = _load_models(args.weights, args.models)
+    rec = evaluate_sessions([Path(s) for s in args.sessions], models, cfg)
+    t = tables(rec, cfg)
+    md = markdown(t)
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(md)
+        args.out.with_suffix(".csv").write_text(csv_text(t))
+        args.out.with_suffix(".json").write_text(json.dumps(t, indent=1))
+    if args.rrd:
+        from navviz.log.evaluation import log_evaluation_file
+
+        log_evaluation_file(args.rrd, rec.rows, rec.compliance)
+    print(json.dumps(t, indent=1) if args.json else md)
+    return 0

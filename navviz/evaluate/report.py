@@ -1,0 +1,139 @@
+"""Aggregate evaluation records into the paper's tables, as JSON, Markdown and CSV."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from typing import Any
+
+import numpy as np
+
+from navviz.evaluate import paper
+from navviz.evaluate.run import EvalConfig, Records
+
+
+def _mean(rows: list[dict], key: str) -> float:
+    vals = np.array([r[key] for r in rows], dtype=np.float64)
+    vals = vals[np.isfinite(vals)]
+    return float(vals.mean()) if len(vals) else float("nan")
+
+
+def _path_row(rows: list[dict]) -> dict[str, float]:
+    return {"iou_pct": 100 * _mean(rows, "iou"), "cover_rate_pct": 100 * _mean(rows, "cover_rate"),
+            "dyaw_deg": _mean(rows, "dyaw_deg"), "frames": len(rows)}
+
+
+def _nll_row(rows: list[dict]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for d in ("5m", "10m"):
+        nll = _mean(rows, f"nll_{d}")
+        out[f"nll_{d}"] = nll
+        out[f"prob_{d}"] = math.exp(-nll) if math.isfinite(nll) else float("nan")
+    return out
+
+
+def tables(rec: Records, cfg: EvalConfig) -> dict[str, Any]:
+    """The report as a JSON-ready dict: tables I-III, the IOU curve, compliance, paper figures."""
+    models = list(dict.fromkeys(r["model"] for r in rec.rows))
+    sel = {(m, c): [r for r in rec.rows if r["model"] == m and r["condition"] == c] for m in models
+           for c in {r["condition"] for r in rec.rows}}
+
+    def cond(e: float) -> str:
+        return "precise" if e == 0.0 else f"gps_{e:g}m"
+
+    t1 = {m: {**_path_row(sel[(m, "precise")]), "paper": paper.TABLE_I.get(m)} for m in models}
+    t2 = {m: {lv: {**_path_row(sel[(m, lv)]), "paper": paper.TABLE_II.get(m, {}).get(lv)} for lv in paper.LEVELS}
+          for m in models}
+    t3 = {m: {**_nll_row(sel[(m, "precise")]), "paper": paper.TABLE_III.get(m)} for m in models}
+    t3_gps = {m: {f"{e:g}": _nll_row(sel[(m, cond(e))]) for e in cfg.gps_errors_m} for m in models}
+    curve = {m: {f"{e:g}": 100 * _mean(sel[(m, cond(e))], "iou") for e in cfg.curve_errors_m} for m in models}
+    comp: dict[str, Any] = {}
+    for m in models:
+        rows = [r for r in rec.compliance if r["model"] == m]
+        if rows:
+            comp[m] = {"pct": 100 * float(np.mean([r["ok"] for r in rows])), "probes": len(rows),
+                       "by_told": {t: 100 * float(np.mean([r["ok"] for r in rows if r["told"] == t]))
+                                   for t in ("straight", "left", "right") if any(r["told"] == t for r in rows)}}
+    frames = len({(r["frame"]) for r in rec.rows})
+    return {"frames": frames, "models": models, "table_I": t1, "table_II": t2, "table_III": t3,
+            "table_III_gps": t3_gps, "iou_vs_gps_error": curve, "compliance": comp,
+            "config": {"stride": cfg.stride, "seed": cfg.seed, "threshold": cfg.threshold}}
+
+
+def _f(x: float | None, nd: int = 2) -> str:
+    return "-" if x is None or not math.isfinite(x) else f"{x:.{nd}f}"
+
+
+def markdown(t: dict[str, Any]) -> str:
+    """The report as Markdown, our figures beside the paper's."""
+    L = [f"# navviz evaluation ({t['frames']} frames)", "",
+         "Ours vs the paper (in brackets). `geometric` = the drawn route placed with the erroneous pose.", "",
+         "## Table I: instruction at the precise pose", "",
+         "| model | IOU % | cover_rate % | dyaw deg |", "|---|---|---|---|"]
+    for m, r in t["table_I"].items():
+        p = r["paper"] or (None, None, None)
+        L.append(f"| {m} | {_f(r['iou_pct'])} ({_f(p[0])}) | {_f(r['cover_rate_pct'])} ({_f(p[1])}) "
+                 f"| {_f(r['dyaw_deg'])} ({_f(p[2])}) |")
+    L += ["", "## Table II: localization-error levels (IOU % / cover_rate % / dyaw deg)", "",
+          "| model | minor | moderate | hard |", "|---|---|---|---|"]
+    for m, lv in t["table_II"].items():
+        cells = []
+        for name in paper.LEVELS:
+            r = lv[name]
+            p = r["paper"] or (None, None, None)
+            cells.append(f"{_f(r['iou_pct'])} / {_f(r['cover_rate_pct'])} / {_f(r['dyaw_deg'])} "
+                         f"({_f(p[0])} / {_f(p[1])} / {_f(p[2])})")
+        L.append(f"| {m} | " + " | ".join(cells) + " |")
+    L += ["", "## Table III: trajectory NLL (probability exp(-NLL)), precise pose", "",
+          "| model | 5 m | 10 m |", "|---|---|---|"]
+    for m, r in t["table_III"].items():
+        p = r["paper"] or {}
+        L.append(f"| {m} | {_f(r['nll_5m'], 3)} ({_f(r['prob_5m'], 2)}) [{_f(p.get('5m'), 3)}] "
+                 f"| {_f(r['nll_10m'], 3)} ({_f(r['prob_10m'], 2)}) [{_f(p.get('10m'), 3)}] |")
+    errs = list(next(iter(t["table_III_gps"].values())).keys())
+    L += ["", "## Table III at GPS errors: NLL 5 m / 10 m", "",
+          "| model | " + " | ".join(f"{e} m" for e in errs) + " |", "|---|" + "---|" * len(errs)]
+    for m, by in t["table_III_gps"].items():
+        L.append(f"| {m} | " + " | ".join(f"{_f(by[e]['nll_5m'], 3)} / {_f(by[e]['nll_10m'], 3)}" for e in errs) + " |")
+    errs = list(next(iter(t["iou_vs_gps_error"].values())).keys())
+    L += ["", "## IOU % vs GPS error", "", "| model | " + " | ".join(f"{e} m" for e in errs) + " |",
+          "|---|" + "---|" * len(errs)]
+    for m, by in t["iou_vs_gps_error"].items():
+        L.append(f"| {m} | " + " | ".join(_f(by[e], 1) for e in errs) + " |")
+    if t["compliance"]:
+        L += ["", "## Instruction compliance at junctions", "", "| model | followed % | probes | by instruction |",
+              "|---|---|---|---|"]
+        for m, c in t["compliance"].items():
+            by = ", ".join(f"{k} {_f(v, 0)} %" for k, v in c["by_told"].items())
+            L.append(f"| {m} | {_f(c['pct'], 1)} | {c['probes']} | {by} |")
+    return "\n".join(L) + "\n"
+
+
+def csv_text(t: dict[str, Any]) -> str:
+    """Long-form CSV: table, model, condition, metric, ours, paper."""
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["table", "model", "condition", "metric", "ours", "paper"])
+    names = ("iou_pct", "cover_rate_pct", "dyaw_deg")
+    for m, r in t["table_I"].items():
+        for k, name in enumerate(names):
+            w.writerow(["I", m, "precise", name, r[name], r["paper"][k] if r["paper"] else ""])
+    for m, lv in t["table_II"].items():
+        for level, r in lv.items():
+            for k, name in enumerate(names):
+                w.writerow(["II", m, level, name, r[name], r["paper"][k] if r["paper"] else ""])
+    for m, r in t["table_III"].items():
+        for d in ("5m", "10m"):
+            w.writerow(["III", m, "precise", f"nll_{d}", r[f"nll_{d}"], (r["paper"] or {}).get(d, "")])
+    for m, by in t["table_III_gps"].items():
+        for e, r in by.items():
+            for d in ("5m", "10m"):
+                w.writerow(["III_gps", m, f"{e}m", f"nll_{d}", r[f"nll_{d}"], ""])
+    for m, by in t["iou_vs_gps_error"].items():
+        for e, v in by.items():
+            w.writerow(["iou_curve", m, f"{e}m", "iou_pct", v, ""])
+    for m, c in t["compliance"].items():
+        w.writerow(["compliance", m, "junctions", "followed_pct", c["pct"], ""])
+    return buf.getvalue()
+

@@ -1,0 +1,174 @@
+"""The evaluation loop: every model and the geometric baseline under every localization error.
+
+Per evaluated frame (every ``stride``-th frame with a non-empty weak label) and per
+*condition* (the instruction at the precise pose, at a sampled offset of each paper level,
+or at a GPS error of ``e`` metres in a random direction), each model predicts a path; the
+geometric baseline instead places the drawn route with the erroneous pose. Each gets
+IOU / cover_rate / dyaw against the weak label and the trajectory NLL over 5 m and 10 m
+of its cost map. Junction frames also get the instruction-compliance probe.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from navviz.costmap import CostMapConfig, build_cost_map, trajectory_nll
+from navviz.errors import NavvizError
+from navviz.evaluate.metrics import cover_rate, dyaw, iou, turn_direction
+from navviz.labels import LabelConfig, footprint_mask, future_trajectory_vehicle, weak_label
+from navviz.model import Predictor
+from navviz.route import InstructionConfig, Offset, frame_instruction, load_alignment, route_points, sample_offset
+from navviz.session import Session
+
+GEOMETRIC = "geometric"
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """What the evaluation measures and on how many frames."""
+
+    stride: int = 10  # evaluate every stride-th frame
+    max_frames: int | None = None  # cap on evaluated frames per session (None: all)
+    gps_errors_m: tuple[float, ...] = (0.0, 1.0, 2.5, 4.0, 8.0)  # Table III and the IOU curve
+    curve_errors_m: tuple[float, ...] = (0.0, 1.0, 2.0, 2.5, 3.0, 4.0, 6.0, 8.0)
+    threshold: float = 0.5  # path probability above which a pixel is path
+    seed: int = 0  # offsets are sampled from this seed, so every model sees the same ones
+    compliance: bool = True
+
+    def __post_init__(self) -> None:
+        if self.stride < 1:
+            raise ValueError("stride must be >= 1")
+        if not 0.0 < self.threshold < 1.0:
+            raise ValueError("threshold must lie in (0, 1)")
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One localization condition: a name, its group and the pose offset it applies."""
+
+    name: str  # e.g. "precise", "minor", "gps_2.5m"
+    group: str  # "precise" | "level" | "gps"
+    offset: Offset
+
+
+@dataclass
+class Records:
+    """Per-frame measurements: ``rows`` of dicts (model, condition, frame, metrics)."""
+
+    rows: list[dict] = field(default_factory=list)
+    compliance: list[dict] = field(default_factory=list)
+
+
+def conditions_for_frame(cfg: EvalConfig, rng: np.random.Generator) -> list[Condition]:
+    """The precise pose, one sampled offset per paper level, and each GPS error in a random direction."""
+    out = [Condition("precise", "precise", Offset(0.0, 0.0, 0.0))]
+    for level in ("minor", "moderate", "hard"):
+        out.append(Condition(level, "level", sample_offset(level, rng)))
+    for e in sorted(set(cfg.gps_errors_m) | set(cfg.curve_errors_m)):
+        if e == 0.0:
+            continue
+        a = rng.uniform(0, 2 * np.pi)
+        out.append(Condition(f"gps_{e:g}m", "gps", Offset(e * np.cos(a), e * np.sin(a), 0.0)))
+    return out
+
+
+def geometric_path(session: Session, frame: int, rp, s_m: float, offset: Offset, width_m: float,
+                   max_distance_m: float) -> np.ndarray:
+    """The baseline of a precise-localization system: the drawn route ahead, placed with the
+    erroneous pose (true pose + ``offset`` in the vehicle frame), as a (H, W) bool band."""
+    x, y, _, yaw = session.pose_at_frames(np.array([frame]))[0]
+    c, s = np.cos(yaw), np.sin(yaw)
+    bx, by = x + c * offset.longitudinal_m - s * offset.lateral_m, y + s * offset.longitudinal_m + c * offset.lateral_m
+    byaw = yaw + offset.yaw_rad
+    keep = (rp.s_m >= s_m - 5.0) & (rp.s_m <= s_m + max_distance_m + 5.0)
+    d = rp.xy_m[keep] - np.array([bx, by])
+    cb, sb = np.cos(byaw), np.sin(byaw)
+    local = np.stack([cb * d[:, 0] + sb * d[:, 1], -sb * d[:, 0] + cb * d[:, 1]], 1)
+    calib = session.manifest.calibration
+    return footprint_mask(local, width_m, calib, max_distance_m)
+
+
+def _metrics(pred: np.ndarray, real: np.ndarray, cost_map, fut5: np.ndarray, fut10: np.ndarray, calib) -> dict:
+    return {
+        "iou": iou(pred, real),
+        "cover_rate": cover_rate(pred, real),
+        "dyaw_deg": dyaw(pred, real, calib),
+        "nll_5m": trajectory_nll(cost_map, fut5) if len(fut5) else float("nan"),
+        "nll_10m": trajectory_nll(cost_map, fut10) if len(fut10) else float("nan"),
+    }
+
+
+def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str, Predictor], cfg: EvalConfig,
+                   rng: np.random.Generator, label_cfg: LabelConfig, inst_cfg: InstructionConfig,
+                   cm_cfg: CostMapConfig) -> list[dict]:
+    """All rows of one frame: every model and the geometric baseline under every condition."""
+    label = weak_label(session, frame, label_cfg)
+    real = label.path_mask
+    if not real.any():
+        return []
+    calib = session.manifest.calibration
+    image, scan = session.image(frame), session.laser(frame)
+    fut5 = future_trajectory_vehicle(session, frame, 5.0)
+    fut10 = future_trajectory_vehicle(session, frame, 10.0)
+    conds = conditions_for_frame(cfg, rng)
+    insts = [frame_instruction(session, alignment, frame, inst_cfg, source="pose", offset=c.offset).image for c in conds]
+    rows = []
+    for name, model in models.items():
+        probs = model.predict_batch(np.repeat(image[None], len(conds), 0), np.stack(insts))
+        for c, prob in zip(conds, probs):
+            cm = build_cost_map(prob, scan, calib, cm_cfg)
+            rows.append({"model": name, "condition": c.name, "group": c.group, "frame": frame,
+                         **_metrics(prob > cfg.threshold, real, cm, fut5, fut10, calib)})
+    s_m = float(alignment.s_m[frame])
+    for c in conds:
+        geo = geometric_path(session, frame, rp, s_m, c.offset, label_cfg.vehicle_width_m, label_cfg.max_distance_m)
+        cm = build_cost_map(geo.astype(np.float32), scan, calib, cm_cfg)
+        rows.append({"model": GEOMETRIC, "condition": c.name, "group": c.group, "frame": frame,
+                     **_metrics(geo, real, cm, fut5, fut10, calib)})
+    return rows
+
+
+def compliance_rows(session: Session, alignment, models: dict[str, Predictor], inst_cfg: InstructionConfig) -> list[dict]:
+    """At each junction of the drive's truth, inject every possible fake and check the turn taken."""
+    path = session.folder / "truth" / "junctions.json"
+    if not path.is_file():
+        return []
+    calib = session.manifest.calibration
+    rows = []
+    for j in json.loads(path.read_text()):
+        f = int(j["frame"])
+        if not 0 <= f < session.num_frames:
+            continue
+        image = session.image(f)
+        for opt in j["options"]:
+            inst = frame_instruction(session, alignment, f, inst_cfg, source="pose", fake=opt).image
+            for name, model in models.items():
+                got = turn_direction(model.predict(image, inst) > 0.5, calib)
+                rows.append({"model": name, "frame": f, "told": opt, "went": got, "ok": got == opt})
+    return rows
+
+
+def evaluate_sessions(folders: list[Path], models: dict[str, Predictor], cfg: EvalConfig = EvalConfig()) -> Records:
+    """Run the whole evaluation over test sessions; returns the raw per-frame records."""
+    rec = Records()
+    label_cfg, inst_cfg, cm_cfg = LabelConfig(), InstructionConfig(), CostMapConfig()
+    rng = np.random.default_rng(cfg.seed)
+    for folder in folders:
+        session = Session.open(folder)
+        alignment, _ = load_alignment(folder)
+        rp = route_points(session.route, session.manifest.georef)
+        frames = list(range(0, session.num_frames, cfg.stride))
+        if cfg.max_frames is not None:
+            frames = frames[: cfg.max_frames]
+        for f in tqdm(frames, desc=f"evaluate {session.name}", unit="frame"):
+            rec.rows += evaluate_frame(session, alignment, rp, f, models, cfg, rng, label_cfg, inst_cfg, cm_cfg)
+        if cfg.compliance:
+            rec.compliance += compliance_rows(session, alignment, models, inst_cfg)
+    if not rec.rows:
+        raise NavvizError("evaluation found no frame with a path label; is the drive empty?")
+    return rec
