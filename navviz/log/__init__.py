@@ -1,0 +1,1 @@
+"""Rerun logging of drives, evaluations and web-tool sessions (reads every stage; nothing imports it)."""
