@@ -1,0 +1,307 @@
+"""DTW alignment of a driven trajectory T_r to the route points R_d, with hand pins.
+
+``Aligner`` holds one trajectory and one route and caches the exact DTW of every block
+between pins, so adding, moving or removing a pin re-solves only the blocks it touches
+(the UI keeps one Aligner per session). ``align`` and ``align_session`` are one-shot
+wrappers.
+
+Pins: ``Pin(frame, route_index, "pin")`` forces frame i to match route point j and only j
+(the warping path crosses row i at the single cell (i, j)); the blocks before and after
+are independent DTW problems whose windows touch (i, j). ``Pin(..., "break")`` also starts
+a new, independent piece of the drive at frame i (the drive or the route revisits a
+stretch): the piece before it ends freely, the piece after it starts at route point j.
+After DTW each frame is projected onto the route segments next to its matched points,
+giving a continuous arc length ``s_m``, position and heading.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Literal
+
+import numba
+import numpy as np
+
+from navviz.errors import NavvizError
+from navviz.route.dtw import DtwResult, dtw
+from navviz.route.points import RoutePoints, route_points
+
+PinKind = Literal["pin", "break"]
+if TYPE_CHECKING:
+    from navviz.session import Session
+
+_BLOCK_CACHE = 64  # solved blocks kept per Aligner beyond the current ones
+
+
+@dataclass(frozen=True, order=True)
+class Pin:
+    """A hand correspondence: trajectory frame ``frame`` -> route point ``route_index``."""
+
+    frame: int
+    route_index: int
+    kind: PinKind = "pin"
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("pin", "break"):
+            raise NavvizError(f"pin kind must be 'pin' or 'break', got {self.kind!r}")
+        if self.frame < 0 or self.route_index < 0:
+            raise NavvizError(f"pin {self.frame}:{self.route_index}: negative index")
+
+    def to_dict(self) -> dict:
+        return {"frame": int(self.frame), "route_index": int(self.route_index), "kind": self.kind}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Pin:
+        return cls(int(d["frame"]), int(d["route_index"]), d.get("kind", "pin"))
+
+
+@dataclass(frozen=True)
+class AlignSettings:
+    """Solver settings of the route stage (stored with every alignment)."""
+
+    spacing_m: float = 2.0  # route point spacing along the drawn route, metres
+    free_start: bool = True  # the recording may start anywhere along the route
+    free_end: bool = True  # the recording may end anywhere along the route
+    source: Literal["pose", "gps"] = "pose"  # trajectory T_r: precise poses or GPS fixes
+    max_cells: int = 120_000_000  # cap on DTW cells kept (1 byte each) per block
+
+    def __post_init__(self) -> None:
+        if not self.spacing_m > 0:
+            raise NavvizError(f"spacing_m must be > 0, got {self.spacing_m}")
+        if self.source not in ("pose", "gps"):
+            raise NavvizError(f"source must be 'pose' or 'gps', got {self.source!r}")
+        if self.max_cells < 1000:
+            raise NavvizError(f"max_cells must be >= 1000, got {self.max_cells}")
+
+    def to_dict(self) -> dict:
+        return {"spacing_m": self.spacing_m, "free_start": self.free_start, "free_end": self.free_end,
+                "source": self.source, "max_cells": self.max_cells}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> AlignSettings:
+        return cls(float(d["spacing_m"]), bool(d["free_start"]), bool(d["free_end"]), d["source"],
+                   int(d.get("max_cells", 120_000_000)))
+
+
+@dataclass(frozen=True)
+class Alignment:
+    """Per-frame result of the alignment (N frames).
+
+    route_index: (N,) int64 matched route point; s_m: (N,) float64 continuous arc length
+    along the route; heading_rad: (N,) route heading there; xy_m: (N, 2) the projected
+    route position; cost_m: the DTW cost (sum of matched distances, metres).
+    """
+
+    route_index: np.ndarray
+    s_m: np.ndarray
+    heading_rad: np.ndarray
+    xy_m: np.ndarray
+    pins: tuple[Pin, ...] = ()
+    settings: AlignSettings = field(default_factory=AlignSettings)
+    cost_m: float = 0.0
+
+    @property
+    def num_frames(self) -> int:
+        return len(self.s_m)
+
+
+@dataclass(frozen=True)
+class _Block:
+    """One independent DTW problem: rows [r0, r1), route columns [c0, c1], windows absolute."""
+
+    r0: int
+    r1: int
+    c0: int
+    c1: int
+    start: tuple[int, int]
+    end: tuple[int, int]
+
+
+def _piece_blocks(f0: int, f1: int, m: int, pins: list[Pin], first: bool, last: bool,
+                  settings: AlignSettings) -> list[_Block]:
+    """Blocks of frames [f0, f1) between ``pins`` (sorted, inside the piece)."""
+    blocks: list[_Block] = []
+    if not pins:
+        start = (0, m - 1) if (settings.free_start or not first) else (0, 0)
+        end = (0, m - 1) if (settings.free_end or not last) else (m - 1, m - 1)
+        return [_Block(f0, f1, 0, m - 1, start, end)]
+    p = pins[0]
+    if p.frame > f0:
+        start = (0, p.route_index) if (settings.free_start or not first) else (0, 0)
+        blocks.append(_Block(f0, p.frame, 0, p.route_index, start, (max(p.route_index - 1, 0), p.route_index)))
+    for a, b in zip(pins[:-1], pins[1:]):
+        ja, jb = a.route_index, b.route_index
+        if b.frame == a.frame + 1:
+            if jb - ja not in (0, 1):
+                raise NavvizError(f"pins {a.frame}:{ja} and {b.frame}:{jb}: adjacent frames may only "
+                                  "advance 0 or 1 route point")
+            continue
+        blocks.append(_Block(a.frame + 1, b.frame, ja, jb, (ja, min(ja + 1, jb)), (max(jb - 1, ja), jb)))
+    p = pins[-1]
+    if p.frame + 1 < f1:
+        j = p.route_index
+        end = (j, m - 1) if (settings.free_end or not last) else (m - 1, m - 1)
+        blocks.append(_Block(p.frame + 1, f1, j, m - 1, (j, min(j + 1, m - 1)), end))
+    return blocks
+
+
+def plan_blocks(n: int, m: int, pins: tuple[Pin, ...], settings: AlignSettings) -> tuple[list[_Block], list[Pin]]:
+    """Split frames 0..n-1 into independent DTW blocks; returns them and the pins that hold."""
+    pins = tuple(sorted(pins))
+    for p in pins:
+        if p.frame >= n or p.route_index >= m:
+            raise NavvizError(f"pin {p.frame}:{p.route_index}: outside {n} frames x {m} route points")
+    frames = [p.frame for p in pins]
+    if len(set(frames)) != len(frames):
+        raise NavvizError(f"two pins on one frame: {sorted(f for f in frames if frames.count(f) > 1)}")
+    cuts = [0] + [p.frame for p in pins if p.kind == "break" and p.frame > 0] + [n]
+    blocks: list[_Block] = []
+    for k, (f0, f1) in enumerate(zip(cuts[:-1], cuts[1:])):
+        inside = [p for p in pins if f0 <= p.frame < f1]
+        for a, b in zip(inside[:-1], inside[1:]):
+            if b.route_index < a.route_index:
+                raise NavvizError(f"pins {a.frame}:{a.route_index} and {b.frame}:{b.route_index} go "
+                                  "backwards along the route; make the later one a break pin")
+        blocks += _piece_blocks(f0, f1, m, inside, k == 0, k == len(cuts) - 2, settings)
+    return blocks, list(pins)
+
+
+@numba.njit(cache=True, nogil=True)
+def _project(traj, pts, s, heading, col_lo, col_hi, out_s, out_xy, out_h, out_idx):  # noqa: ANN001, ANN202
+    """Project each frame onto the segments next to its matched route points."""
+    m = pts.shape[0]
+    for i in range(traj.shape[0]):
+        lo, hi = col_lo[i], col_hi[i]
+        best, bj = np.inf, lo
+        for j in range(lo, hi + 1):
+            d = (traj[i, 0] - pts[j, 0]) ** 2 + (traj[i, 1] - pts[j, 1]) ** 2
+            if d < best:
+                best, bj = d, j
+        out_idx[i] = bj
+        best = np.inf
+        if m == 1:
+            out_s[i], out_xy[i, 0], out_xy[i, 1], out_h[i] = s[0], pts[0, 0], pts[0, 1], heading[0]
+            continue
+        for k in range(max(lo - 1, 0), min(hi, m - 2) + 1):
+            ex, ey = pts[k + 1, 0] - pts[k, 0], pts[k + 1, 1] - pts[k, 1]
+            ll = ex * ex + ey * ey
+            t = 0.0 if ll <= 0 else ((traj[i, 0] - pts[k, 0]) * ex + (traj[i, 1] - pts[k, 1]) * ey) / ll
+            t = min(max(t, 0.0), 1.0)
+            px, py = pts[k, 0] + t * ex, pts[k, 1] + t * ey
+            d = (traj[i, 0] - px) ** 2 + (traj[i, 1] - py) ** 2
+            if d < best:
+                best = d
+                out_s[i] = s[k] + t * (s[k + 1] - s[k])
+                out_xy[i, 0], out_xy[i, 1] = px, py
+                dh = (heading[k + 1] - heading[k] + np.pi) % (2 * np.pi) - np.pi
+                out_h[i] = (heading[k] + t * dh + np.pi) % (2 * np.pi) - np.pi
+
+
+class Aligner:
+    """Incremental aligner: pins change, ``solve()`` re-solves only the blocks that changed.
+
+    After each ``solve``: ``changed_frames`` (k,) int64 frames whose matched route point
+    changed since the previous solve (all frames the first time) and ``resolved_frames``,
+    how many frames were in re-solved blocks.
+    """
+
+    def __init__(self, trajectory_xy_m: np.ndarray, route: RoutePoints, settings: AlignSettings = AlignSettings(),
+                 pins: tuple[Pin, ...] = ()) -> None:
+        traj = np.ascontiguousarray(trajectory_xy_m, dtype=np.float64)
+        if traj.ndim != 2 or traj.shape[1] != 2 or len(traj) < 1 or not np.all(np.isfinite(traj)):
+            raise NavvizError(f"trajectory: expected finite (N >= 1, 2) metres, got {traj.shape}")
+        self.trajectory_xy_m = traj
+        self.route = route
+        self.settings = settings
+        self._pins: dict[int, Pin] = {}
+        self._cache: OrderedDict[_Block, DtwResult] = OrderedDict()
+        self._last: Alignment | None = None
+        self.changed_frames = np.arange(0)
+        self.resolved_frames = 0
+        self.set_pins(pins)
+
+    @property
+    def pins(self) -> tuple[Pin, ...]:
+        return tuple(sorted(self._pins.values()))
+
+    def set_pins(self, pins: tuple[Pin, ...] | list[Pin]) -> None:
+        new = {p.frame: p for p in pins}
+        plan_blocks(len(self.trajectory_xy_m), len(self.route), tuple(new.values()), self.settings)
+        self._pins = new
+
+    def add_pin(self, pin: Pin) -> None:
+        """Add a pin (replacing any pin on the same frame); raises NavvizError if it conflicts."""
+        self.set_pins([p for f, p in self._pins.items() if f != pin.frame] + [pin])
+
+    def remove_pin(self, frame: int) -> None:
+        self.set_pins([p for f, p in self._pins.items() if f != frame])
+
+    def _solve_block(self, b: _Block) -> DtwResult:
+        r = self._cache.get(b)
+        if r is not None:
+            self._cache.move_to_end(b)
+            return r
+        r = dtw(self.trajectory_xy_m[b.r0:b.r1], self.route.xy_m[b.c0:b.c1 + 1],
+                (b.start[0] - b.c0, b.start[1] - b.c0), (b.end[0] - b.c0, b.end[1] - b.c0), self.settings.max_cells)
+        r = DtwResult(r.cost, r.col_lo + b.c0, r.col_hi + b.c0, r.cells, r.passes)
+        self._cache[b] = r
+        self.resolved_frames += b.r1 - b.r0
+        return r
+
+    def solve(self) -> Alignment:
+        """The exact alignment under the current pins."""
+        n, rp = len(self.trajectory_xy_m), self.route
+        blocks, pins = plan_blocks(n, len(rp), self.pins, self.settings)
+        col_lo, col_hi = np.empty(n, np.int64), np.empty(n, np.int64)
+        self.resolved_frames = 0
+        cost = 0.0
+        for b in blocks:
+            r = self._solve_block(b)
+            col_lo[b.r0:b.r1], col_hi[b.r0:b.r1] = r.col_lo, r.col_hi
+            cost += r.cost
+        for p in pins:
+            col_lo[p.frame] = col_hi[p.frame] = p.route_index
+            cost += float(np.linalg.norm(self.trajectory_xy_m[p.frame] - rp.xy_m[p.route_index]))
+        keep = set(blocks)
+        while len(self._cache) > len(keep) + _BLOCK_CACHE:
+            old = next(b for b in self._cache if b not in keep)
+            del self._cache[old]
+        s, xy, h, idx = np.empty(n), np.empty((n, 2)), np.empty(n), np.empty(n, np.int64)
+        _project(self.trajectory_xy_m, rp.xy_m, rp.s_m, rp.heading_rad, col_lo, col_hi, s, xy, h, idx)
+        out = Alignment(idx, s, h, xy, tuple(pins), self.settings, cost)
+        prev = self._last
+        self.changed_frames = np.arange(n) if prev is None else np.flatnonzero(prev.route_index != idx)
+        self._last = out
+        return out
+
+
+def align(trajectory_xy_m: np.ndarray, route: RoutePoints, pins: tuple[Pin, ...] = (),
+          settings: AlignSettings = AlignSettings()) -> Alignment:
+    """Exact DTW alignment of ``trajectory_xy_m: (N, 2)`` world metres to ``route``."""
+    return Aligner(trajectory_xy_m, route, settings, tuple(pins)).solve()
+
+
+def session_trajectory(session: Session, source: str = "pose") -> np.ndarray:
+    """The trajectory T_r of a session at its frame stamps: (N, 2) float64 world metres."""
+    if source == "gps":
+        return session.gps_at_frames()
+    return session.pose_at_frames()[:, :2]
+
+
+def session_route_points(session: Session, settings: AlignSettings = AlignSettings()) -> RoutePoints:
+    """The route points of a session's drawn route at ``settings.spacing_m``."""
+    return route_points(session.route, session.manifest.georef, settings.spacing_m)
+
+
+def session_aligner(session: Session, settings: AlignSettings = AlignSettings(),
+                    pins: tuple[Pin, ...] = ()) -> Aligner:
+    """An Aligner over a session's trajectory and route (what the UI holds)."""
+    return Aligner(session_trajectory(session, settings.source), session_route_points(session, settings),
+                   settings, tuple(pins))
+
+
+def align_session(session: Session, pins: tuple[Pin, ...] = (),
+                  settings: AlignSettings = AlignSettings()) -> Alignment:
+    """Align a ``navviz.session.Session`` (its poses or GPS) to its drawn route."""
+    return session_aligner(session, settings, pins).solve()
