@@ -25,12 +25,14 @@ def build_blueprint(follow_vehicle: bool = True) -> rrb.Blueprint:
     metrics = rrb.TimeSeriesView(name="metrics", origin=S.METRICS)
     evaluation = rrb.TimeSeriesView(name="evaluation", origin="evaluation")
     events = rrb.TextLogView(name="events", origin=S.EVENTS)
+    eval_log = rrb.TextLogView(name="evaluation log", origin="evaluation")
+    worst = rrb.TextDocumentView(name="worst frames", origin="evaluation/worst")
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(camera, rrb.Horizontal(instruction, cost_image), row_shares=[3, 2]),
             rrb.Vertical(
                 world,
-                rrb.Horizontal(rrb.Tabs(geo, plan), rrb.Tabs(metrics, evaluation, events)),
+                rrb.Horizontal(rrb.Tabs(geo, plan), rrb.Tabs(metrics, events, evaluation, eval_log, worst)),
                 row_shares=[3, 2],
             ),
             column_shares=[1, 1],

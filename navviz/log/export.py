@@ -1,0 +1,92 @@
+"""Export a whole drive to an ``.rrd`` file (or a live viewer), streaming frame by frame.
+
+The recording gets its sink before the first log call, so every chunk goes to the file (or
+the live server) as the batcher flushes it and memory stays flat over long drives
+(``bench/bench_rrd.py`` measures it).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import rerun as rr
+from tqdm import tqdm
+
+from navviz.log import streams as S
+from navviz.log.recording import close_recording, log_frame, log_session_static, new_recording
+from navviz.log.stages import DriveStages, ExportConfig
+from navviz.session import Session
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """What an export wrote: ``frames`` logged, to ``path`` (None when live), in ``seconds``;
+    ``missing`` names the stages not installed (their streams are absent); ``variant`` the
+    model (or "geometric") that predicted the path, None if none did."""
+
+    path: Path | None
+    frames: int
+    seconds: float
+    missing: tuple[str, ...]
+    variant: str | None
+
+
+def log_drive(
+    rec: rr.RecordingStream,
+    session: Session,
+    config: ExportConfig | None = None,
+    progress: bool | Callable[[int, int], None] = False,
+) -> tuple[int, DriveStages]:
+    """Log ``session`` (static streams, then every frame of ``config.frame_range``) into ``rec``.
+
+    ``progress``: True for a tqdm bar, or a callback ``(done, total)``. Returns the number of
+    frames logged and the loaded stages.
+    """
+    config = config or ExportConfig()
+    stages = DriveStages.load(session, config)
+    rp_xy = None if stages.route_points is None else stages.route_points.xy_m
+    al_xy = None if stages.alignment is None else stages.alignment.xy_m
+    log_session_static(rec, session, rp_xy, al_xy, map_in_3d=config.map_in_3d)
+    frames = config.frame_range(session.num_frames)
+    epoch = S.time_is_epoch(float(session.frame_stamp_s[0]))
+    S.set_frame_time(rec, frames[0], float(session.frame_stamp_s[frames[0]]), epoch)
+    S.log_event(rec, "export_started", session=session.name, frames=f"{frames.start}:{frames.stop}",
+                variant=stages.variant or "none", fake=config.fake or "none",
+                offset=",".join(f"{v:g}" for v in config.offset_m_rad))
+    bar = tqdm(total=len(frames), unit="frame", desc=f"export {session.name}") if progress is True else None
+    try:
+        for k, i in enumerate(frames):
+            products = stages.products(i, with_mesh=(k % config.mesh_every == 0))
+            log_frame(rec, session, i, products, laser_stride=config.laser_stride, epoch=epoch)
+            if bar is not None:
+                bar.update(1)
+            elif callable(progress):
+                progress(k + 1, len(frames))
+    finally:
+        if bar is not None:
+            bar.close()
+    return len(frames), stages
+
+
+def export_session(
+    session_folder: Path | str,
+    out: Path | str | None,
+    config: ExportConfig | None = None,
+    *,
+    grpc_url: str | None = None,
+    progress: bool | Callable[[int, int], None] = False,
+) -> ExportResult:
+    """Export a session to ``out`` (.rrd) and/or stream it to the live server ``grpc_url``."""
+    t0 = time.perf_counter()
+    config = config or ExportConfig()
+    session = Session.open(session_folder)
+    rec = new_recording(session.name, rrd_path=out, grpc_url=grpc_url)
+    try:
+        n, stages = log_drive(rec, session, config, progress)
+    finally:
+        close_recording(rec)
+    return ExportResult(None if out is None else Path(out), n, time.perf_counter() - t0,
+                        tuple(stages.missing), stages.variant)

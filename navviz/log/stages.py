@@ -1,0 +1,201 @@
+"""The core stages one export frame runs through, loaded once per session.
+
+``DriveStages.load(session, config)`` finds the route points, the DTW alignment, the model
+(or the geometric baseline) and the cost-map stage; ``products(frame)`` runs one frame
+through them and returns ``FrameProducts`` for ``log_frame``. A stage that is not installed
+is listed in ``missing`` (and its streams are not logged); a stage that is installed but
+fails raises, so a broken stage never passes for an absent one.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from types import ModuleType
+from typing import Any, Literal
+
+import numpy as np
+
+from navviz.errors import NavvizError
+from navviz.log.recording import FrameProducts
+from navviz.session import Session
+
+Fake = Literal["straight", "left", "right"]
+GEOMETRIC = "geometric"  # the variant name of the precise-localization baseline (no model)
+
+
+@dataclass(frozen=True)
+class ExportConfig:
+    """What ``export_session`` logs."""
+
+    frames: tuple[int, int] | None = None  # [start, stop) frame range; None: the whole drive
+    variant: str | None = None  # model variant, "geometric" for the baseline; None: the default if shipped
+    offset_m_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)  # instruction offset: lateral m, longitudinal m, yaw rad
+    fake: Fake | None = None  # inject a fake instruction on every frame
+    source: Literal["gps", "pose"] = "gps"  # where the instruction is centred (the paper: the noisy GPS)
+    laser_stride: int = 1  # log every k-th laser point (1: all)
+    map_in_3d: bool = True  # lay the plan-view map on the ground in the 3D view
+    products: bool = True  # run the stages (instruction, prediction, cost map, metrics); False: sensors only
+    human_future_m: float = 10.0  # metres of the driver's future trajectory logged per frame
+    threshold: float = 0.5  # path probability above which a pixel counts as path (metrics)
+    mesh_every: int = 1  # log the cost-map 3D mesh on every k-th frame (it is the biggest stream)
+
+    def __post_init__(self) -> None:
+        if self.frames is not None:
+            a, b = self.frames
+            if not 0 <= a < b:
+                raise NavvizError(f"ExportConfig.frames: expected 0 <= A < B, got {a}:{b}")
+        if self.fake not in (None, "straight", "left", "right"):
+            raise NavvizError(f"ExportConfig.fake: expected straight, left or right, got {self.fake!r}")
+        if self.source not in ("gps", "pose"):
+            raise NavvizError(f"ExportConfig.source: expected gps or pose, got {self.source!r}")
+        if len(self.offset_m_rad) != 3 or not all(np.isfinite(v) for v in self.offset_m_rad):
+            raise NavvizError(f"ExportConfig.offset_m_rad: expected 3 finite numbers, got {self.offset_m_rad}")
+        for name in ("laser_stride", "mesh_every"):
+            if int(getattr(self, name)) < 1:
+                raise NavvizError(f"ExportConfig.{name}: must be >= 1")
+        if not self.human_future_m > 0 or not 0 < self.threshold < 1:
+            raise NavvizError("ExportConfig: human_future_m must be > 0 and threshold in (0, 1)")
+
+    def frame_range(self, num_frames: int) -> range:
+        """The frames to export, clipped to the drive."""
+        if self.frames is None:
+            return range(num_frames)
+        a, b = self.frames
+        if a >= num_frames:
+            raise NavvizError(f"--frames {a}:{b}: the drive has only {num_frames} frames")
+        return range(a, min(b, num_frames))
+
+
+def _stage(name: str, *attrs: str) -> ModuleType | None:
+    """``navviz.<name>`` if it is installed with ``attrs``; None if it has not landed."""
+    try:
+        mod = importlib.import_module(f"navviz.{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name is not None and exc.name.startswith("navviz."):  # the stage or one it needs has not landed
+            return None
+        raise
+    return mod if all(hasattr(mod, a) for a in attrs) else None
+
+
+@dataclass
+class DriveStages:
+    """The stages loaded for one session (see the module docstring)."""
+
+    session: Session
+    config: ExportConfig
+    route: ModuleType | None = None
+    labels: ModuleType | None = None
+    costmap: ModuleType | None = None
+    metrics: ModuleType | None = None
+    route_points: Any = None
+    alignment: Any = None
+    predictor: Any = None
+    variant: str | None = None
+    missing: list[str] = field(default_factory=list)
+
+    @classmethod
+    def load(cls, session: Session, config: ExportConfig) -> DriveStages:
+        st = cls(session, config)
+        if not config.products:
+            return st
+        st.route = _stage("route", "route_points", "load_alignment", "frame_instruction", "Offset")
+        st.labels = _stage("labels", "weak_label", "future_trajectory_vehicle", "geometric_path_mask")
+        st.costmap = _stage("costmap", "build_cost_map", "cost_map_mesh", "plan_path", "trajectory_nll")
+        st.metrics = _stage("evaluate.metrics", "iou", "cover_rate", "dyaw")
+        for name, mod in (("navviz.route", st.route), ("navviz.labels", st.labels),
+                          ("navviz.costmap", st.costmap), ("navviz.evaluate", st.metrics)):
+            if mod is None:
+                st.missing.append(name)
+        if st.route is not None:
+            st.route_points = st.route.route_points(session.route, session.manifest.georef)
+            st.alignment, _ = st.route.load_alignment(session.folder)
+        st._load_predictor()
+        return st
+
+    def _load_predictor(self) -> None:
+        variant = self.config.variant
+        if variant == GEOMETRIC:
+            if self.labels is None or self.route is None:
+                raise NavvizError("--variant geometric needs navviz.labels and navviz.route")
+            self.variant = GEOMETRIC
+            return
+        model = _stage("model", "Predictor", "shipped_weights", "DEFAULT_VARIANT")
+        if model is None:
+            if variant is not None:
+                raise NavvizError(f"--variant {variant}: navviz.model is not installed")
+            self.missing.append("navviz.model")
+            return
+        name = variant or model.DEFAULT_VARIANT
+        try:
+            path = model.shipped_weights(name)
+        except (NavvizError, FileNotFoundError, KeyError):
+            if variant is not None:
+                raise
+            self.missing.append(f"weights of {name}")
+            return
+        self.predictor, self.variant = model.Predictor.load(path), name
+
+    # -- one frame ---------------------------------------------------------------------
+    def products(self, frame: int, with_mesh: bool = True) -> FrameProducts:
+        """Run ``frame`` through the loaded stages."""
+        if not self.config.products:
+            return FrameProducts()
+        out: dict[str, Any] = {}
+        inst = self._instruction(frame, out)
+        if self.labels is not None:
+            out["path_mask"] = self.labels.weak_label(self.session, frame).path_mask
+            out["human_future_xy_vehicle_m"] = self.labels.future_trajectory_vehicle(
+                self.session, frame, self.config.human_future_m)
+        prob = self._path_prob(frame, inst)
+        if prob is not None:
+            out["path_prob"] = prob
+            out.update(self._cost_map(frame, prob, with_mesh))
+        out["metrics"] = self._metrics(frame, out)
+        return FrameProducts(**out)
+
+    def _instruction(self, frame: int, out: dict[str, Any]) -> Any:
+        if self.route is None:
+            return None
+        lat, lon, yaw = self.config.offset_m_rad
+        inst = self.route.frame_instruction(self.session, self.alignment, frame, source=self.config.source,
+                                            offset=self.route.Offset(lat, lon, yaw), fake=self.config.fake)
+        out.update(instruction_rgb=inst.image, fake=self.config.fake,
+                   instruction_xy_m=np.asarray(inst.center_xy_m, np.float64),
+                   aligned_xy_m=np.asarray(self.alignment.xy_m[frame], np.float64))
+        return inst
+
+    def _path_prob(self, frame: int, inst: Any) -> np.ndarray | None:
+        if self.variant == GEOMETRIC:
+            yaw = float(self.session.pose_at_frames(np.array([frame]))[0, 3]) + self.config.offset_m_rad[2]
+            pose = np.array([*np.asarray(inst.center_xy_m, float)[:2], yaw])
+            mask = self.labels.geometric_path_mask(self.route_points.xy_m, pose, self.session.manifest.calibration,
+                                                   near_s_m=float(self.alignment.s_m[frame]))
+            return mask.astype(np.float32)
+        if self.predictor is None or inst is None:
+            return None
+        return np.asarray(self.predictor.predict(self.session.image(frame), inst.image), np.float32)
+
+    def _cost_map(self, frame: int, prob: np.ndarray, with_mesh: bool) -> dict[str, Any]:
+        if self.costmap is None:
+            return {}
+        cm = self.costmap.build_cost_map(prob, self.session.laser(frame), self.session.manifest.calibration)
+        plan = self.costmap.plan_path(cm, self.config.fake)
+        return {"cost_map": cm, "cost_mesh": self.costmap.cost_map_mesh(cm) if with_mesh else None,
+                "planned_xy_vehicle_m": np.asarray(plan.xy_vehicle_m)}
+
+    def _metrics(self, frame: int, out: dict[str, Any]) -> dict[str, float]:
+        m: dict[str, float] = {}
+        prob, real = out.get("path_prob"), out.get("path_mask")
+        if self.metrics is not None and prob is not None and real is not None and real.any():
+            pred = prob > self.config.threshold
+            calib = self.session.manifest.calibration
+            m.update(iou=self.metrics.iou(pred, real), cover_rate=self.metrics.cover_rate(pred, real),
+                     dyaw_deg=self.metrics.dyaw(pred, real, calib))
+        cm = out.get("cost_map")
+        if cm is not None and self.labels is not None:
+            for dist in (5.0, 10.0):
+                fut = self.labels.future_trajectory_vehicle(self.session, frame, dist)
+                if len(fut) > 1:
+                    m[f"nll_{dist:g}m"] = float(self.costmap.trajectory_nll(cm, fut))
+        return m
