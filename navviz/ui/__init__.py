@@ -1,0 +1,1 @@
+"""The viser web tool: review drives, probe the model, fix alignments (reads every stage)."""

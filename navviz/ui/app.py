@@ -1,0 +1,104 @@
+"""The navviz web tool: ``python app.py [--sessions DIR] [--session NAME] [--host H] [--port P]``.
+
+Serves a viser page (default http://127.0.0.1:8080); every browser tab gets its own
+``Page`` (state, panels, refresher). Sessions can only be opened from inside the
+sessions root.
+"""
+
+from __future__ import annotations
+
+import argparse
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import viser
+
+from navviz.ui.page import Page
+from navviz.ui.seams import Predictors
+from navviz.ui.sessions import list_sessions
+
+
+@dataclass
+class App:
+    """The server and its pages (one per connected tab)."""
+
+    server: viser.ViserServer
+    sessions_root: Path
+    session_name: str | None
+    predictors: Predictors
+    pages: dict[int, Page] = field(default_factory=dict)
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def wait_for_pages(self, n: int, timeout_s: float = 30.0) -> list[Page]:
+        """Block until ``n`` tabs are connected (tests and the bench use this)."""
+        t0 = time.time()
+        while time.time() - t0 < timeout_s:
+            with self.lock:
+                if len(self.pages) >= n:
+                    return list(self.pages.values())
+            time.sleep(0.05)
+        raise TimeoutError(f"{n} pages did not connect within {timeout_s} s")
+
+    def stop(self) -> None:
+        for p in list(self.pages.values()):
+            p.close()
+        self.server.stop()
+
+
+def default_session(root: Path, wanted: str | None) -> str | None:
+    """``wanted`` if given, else "demo" if present, else the first session in the root."""
+    if wanted:
+        return wanted
+    names = [s.name for s in list_sessions(root)]
+    return "demo" if "demo" in names else (names[0] if names else None)
+
+
+def build_app(sessions_root: Path, session_name: str | None = None, host: str = "127.0.0.1",
+              port: int = 8080, verbose: bool = False) -> App:
+    """Start the server; pages are built as tabs connect."""
+    server = viser.ViserServer(host=host, port=port, label="navviz", verbose=verbose)
+    server.gui.configure_theme(control_width="large", show_share_button=False, dark_mode=False)
+    app = App(server, Path(sessions_root), default_session(Path(sessions_root), session_name), Predictors())
+
+    @server.on_client_connect
+    def _(client: Any) -> None:
+        page = Page(client, app.sessions_root, app.session_name, app.predictors)
+        with app.lock:
+            app.pages[client.client_id] = page
+
+    @server.on_client_disconnect
+    def _(client: Any) -> None:
+        with app.lock:
+            page = app.pages.pop(client.client_id, None)
+        if page is not None:
+            page.close()
+
+    return app
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="app.py", description="navviz web tool: review, probe, fix alignments")
+    p.add_argument("--sessions", type=Path, default=Path("sessions"), help="sessions root folder (default sessions/)")
+    p.add_argument("--session", default=None, help="session to open first (default: demo, else the first)")
+    p.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the web tool until interrupted; returns the exit code."""
+    args = parse_args(argv)
+    if not args.sessions.is_dir():
+        print(f"app.py: error: {args.sessions}: sessions root does not exist (run `make demo`)")
+        return 1
+    app = build_app(args.sessions, args.session, args.host, args.port, verbose=True)
+    print(f"navviz: serving http://{args.host}:{app.server.get_port()} (sessions from {args.sessions})")
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        app.stop()
+    return 0

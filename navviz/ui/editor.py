@@ -1,0 +1,164 @@
+"""The alignment editor's actions: pin, break, remove, undo / redo, save, reload.
+
+Each action runs under the page's state lock and swaps in a new alignment; the route
+stage's ``Aligner`` re-solves only the DTW blocks that a pin touches. The page shows
+which frames moved along the route and by how much. Saving goes through the route
+stage's store with the revision the edit started from, so a save from another tab in
+between is reported as a conflict and never silently overwritten.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from navviz.errors import NavvizError
+from navviz.geometry import T_world_vehicle
+from navviz.ui import seams
+from navviz.ui.pipeline import DriveContext
+from navviz.ui.state import AppState, EditState
+
+
+class EditorUnavailable(NavvizError):
+    """The alignment editor needs the route stage (navviz.route)."""
+
+
+def fresh_edit(ctx: DriveContext) -> EditState:
+    """A clean edit state for a freshly opened (or reloaded) alignment."""
+    return EditState(pins=tuple(getattr(ctx.alignment, "pins", ())))
+
+
+def _aligner(ctx: DriveContext) -> Any:
+    """The page's incremental aligner (made on the first edit, kept in the context)."""
+    if not seams.can_edit_alignment():
+        raise EditorUnavailable("the alignment editor needs navviz.route (not installed yet)")
+    if ctx.aligner is None:
+        ctx.aligner = seams.make_aligner(ctx.session, ctx.alignment)
+    return ctx.aligner
+
+
+def _apply(state: AppState, new_pins: tuple, message: str) -> None:
+    """Re-solve with ``new_pins``, record undo, report what moved."""
+    ctx = state.ctx
+    aligner = _aligner(ctx)
+    old = ctx.alignment
+    aligner.set_pins(new_pins)
+    new = aligner.solve()
+    _swap(state, new, message, resolved=aligner.resolved_frames)
+    state.edit.undo.append(old)
+    state.edit.redo.clear()
+
+
+def _swap(state: AppState, new: Any, message: str, resolved: int | None = None) -> None:
+    """Make ``new`` the current alignment and compute which frames moved and how far."""
+    ctx, edit = state.ctx, state.edit
+    old = ctx.alignment
+    moved = np.flatnonzero(np.asarray(old.route_index) != np.asarray(new.route_index))
+    edit.moved_frames = moved
+    edit.moved_m = np.abs(np.asarray(new.s_m)[moved] - np.asarray(old.s_m)[moved])
+    edit.pins = tuple(new.pins)
+    edit.dirty = True
+    extra = f", re-solved {resolved} frames" if resolved is not None else ""
+    edit.message = f"{message}: {len(moved)} frames moved{extra}"
+    state.set(ctx=ctx.with_alignment(new, ctx.revision))
+
+
+def pin(state: AppState, frame: int, route_index: int, kind: str = "pin") -> None:
+    """Pin ``frame`` to route point ``route_index`` (``kind`` "break" starts a new piece)."""
+    with state.lock:
+        if state.ctx is None:
+            return
+        P = seams.pin_type()
+        pins = tuple(p for p in state.edit.pins if p.frame != frame) + (P(int(frame), int(route_index), kind),)
+        _apply(state, tuple(sorted(pins)), f"{kind} frame {frame} -> route point {route_index}")
+
+
+def remove_pin(state: AppState, frame: int) -> None:
+    """Remove the pin or break on ``frame`` (if any)."""
+    with state.lock:
+        if state.ctx is None or not any(p.frame == frame for p in state.edit.pins):
+            return
+        _apply(state, tuple(p for p in state.edit.pins if p.frame != frame), f"removed the pin on frame {frame}")
+
+
+def undo(state: AppState) -> None:
+    with state.lock:
+        if state.ctx is None or not state.edit.undo:
+            return
+        prev = state.edit.undo.pop()
+        state.edit.redo.append(state.ctx.alignment)
+        _reset_aligner(state, prev)
+        _swap(state, prev, "undo")
+
+
+def redo(state: AppState) -> None:
+    with state.lock:
+        if state.ctx is None or not state.edit.redo:
+            return
+        nxt = state.edit.redo.pop()
+        state.edit.undo.append(state.ctx.alignment)
+        _reset_aligner(state, nxt)
+        _swap(state, nxt, "redo")
+
+
+def _reset_aligner(state: AppState, alignment: Any) -> None:
+    if state.ctx.aligner is not None:
+        state.ctx.aligner.set_pins(tuple(alignment.pins))
+
+
+def save(state: AppState) -> tuple[bool, str]:
+    """Save the alignment; (False, why) on a conflict with another tab's save."""
+    with state.lock:
+        ctx = state.ctx
+        if ctx is None:
+            return False, "no session open"
+        if not seams.can_save_alignment():
+            raise EditorUnavailable("saving alignments needs navviz.route's store (not installed yet)")
+        try:
+            rev = seams.save_alignment(ctx.session.folder, ctx.alignment, ctx.revision)
+        except seams.conflict_type() as exc:
+            state.edit.message = f"NOT saved, conflict: {exc}"
+            state.set()
+            return False, str(exc)
+        state.edit.dirty = False
+        state.edit.message = f"saved revision {rev}"
+        state.set(ctx=ctx.with_alignment(ctx.alignment, rev))
+        return True, state.edit.message
+
+
+def reload(state: AppState) -> None:
+    """Drop local edits and load the saved alignment (after a conflict)."""
+    with state.lock:
+        if state.ctx is None:
+            return
+        alignment, rev = seams.load_alignment(state.ctx.session)
+        ctx = state.ctx.with_alignment(alignment, rev)
+        ctx.aligner = None
+        edit = fresh_edit(ctx)
+        edit.message = f"reloaded revision {rev}"
+        state.set(ctx=ctx, edit=edit)
+
+
+def ground_click(state: AppState, x_m: float, y_m: float, client: Any = None) -> None:
+    """A click on the ground map at vehicle-frame (x, y): select the nearest frame, or
+    pin / break the current frame at the nearest route point (per ``state.click_mode``)."""
+    with state.lock:
+        ctx = state.ctx
+        if ctx is None:
+            return
+        pose = ctx.pose_xyzyaw[state.frame]
+        xy_world = (T_world_vehicle(*pose) @ np.array([x_m, y_m, 0.0, 1.0]))[:2]
+        if state.click_mode == "select frame":
+            d = np.linalg.norm(ctx.pose_xyzyaw[:, :2] - xy_world, axis=1)
+            state.set(frame=int(np.argmin(d)), playing=False)
+            return
+        k = int(np.argmin(np.linalg.norm(ctx.rp.xy_m - xy_world, axis=1)))
+        state.selected_route_index = k
+        try:
+            pin(state, state.frame, k, "break" if state.click_mode.startswith("break") else "pin")
+        except NavvizError as exc:
+            state.edit.message = f"cannot pin: {exc}"
+            state.set()
+            if client is not None:
+                client.add_notification("Cannot pin", str(exc), color="red", auto_close_seconds=8)

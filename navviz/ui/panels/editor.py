@@ -1,0 +1,101 @@
+"""The alignment editor panel: pin / break / remove at the current frame, undo / redo,
+save (with conflict detection) and reload; what the last re-solve moved."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from navviz.errors import NavvizError
+from navviz.ui import editor
+from navviz.ui.panels.common import from_user
+from navviz.ui.state import CLICK_MODES, AppState
+
+
+@dataclass
+class Handles:
+    click_mode: Any
+    route_index: Any
+    pin: Any
+    brk: Any
+    remove: Any
+    undo: Any
+    redo: Any
+    save: Any
+    reload: Any
+    info: Any
+
+
+def build(client: Any, state: AppState) -> Handles:
+    gui = client.gui
+    with gui.add_folder("Alignment editor", order=3, expand_by_default=True):
+        mode = gui.add_dropdown("Click on 3D map", CLICK_MODES, initial_value=state.click_mode)
+        ridx = gui.add_number("Route point", 0, step=1, min=0, hint="index of the route point to pin to")
+        pin = gui.add_button("Pin frame → route point")
+        brk = gui.add_button("Break here (revisit)")
+        remove = gui.add_button("Remove pin at frame")
+        undo = gui.add_button("Undo")
+        redo = gui.add_button("Redo")
+        save = gui.add_button("Save alignment")
+        reload = gui.add_button("Reload saved")
+        info = gui.add_markdown("")
+    h = Handles(mode, ridx, pin, brk, remove, undo, redo, save, reload, info)
+
+    def guarded(fn: Any) -> Any:
+        def cb(event: Any) -> None:
+            try:
+                fn()
+            except NavvizError as exc:
+                with state.lock:
+                    state.edit.message = str(exc)
+                state.set()
+                if event.client is not None:
+                    event.client.add_notification("Alignment editor", str(exc), color="red", auto_close_seconds=8)
+        return cb
+
+    mode.on_update(from_user(lambda _: state.set(click_mode=str(mode.value))))
+    ridx.on_update(from_user(lambda _: state.set(selected_route_index=int(ridx.value))))
+    pin.on_click(guarded(lambda: editor.pin(state, state.frame, int(ridx.value), "pin")))
+    brk.on_click(guarded(lambda: editor.pin(state, state.frame, int(ridx.value), "break")))
+    remove.on_click(guarded(lambda: editor.remove_pin(state, state.frame)))
+    undo.on_click(guarded(lambda: editor.undo(state)))
+    redo.on_click(guarded(lambda: editor.redo(state)))
+    reload.on_click(guarded(lambda: editor.reload(state)))
+
+    @save.on_click
+    def _(event: Any) -> None:
+        try:
+            ok, msg = editor.save(state)
+        except NavvizError as exc:
+            ok, msg = False, str(exc)
+        if event.client is not None:
+            event.client.add_notification("Saved" if ok else "Not saved", msg, color="green" if ok else "red",
+                                          auto_close_seconds=8 if ok else None)
+
+    return h
+
+
+def update(h: Handles, state: AppState) -> None:
+    ctx, e = state.ctx, state.edit
+    if ctx is None:
+        h.info.content = ""
+        return
+    aligned = int(ctx.alignment.route_index[state.frame])
+    h.route_index.max = len(ctx.rp.xy_m) - 1
+    h.route_index.value = aligned if state.selected_route_index is None else int(state.selected_route_index)
+    h.click_mode.value = state.click_mode
+    pins = ", ".join(f"{p.frame}→{p.route_index}{' (break)' if p.kind == 'break' else ''}" for p in e.pins[:12])
+    moved = ""
+    if e.moved_frames is not None and len(e.moved_frames):
+        mf, mm = np.asarray(e.moved_frames), np.asarray(e.moved_m)
+        moved = (f"\n\nmoved frames {int(mf.min())}–{int(mf.max())} ({len(mf)}), by up to {mm.max():.1f} m "
+                 f"(mean {mm.mean():.1f} m)")
+    rev = "unsaved stand-in" if ctx.revision is None else f"revision {ctx.revision}"
+    h.info.content = (
+        f"frame {state.frame} → route point **{aligned}** (s = {float(ctx.alignment.s_m[state.frame]):.1f} m)\n\n"
+        f"pins: {pins or 'none'}{' …' if len(e.pins) > 12 else ''}\n\n"
+        f"{rev}{' · **unsaved edits**' if e.dirty else ''} · undo {len(e.undo)} / redo {len(e.redo)}\n\n"
+        f"{e.message}{moved}"
+    )

@@ -1,0 +1,84 @@
+"""Probing the model: instruction source, GPS offset (with presets), variant, compare."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from navviz.ui import seams
+from navviz.ui.panels.common import from_user
+from navviz.ui.pipeline import SOURCES
+from navviz.ui.state import AppState
+
+SOURCE_LABELS = {"route": "aligned route", "straight": "go straight", "left": "turn left", "right": "turn right"}
+# The paper's levels: offsets of 0-6 %, 6-12 %, 12-18 % of the instruction, ~1, 2.5, 4 m.
+PRESET_M = {"minor": 1.0, "moderate": 2.5, "hard": 4.0}
+PRESET_DEG = {"minor": 5.0, "moderate": 10.0, "hard": 15.0}
+
+
+@dataclass
+class Handles:
+    source: Any
+    lateral: Any
+    longitudinal: Any
+    heading: Any
+    presets: Any
+    variant: Any
+    compare: Any
+
+
+def preset_offset(level: str, rng: np.random.Generator) -> tuple[float, float, float]:
+    """(lateral m, longitudinal m, heading deg) for a preset: a random direction at the
+    level's distance ('random' picks a level too); the route stage's sampler when present."""
+    if level == "random":
+        level = str(rng.choice(list(PRESET_M)))
+    route = getattr(seams, "_route", None)
+    if route is not None and hasattr(route, "sample_offset"):
+        off = route.sample_offset(level, rng)
+        return float(off.lateral_m), float(off.longitudinal_m), float(np.degrees(off.yaw_rad))
+    ang = rng.uniform(0, 2 * np.pi)
+    r = PRESET_M[level]
+    return r * np.sin(ang), r * np.cos(ang), float(rng.uniform(-1, 1) * PRESET_DEG[level])
+
+
+def build(client: Any, state: AppState, variants: list[str], rng: np.random.Generator) -> Handles:
+    gui = client.gui
+    with gui.add_folder("Probe the model", order=2):
+        source = gui.add_dropdown("Instruction", [SOURCE_LABELS[s] for s in SOURCES],
+                                  initial_value=SOURCE_LABELS[state.probe.source])
+        lat = gui.add_number("GPS lateral (m)", 0.0, step=0.1, min=-20.0, max=20.0)
+        lon = gui.add_number("GPS longitudinal (m)", 0.0, step=0.1, min=-20.0, max=20.0)
+        hdg = gui.add_number("GPS heading (deg)", 0.0, step=0.5, min=-90.0, max=90.0)
+        presets = gui.add_button_group("Offset preset", ("none", "minor", "moderate", "hard", "random"))
+        variant = gui.add_dropdown("Model variant", variants, initial_value=state.probe.variant
+                                   if state.probe.variant in variants else variants[0])
+        compare = gui.add_checkbox("Compare straight / left / right", False)
+    h = Handles(source, lat, lon, hdg, presets, variant, compare)
+    by_label = {v: k for k, v in SOURCE_LABELS.items()}
+    source.on_update(from_user(lambda _: state.set_probe(source=by_label[source.value])))
+    lat.on_update(from_user(lambda _: state.set_probe(lateral_m=float(lat.value))))
+    lon.on_update(from_user(lambda _: state.set_probe(longitudinal_m=float(lon.value))))
+    hdg.on_update(from_user(lambda _: state.set_probe(heading_deg=float(hdg.value))))
+    variant.on_update(from_user(lambda _: state.set_probe(variant=str(variant.value))))
+    compare.on_update(from_user(lambda _: state.set_probe(compare=bool(compare.value))))
+
+    @presets.on_click
+    def _(_: Any) -> None:
+        level = presets.value
+        a, b, c = (0.0, 0.0, 0.0) if level == "none" else preset_offset(level, rng)
+        state.set_probe(lateral_m=round(a, 2), longitudinal_m=round(b, 2), heading_deg=round(c, 1))
+
+    return h
+
+
+def update(h: Handles, state: AppState) -> None:
+    p = state.probe
+    h.source.value = SOURCE_LABELS[p.source]
+    h.lateral.value = p.lateral_m
+    h.longitudinal.value = p.longitudinal_m
+    h.heading.value = p.heading_deg
+    h.compare.value = p.compare
+    if p.variant in h.variant.options:
+        h.variant.value = p.variant

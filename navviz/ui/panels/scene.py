@@ -1,0 +1,97 @@
+"""The 3D scene in the vehicle frame: the cost map as a coloured height field, the laser
+points, the vehicle, the human's future trajectory, the planned path, the route nearby,
+and the map under it all as a clickable ground plane (select a frame / pin a route point).
+
+Nodes are added once and then updated through their handles.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from navviz.ui import render, seams
+from navviz.ui.mapview import MapCanvas
+from navviz.ui.pipeline import FrameResult
+from navviz.ui.state import AppState
+
+GROUND_EXTENT_M = 80.0
+GROUND_PX = 512
+GROUND_Z = -0.05
+EMPTY3 = np.zeros((1, 3), np.float32)
+
+
+@dataclass
+class Handles:
+    laser: Any
+    ground: Any
+    future: Any
+    planned: Any
+    route: Any
+    vehicle: Any
+    costmap: Any | None = None
+    costmap_points: Any | None = None
+
+
+def _segments(xy: np.ndarray, z: float) -> np.ndarray:
+    """(n - 1, 2, 3) float32 line segments of a (n, 2) polyline at height ``z``."""
+    if xy is None or len(xy) < 2:
+        return np.zeros((1, 2, 3), np.float32)
+    p = np.c_[xy, np.full(len(xy), z)].astype(np.float32)
+    return np.stack([p[:-1], p[1:]], axis=1)
+
+
+def _set_segments(handle: Any, seg: np.ndarray, rgb: tuple[int, int, int]) -> None:
+    """Replace a line-segments node's segments; colours are per point, so resize them too."""
+    handle.colors = np.broadcast_to(np.array(rgb, np.uint8), seg.shape).copy()
+    handle.points = seg
+
+
+def build(client: Any, state: AppState, on_ground_click: Callable[[float, float], None]) -> Handles:
+    """Add the nodes; a click on the ground map calls ``on_ground_click(x, y)`` (vehicle m)."""
+    sc = client.scene
+    sc.set_up_direction("+z")
+    ground = sc.add_image("/ground_map", np.full((8, 8, 3), 240, np.uint8), GROUND_EXTENT_M, GROUND_EXTENT_M,
+                          position=(0.0, 0.0, GROUND_Z), receive_shadow=False, cast_shadow=False)
+    laser = sc.add_point_cloud("/laser", EMPTY3, (200, 200, 200), point_size=0.06)
+    future = sc.add_line_segments("/future", _segments(None, 0), (40, 200, 40), thickness=0.25)
+    planned = sc.add_line_segments("/planned", _segments(None, 0), (255, 140, 0), thickness=0.25)
+    route = sc.add_line_segments("/route", _segments(None, 0), (220, 40, 40), thickness=0.2)
+    vehicle = sc.add_box("/vehicle", color=(60, 60, 70), dimensions=(4.5, 1.8, 1.5), position=(1.4, 0.0, 0.75))
+    h = Handles(laser, ground, future, planned, route, vehicle)
+
+    @ground.on_click
+    def _(event: Any) -> None:
+        o, d = np.asarray(event.ray_origin), np.asarray(event.ray_direction)
+        if abs(d[2]) < 1e-9:
+            return
+        t = (GROUND_Z - o[2]) / d[2]
+        on_ground_click(float(o[0] + t * d[0]), float(o[1] + t * d[1]))
+
+    return h
+
+
+def update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas) -> None:
+    ctx = state.ctx
+    pose = ctx.pose_xyzyaw[res.frame]
+    h.ground.image = canvas.ground_texture(pose[[0, 1, 3]], GROUND_EXTENT_M, GROUND_PX)
+    pts = res.scan.points_vehicle_m
+    if len(pts):
+        cols = (render.intensity_colours(res.scan.intensity) if state.toggles.laser_colour == "intensity"
+                else render.height_colours(pts))
+        h.laser.points, h.laser.colors = pts.astype(np.float32), cols
+    _set_segments(h.future, _segments(res.future_vehicle_xy_m, 0.05), (40, 200, 40))
+    _set_segments(h.planned, _segments(res.planned_vehicle_xy_m, 0.1), (255, 140, 0))
+    _set_segments(h.route, _segments(res.route_vehicle_xy_m, 0.03), (220, 40, 40))
+    _update_costmap(client, h, res)
+
+
+def _update_costmap(client: Any, h: Handles, res: FrameResult) -> None:
+    """The cost map as a trimesh height field with vertex colours (re-sent each frame)."""
+    mesh = seams.cost_map_mesh(res.cost_map)
+    if mesh is None:
+        return
+    h.costmap = client.scene.add_mesh_trimesh("/costmap", mesh, cast_shadow=False, receive_shadow=False)

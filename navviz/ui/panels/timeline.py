@@ -1,0 +1,58 @@
+"""The timeline: frame slider, play / pause, speed, step; hotkeys space, arrows."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from navviz.ui.panels.common import from_user
+from navviz.ui.state import AppState
+
+SPEEDS = ("0.25x", "0.5x", "1x", "2x", "4x", "8x")
+
+
+@dataclass
+class Handles:
+    slider: Any
+    play: Any
+    speed: Any
+    prev: Any
+    next: Any
+    readout: Any
+
+
+def build(client: Any, state: AppState) -> Handles:
+    gui = client.gui
+    n = state.ctx.session.num_frames if state.ctx else 1
+    with gui.add_folder("Timeline", order=1):
+        slider = gui.add_slider("Frame", 0, max(n - 1, 1), 1, 0)
+        play = gui.add_button("Play", hint="space")
+        with gui.add_folder("Step and speed", expand_by_default=True):
+            prev = gui.add_button("◀ step", hint="left arrow")
+            nxt = gui.add_button("step ▶", hint="right arrow")
+            speed = gui.add_dropdown("Speed", SPEEDS, initial_value="1x")
+        readout = gui.add_markdown("")
+    h = Handles(slider, play, speed, prev, nxt, readout)
+    slider.on_update(from_user(lambda _: state.set(frame=int(slider.value), playing=False)))
+    play.on_click(lambda _: state.set(playing=not state.playing))
+    prev.on_click(lambda _: state.step(-1))
+    nxt.on_click(lambda _: state.step(+1))
+    speed.on_update(from_user(lambda _: state.set(speed=float(speed.value.rstrip("x")))))
+    for key, fn in (("space", lambda _: state.set(playing=not state.playing)),
+                    ("arrowleft", lambda _: state.step(-1)), ("arrowright", lambda _: state.step(+1))):
+        gui.add_command(f"timeline: {key}", hotkey=key).on_trigger(fn)
+    return h
+
+
+def update(h: Handles, state: AppState) -> None:
+    if state.ctx is None:
+        h.readout.content = ""
+        return
+    s = state.ctx.session
+    n = s.num_frames
+    if h.slider.max != max(n - 1, 1):
+        h.slider.max = max(n - 1, 1)
+    h.slider.value = state.frame
+    h.play.label = "Pause" if state.playing else "Play"
+    t = float(s.frame_stamp_s[state.frame] - s.frame_stamp_s[0])
+    h.readout.content = f"frame **{state.frame}** / {n - 1} · t = **{t:.2f} s** (stamp {s.frame_stamp_s[state.frame]:.2f})"

@@ -1,0 +1,102 @@
+"""The 2D views of the current frame, in a panel docked left: the camera image with the
+predicted path, the instruction as the model sees it, the map, the metrics; and the
+compare view (three fake instructions side by side)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from navviz.ui import render
+from navviz.ui.mapview import MapCanvas
+from navviz.ui.panels.common import fmt, from_user
+from navviz.ui.pipeline import FrameResult
+from navviz.ui.state import AppState
+
+MAP_WINDOW_M = 120.0
+MAP_PX = 400
+BLANK = np.full((8, 8, 3), 255, np.uint8)
+
+
+@dataclass
+class Handles:
+    panel: Any
+    camera: Any
+    real_mask: Any
+    laser: Any
+    centre: Any
+    instruction: Any
+    compare: Any
+    map: Any
+    metrics: Any
+
+
+def build(client: Any, state: AppState) -> Handles:
+    gui = client.gui
+    panel = gui.add_panel()
+    with panel.add_tab("Views"):
+        camera = gui.add_image(BLANK, label="Camera + predicted path (green), real path (blue), centre line (yellow)",
+                               jpeg_quality=85)
+        with gui.add_folder("Overlays", expand_by_default=False):
+            real = gui.add_checkbox("Real path mask", state.toggles.real_mask)
+            laser = gui.add_checkbox("Laser points projected", state.toggles.laser)
+            centre = gui.add_checkbox("Path centre line", state.toggles.centre_line)
+        compare = gui.add_image(BLANK, label="Compare: go straight | turn left | turn right", visible=False)
+        instruction = gui.add_image(BLANK, label="Instruction (as the model sees it)", format="png")
+        mapimg = gui.add_image(BLANK, label="Map: route (red), trajectory (blue), GPS (orange), DTW links (grey)")
+        metrics = gui.add_markdown("")
+    panel.dock_left()
+    panel.set_width(700)
+    real.on_update(from_user(lambda _: state.set_toggles(real_mask=bool(real.value))))
+    laser.on_update(from_user(lambda _: state.set_toggles(laser=bool(laser.value))))
+    centre.on_update(from_user(lambda _: state.set_toggles(centre_line=bool(centre.value))))
+    return Handles(panel, camera, real, laser, centre, instruction, compare, mapimg, metrics)
+
+
+def dtw_links(state: AppState, frame: int, count: int = 40) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(frame xy, aligned route xy) for ``count`` frames around ``frame`` (world metres)."""
+    ctx = state.ctx
+    n = ctx.session.num_frames
+    step = max(1, int(round(10.0 * (MAP_WINDOW_M / 120.0))))
+    idx = np.arange(max(0, frame - step * count // 2), min(n, frame + step * count // 2), step)
+    return [(ctx.pose_xyzyaw[i, :2], np.asarray(ctx.alignment.xy_m[i])) for i in idx]
+
+
+def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas) -> None:
+    ctx, t = state.ctx, state.toggles
+    calib = ctx.session.manifest.calibration
+    h.real_mask.value, h.laser.value, h.centre.value = t.real_mask, t.laser, t.centre_line
+    h.camera.image = render.camera_overlay(res.image, res.path_probs[0], calib, t, res.real_mask, res.scan)
+    if len(res.sources) > 1:
+        order = [res.sources.index(s) for s in ("straight", "left", "right")]
+        tiles = [render.label(render.camera_overlay(res.image, res.path_probs[k], calib, t), res.sources[k])
+                 for k in order]
+        insts = [render.label(res.instructions[k], res.sources[k]) for k in order]
+        h.compare.image = render.stacked([render.side_by_side(tiles), render.side_by_side(insts)])
+        h.compare.visible = True
+    else:
+        h.compare.visible = False
+    h.instruction.image = render.label(res.instructions[0], res.sources[0])
+    pose = ctx.pose_xyzyaw[res.frame]
+    pins = [(ctx.pose_xyzyaw[p.frame, :2], ctx.rp.xy_m[p.route_index], p.kind) for p in state.edit.pins]
+    h.map.image = canvas.view(pose[:2], MAP_WINDOW_M, MAP_PX, dtw_links(state, res.frame), pins,
+                              (pose[:2], float(pose[3])), res.instruction_center_xy_m,
+                              np.asarray(ctx.alignment.xy_m[res.frame]))
+    h.metrics.content = metrics_markdown(res)
+
+
+def metrics_markdown(res: FrameResult) -> str:
+    m = res.metrics
+    p5 = float(np.exp(-m["nll_5m"])) if m["nll_5m"] == m["nll_5m"] else float("nan")
+    p10 = float(np.exp(-m["nll_10m"])) if m["nll_10m"] == m["nll_10m"] else float("nan")
+    timing = " · ".join(f"{k} {v:.1f}" for k, v in res.timings_ms.items())
+    return (
+        "| IOU | cover_rate | dyaw | NLL 5 m (p) | NLL 10 m (p) | GPS error | instr. error |\n"
+        "|---|---|---|---|---|---|---|\n"
+        f"| {fmt(m['iou'])} | {fmt(m['cover_rate'])} | {fmt(m['dyaw_deg'], '°', 1)} | "
+        f"{fmt(m['nll_5m'])} ({fmt(p5, '', 2)}) | {fmt(m['nll_10m'])} ({fmt(p10, '', 2)}) | "
+        f"{fmt(m['gps_error_m'], ' m', 2)} | {fmt(m['instruction_error_m'], ' m', 2)} |\n\n"
+        f"<small>compute ms: {timing}</small>"
+    )

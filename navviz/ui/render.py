@@ -1,0 +1,110 @@
+"""Pure drawing for the page: overlays on the camera image, the map view, colour maps.
+
+Functions take arrays and return new ``(H, W, 3) uint8 RGB`` images; nothing here knows
+about viser, so each is testable on its own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from navviz.evaluate.metrics import centre_line
+from navviz.geometry import invert_T, project_points, transform_points
+from navviz.session import Calibration, LaserScan
+
+PATH_RGB = (40, 220, 80)
+REAL_RGB = (40, 120, 255)
+CENTRE_RGB = (255, 230, 0)
+
+
+@dataclass(frozen=True)
+class Toggles:
+    """What the camera view overlays besides the predicted path."""
+
+    real_mask: bool = True
+    laser: bool = False
+    centre_line: bool = True
+    laser_colour: str = "height"  # "height" or "intensity" (3D scene)
+
+
+def turbo(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """(N,) values to (N, 3) uint8 RGB with OpenCV's turbo colour map over [lo, hi]."""
+    v = np.clip((np.asarray(values, np.float64) - lo) / max(hi - lo, 1e-9), 0, 1)
+    lut = cv2.applyColorMap(np.arange(256, dtype=np.uint8)[:, None], cv2.COLORMAP_TURBO)[:, 0, ::-1]
+    return lut[np.round(v * 255).astype(np.int64)]
+
+
+def camera_overlay(image: np.ndarray, path_prob: np.ndarray, calibration: Calibration, toggles: Toggles,
+                   real_mask: np.ndarray | None = None, scan: LaserScan | None = None) -> np.ndarray:
+    """The camera image with the predicted path (green tint) and the chosen overlays."""
+    out = image.astype(np.float32)
+    a = np.clip(path_prob, 0, 1)[..., None] * 0.55
+    out = out * (1 - a) + np.array(PATH_RGB, np.float32) * a
+    out = out.astype(np.uint8)
+    if toggles.real_mask and real_mask is not None and real_mask.any():
+        contours, _ = cv2.findContours(real_mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        cv2.drawContours(out, contours, -1, REAL_RGB, 2)
+    if toggles.laser and scan is not None and len(scan.points_vehicle_m):
+        _draw_laser(out, scan, calibration)
+    if toggles.centre_line:
+        line = centre_line(path_prob > 0.5)
+        if len(line) > 1:
+            cv2.polylines(out, [np.round(line).astype(np.int32)], False, CENTRE_RGB, 2)
+    return out
+
+
+def _draw_laser(out: np.ndarray, scan: LaserScan, calibration: Calibration) -> None:
+    """Laser points projected into the image, coloured by depth (in place)."""
+    pc = transform_points(invert_T(calibration.T_vehicle_camera), scan.points_vehicle_m.astype(np.float64))
+    uv, front = project_points(calibration.K, pc)
+    h, w = out.shape[:2]
+    ok = front & (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
+    uv, depth = np.round(uv[ok]).astype(np.int64), pc[ok, 2]
+    out[uv[:, 1], uv[:, 0]] = turbo(depth, 0.0, 40.0)
+
+
+def label(image: np.ndarray, text: str) -> np.ndarray:
+    """A copy of ``image`` with ``text`` in its top-left corner."""
+    out = image.copy()
+    cv2.rectangle(out, (0, 0), (8 + 9 * len(text), 20), (0, 0, 0), -1)
+    cv2.putText(out, text, (4, 15), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
+    return out
+
+
+def side_by_side(images: list[np.ndarray], gap_px: int = 4) -> np.ndarray:
+    """Images of equal height next to each other with a white gap."""
+    h = max(i.shape[0] for i in images)
+    parts = []
+    for k, img in enumerate(images):
+        if img.shape[0] != h:
+            img = cv2.resize(img, (round(img.shape[1] * h / img.shape[0]), h), interpolation=cv2.INTER_NEAREST)
+        parts.append(img)
+        if k < len(images) - 1:
+            parts.append(np.full((h, gap_px, 3), 255, np.uint8))
+    return np.concatenate(parts, axis=1)
+
+
+def stacked(images: list[np.ndarray], gap_px: int = 4) -> np.ndarray:
+    """Images of equal width above each other with a white gap."""
+    w = max(i.shape[1] for i in images)
+    parts = []
+    for k, img in enumerate(images):
+        if img.shape[1] != w:
+            img = cv2.resize(img, (w, round(img.shape[0] * w / img.shape[1])), interpolation=cv2.INTER_AREA)
+        parts.append(img)
+        if k < len(images) - 1:
+            parts.append(np.full((gap_px, w, 3), 255, np.uint8))
+    return np.concatenate(parts, axis=0)
+
+
+def height_colours(points_vehicle_m: np.ndarray) -> np.ndarray:
+    """(N, 3) uint8 colours of laser points by height above the ground (-0.5..3 m)."""
+    return turbo(points_vehicle_m[:, 2], -0.5, 3.0)
+
+
+def intensity_colours(intensity: np.ndarray) -> np.ndarray:
+    """(N, 3) uint8 colours of laser points by return intensity."""
+    return turbo(intensity.astype(np.float64), 0.0, 255.0)

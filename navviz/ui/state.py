@@ -1,0 +1,159 @@
+"""What one page (browser tab) chose, behind one lock, and the thread that redraws it.
+
+Viser runs GUI callbacks on a thread pool, so callbacks never draw: they change the
+``AppState`` through ``state.set(...)`` (which takes the lock and wakes the refresher),
+and one ``Refresher`` thread recomputes through the pure core and pushes the views.
+Widgets are never the source of truth.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Literal
+
+from navviz.ui.pipeline import DriveContext, Probe
+from navviz.ui.render import Toggles
+
+ClickMode = Literal["select frame", "pin route point", "break at route point"]
+CLICK_MODES: tuple[str, ...] = ("select frame", "pin route point", "break at route point")
+
+
+@dataclass
+class EditState:
+    """The alignment being edited: pins, undo / redo stacks of (pins, alignment), the
+    frames the last re-solve moved, and the revision the edit started from."""
+
+    pins: tuple = ()
+    undo: list = field(default_factory=list)
+    redo: list = field(default_factory=list)
+    moved_frames: Any = None  # (n,) int64 frames whose aligned route point changed
+    moved_m: Any = None  # (n,) float64 how far each moved along the route, metres
+    dirty: bool = False  # unsaved edits
+    message: str = ""
+
+
+@dataclass
+class AppState:
+    """One page's choices. Read and write under ``lock``; ``set`` wakes the refresher."""
+
+    sessions_root: Path
+    session_name: str | None = None
+    ctx: DriveContext | None = None  # the opened session (None while none or broken)
+    error: str | None = None  # a broken session's message, shown in the page
+    frame: int = 0
+    playing: bool = False
+    speed: float = 1.0  # playback speed, multiples of the camera rate
+    probe: Probe = field(default_factory=Probe)
+    toggles: Toggles = field(default_factory=Toggles)
+    click_mode: str = "select frame"
+    selected_route_index: int | None = None
+    edit: EditState = field(default_factory=EditState)
+    recording: bool = False
+    revision: int = 0  # bumped by every change; the refresher draws the newest
+    lock: threading.RLock = field(default_factory=threading.RLock, repr=False)
+    wake: threading.Event = field(default_factory=threading.Event, repr=False)
+
+    def set(self, **changes: Any) -> None:
+        """Change fields under the lock and ask for a redraw."""
+        with self.lock:
+            for k, v in changes.items():
+                if not hasattr(self, k):
+                    raise AttributeError(f"AppState has no field {k!r}")
+                setattr(self, k, v)
+            self.revision += 1
+        self.wake.set()
+
+    def set_probe(self, **changes: Any) -> None:
+        """Change probe fields (validated by ``Probe``)."""
+        with self.lock:
+            self.set(probe=replace(self.probe, **changes))
+
+    def set_toggles(self, **changes: Any) -> None:
+        with self.lock:
+            self.set(toggles=replace(self.toggles, **changes))
+
+    def step(self, delta: int) -> None:
+        """Move the frame by ``delta`` within the session."""
+        with self.lock:
+            if self.ctx is not None:
+                self.set(frame=min(max(self.frame + delta, 0), self.ctx.session.num_frames - 1))
+
+
+class Refresher:
+    """One thread per page: waits for a change, then calls ``draw(state)`` once for the
+    newest state (changes that arrive while drawing coalesce into one more draw).
+    ``times_ms`` keeps the last refresh durations for the bench and the status line."""
+
+    def __init__(self, state: AppState, draw: Callable[[AppState], None]) -> None:
+        self.state, self.draw = state, draw
+        self.times_ms: deque[float] = deque(maxlen=2000)
+        self.drawn_revision = -1
+        self.done = threading.Condition()
+        self._stop = False
+        self.thread = threading.Thread(target=self._run, name="navviz-refresh", daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        while not self._stop:
+            self.state.wake.wait(timeout=0.5)
+            if self._stop:
+                return
+            self.state.wake.clear()
+            rev = self.state.revision
+            if rev == self.drawn_revision:
+                continue
+            t0 = time.perf_counter()
+            try:
+                self.draw(self.state)
+            finally:
+                self.times_ms.append(1000.0 * (time.perf_counter() - t0))
+                with self.done:
+                    self.drawn_revision = rev
+                    self.done.notify_all()
+
+    def wait_drawn(self, revision: int, timeout_s: float = 30.0) -> bool:
+        """Block until a draw of ``revision`` (or newer) finished; False on timeout."""
+        with self.done:
+            return self.done.wait_for(lambda: self.drawn_revision >= revision, timeout=timeout_s)
+
+    def stop(self) -> None:
+        self._stop = True
+        self.state.wake.set()
+
+
+class Player:
+    """Playback: while ``state.playing``, steps one frame per 1 / (rate * speed) seconds,
+    never faster than the page can draw (it waits for each frame to be drawn)."""
+
+    def __init__(self, state: AppState, refresher: Refresher, rate_hz: Callable[[], float]) -> None:
+        self.state, self.refresher, self.rate_hz = state, refresher, rate_hz
+        self.frames_drawn = 0
+        self._stop = False
+        self.thread = threading.Thread(target=self._run, name="navviz-player", daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        while not self._stop:
+            if not self.state.playing or self.state.ctx is None:
+                time.sleep(0.05)
+                continue
+            t0 = time.perf_counter()
+            with self.state.lock:
+                last = self.state.ctx.session.num_frames - 1
+                if self.state.frame >= last:
+                    self.state.set(playing=False)
+                    continue
+                self.state.set(frame=self.state.frame + 1)
+                rev = self.state.revision
+            self.refresher.wait_drawn(rev, timeout_s=5.0)
+            self.frames_drawn += 1
+            period = 1.0 / max(self.rate_hz() * self.state.speed, 1e-3)
+            time.sleep(max(0.0, period - (time.perf_counter() - t0)))
+
+    def stop(self) -> None:
+        self._stop = True
