@@ -1,0 +1,144 @@
+"""Training samples (image, instruction, path mask) and the three training variants.
+
+``SampleArrays`` holds the samples at the network input size as uint8 (built and cached
+per session by ``navviz.model.cache``). ``PathDataset`` turns them into tensors and applies
+the variant's random horizontal offsets (the paper's "random cropping strategy"):
+
+- ``basic``: no offset;
+- ``rand_navi``: the instruction only is shifted by a random offset;
+- ``rand_per``: the image (with its path mask) and the instruction are both shifted, each
+  by its own random offset.
+
+Offsets are uniform integers in [-r W, r W] pixels, r = ``max_offset_rate``. The randomness
+of sample i in epoch e comes from ``(seed, epoch, i)`` alone, so a run is reproducible
+under any number of loader workers or DDP ranks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from navviz.model.config import VARIANTS, ModelConfigError
+from navviz.model.preprocess import InputError, network_input, shift_horizontal
+
+
+@dataclass(frozen=True)
+class SampleArrays:
+    """Samples at the network input size (H, W).
+
+    images: (N, H, W, 3) uint8 RGB; instructions: (N, H, W, 3) uint8 RGB;
+    masks: (N, H, W) uint8, 1 = path, 0 = obstacle or unknown.
+    """
+
+    images: np.ndarray
+    instructions: np.ndarray
+    masks: np.ndarray
+
+    def __post_init__(self) -> None:
+        n, h, w = self.masks.shape if self.masks.ndim == 3 else (None, None, None)
+        ok = (n is not None and self.images.shape == (n, h, w, 3) and self.instructions.shape == (n, h, w, 3)
+              and self.images.dtype == np.uint8 and self.instructions.dtype == np.uint8
+              and self.masks.dtype == np.uint8)
+        if not ok:
+            raise InputError(
+                "SampleArrays: expected images and instructions (N, H, W, 3) uint8 and masks (N, H, W) uint8; got "
+                f"{self.images.shape} {self.images.dtype}, {self.instructions.shape} {self.instructions.dtype}, "
+                f"{self.masks.shape} {self.masks.dtype}")
+
+    def __len__(self) -> int:
+        return int(self.masks.shape[0])
+
+    @property
+    def input_hw(self) -> tuple[int, int]:
+        return int(self.masks.shape[1]), int(self.masks.shape[2])
+
+    @staticmethod
+    def concat(parts: Sequence[SampleArrays]) -> SampleArrays:
+        """Join the samples of several sessions (they must share one input size)."""
+        if not parts:
+            raise InputError("SampleArrays.concat: no samples given")
+        if len({p.input_hw for p in parts}) != 1:
+            raise InputError(f"SampleArrays.concat: sessions at different sizes {[p.input_hw for p in parts]}")
+        if len(parts) == 1:
+            return parts[0]
+        return SampleArrays(np.concatenate([p.images for p in parts]),
+                            np.concatenate([p.instructions for p in parts]),
+                            np.concatenate([p.masks for p in parts]))
+
+
+Augment = Callable[[np.random.Generator, int], tuple[int, int]]
+
+
+def _offsets_basic(rng: np.random.Generator, max_px: int) -> tuple[int, int]:
+    return 0, 0
+
+
+def _offsets_rand_navi(rng: np.random.Generator, max_px: int) -> tuple[int, int]:
+    return 0, int(rng.integers(-max_px, max_px + 1))
+
+
+def _offsets_rand_per(rng: np.random.Generator, max_px: int) -> tuple[int, int]:
+    return int(rng.integers(-max_px, max_px + 1)), int(rng.integers(-max_px, max_px + 1))
+
+
+# variant -> (rng, max offset px) -> (image+mask offset px, instruction offset px)
+VARIANT_OFFSETS: dict[str, Augment] = {
+    "basic": _offsets_basic,
+    "rand_navi": _offsets_rand_navi,
+    "rand_per": _offsets_rand_per,
+}
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One training pair after the variant's offsets, still uint8 (for tests and viewers)."""
+
+    image: np.ndarray  # (H, W, 3) uint8
+    instruction: np.ndarray  # (H, W, 3) uint8
+    mask: np.ndarray  # (H, W) uint8 in {0, 1}
+    image_offset_px: int
+    instruction_offset_px: int
+
+
+class PathDataset(Dataset):
+    """Tensors for training: x (6, H, W) float32 in [-1, 1], y (1, H, W) float32 in {-1, 1}."""
+
+    def __init__(self, samples: SampleArrays, variant: str = "basic", max_offset_rate: float = 0.15,
+                 seed: int = 0) -> None:
+        if variant not in VARIANT_OFFSETS:
+            raise ModelConfigError(f"unknown variant {variant!r}; choose one of {VARIANTS}")
+        if not 0.0 <= max_offset_rate < 0.5:
+            raise ModelConfigError(f"max_offset_rate must be in [0, 0.5), got {max_offset_rate}")
+        self.samples = samples
+        self.variant = variant
+        self.max_offset_px = int(round(max_offset_rate * samples.input_hw[1]))
+        self.seed = seed
+        self.epoch = 0
+
+    def set_epoch(self, epoch: int) -> None:
+        """Draw new offsets for a new epoch."""
+        self.epoch = int(epoch)
+
+    def __len__(self) -> int:
+        return len(self.samples)
+
+    def sample(self, i: int) -> Sample:
+        """Sample ``i`` of the current epoch with its offsets applied."""
+        rng = np.random.default_rng([self.seed, self.epoch, int(i)])
+        d_img, d_ins = VARIANT_OFFSETS[self.variant](rng, self.max_offset_px)
+        s = self.samples
+        image = shift_horizontal(np.asarray(s.images[i]), d_img)
+        mask = shift_horizontal(np.asarray(s.masks[i]), d_img, replicate=False)
+        instruction = shift_horizontal(np.asarray(s.instructions[i]), d_ins)
+        return Sample(image, instruction, mask, d_img, d_ins)
+
+    def __getitem__(self, i: int) -> tuple[torch.Tensor, torch.Tensor]:
+        s = self.sample(i)
+        x = network_input(s.image, s.instruction)
+        y = s.mask[None].astype(np.float32) * 2.0 - 1.0
+        return torch.from_numpy(x), torch.from_numpy(y)
