@@ -1,0 +1,120 @@
+"""Predictor: save/load round trip, image-resolution output, batching, thread safety."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+import torch
+
+from navviz.model import (
+    DEFAULT_VARIANT,
+    SHIPPED,
+    CheckpointError,
+    GeneratorConfig,
+    InputError,
+    Predictor,
+    build_generator,
+    read_info,
+    save_checkpoint,
+    shipped_weights,
+)
+from navviz.model.checkpoint import load_networks
+
+CFG = GeneratorConfig((32, 64), ngf=8, depth=5, dropout_blocks=1)
+
+
+def _trained_like_generator(seed: int = 0):
+    """A generator with non-trivial BatchNorm statistics (a few train-mode forwards)."""
+    torch.manual_seed(seed)
+    g = build_generator(CFG)
+    with torch.no_grad():
+        for _ in range(3):
+            g(torch.randn(4, 6, 32, 64))
+    return g
+
+
+def _inputs(rng, n=3, hw=(94, 200)):
+    images = [rng.integers(0, 255, (*hw, 3), dtype=np.uint8) for _ in range(n)]
+    instructions = [rng.integers(0, 255, (48, 48, 3), dtype=np.uint8) for _ in range(n)]
+    return images, instructions
+
+
+def test_save_load_round_trip_gives_identical_outputs(tmp_path):
+    g = _trained_like_generator()
+    path = save_checkpoint(tmp_path / "g.safetensors", g, extra={"note": "test"})
+    a, b = Predictor(g), Predictor.load(path)
+    assert read_info(path).generator == CFG and read_info(path).extra == {"note": "test"}
+    images, instructions = _inputs(np.random.default_rng(0))
+    pa, pb = a.predict_batch(images, instructions), b.predict_batch(images, instructions)
+    assert np.array_equal(pa, pb)
+    assert pa.shape == (3, 94, 200) and pa.dtype == np.float32 and 0.0 <= pa.min() and pa.max() <= 1.0
+
+
+def test_half_precision_file_is_close_and_smaller(tmp_path):
+    g = _trained_like_generator()
+    full = save_checkpoint(tmp_path / "f.safetensors", g)
+    half = save_checkpoint(tmp_path / "h.safetensors", g, half=True)
+    assert half.stat().st_size < 0.6 * full.stat().st_size
+    images, instructions = _inputs(np.random.default_rng(1))
+    diff = np.abs(Predictor.load(full).predict_batch(images, instructions)
+                  - Predictor.load(half).predict_batch(images, instructions))
+    assert diff.max() < 0.02
+
+
+def test_predict_is_deterministic_and_matches_the_batch():
+    p = Predictor(_trained_like_generator())
+    images, instructions = _inputs(np.random.default_rng(2))
+    batch = p.predict_batch(images, instructions)
+    single = p.predict(images[1], instructions[1])
+    assert np.allclose(single, batch[1], atol=1e-5)
+    assert np.array_equal(single, p.predict(images[1], instructions[1]))
+
+
+def test_dropout_at_inference_samples_differently():
+    p = Predictor(_trained_like_generator(), dropout=True)
+    images, instructions = _inputs(np.random.default_rng(3), n=1)
+    assert not np.array_equal(p.predict(images[0], instructions[0]), p.predict(images[0], instructions[0]))
+
+
+def test_threads_get_the_same_answers_as_serial_calls():
+    p = Predictor(_trained_like_generator())
+    images, instructions = _inputs(np.random.default_rng(4), n=6)
+    want = [p.predict(im, ins) for im, ins in zip(images, instructions)]
+    got: dict[int, np.ndarray] = {}
+
+    def work(k: int) -> None:
+        for _ in range(3):
+            got[k] = p.predict(images[k], instructions[k])
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert all(np.array_equal(got[k], want[k]) for k in range(6))
+
+
+def test_bad_inputs_and_files_raise_clear_errors(tmp_path):
+    p = Predictor(_trained_like_generator())
+    with pytest.raises(InputError, match="uint8"):
+        p.predict(np.zeros((10, 10, 3), np.float32), np.zeros((8, 8, 3), np.uint8))
+    with pytest.raises(CheckpointError, match="missing"):
+        Predictor.load(tmp_path / "nope.safetensors")
+    junk = tmp_path / "junk.safetensors"
+    junk.write_bytes(b"not a model")
+    with pytest.raises(CheckpointError, match="junk.safetensors"):
+        load_networks(junk)
+
+
+def test_shipped_weights_load_when_present():
+    assert DEFAULT_VARIANT in SHIPPED
+    for variant in SHIPPED:
+        try:
+            path = shipped_weights(variant)
+        except CheckpointError:
+            continue  # not trained yet on this checkout
+        pred = Predictor.load(path)
+        out = pred.predict(np.zeros((60, 120, 3), np.uint8), np.zeros((40, 40, 3), np.uint8))
+        assert out.shape == (60, 120)
