@@ -12,11 +12,36 @@ from navviz.route.align import (
     session_trajectory,
 )
 from navviz.route.dtw import DtwResult, dtw
+from navviz.route.instruction import (
+    FAKES,
+    LEVELS,
+    Instruction,
+    InstructionConfig,
+    InstructionRenderer,
+    Offset,
+    apply_offset,
+    frame_instruction,
+    render_instruction,
+    sample_offset,
+)
+from navviz.route.junctions import JunctionAhead, RoadColours, find_junction_ahead
 from navviz.route.points import RoutePoints, route_points
 from navviz.route.quality import AlignmentQuality, alignment_quality, driving_heading
+from navviz.route.store import (
+    AlignmentConflict,
+    alignment_history,
+    load_alignment,
+    load_revision,
+    read_alignment,
+    save_alignment,
+    undo_alignment,
+)
 
 __all__ = [
-    "AlignSettings", "Aligner", "Alignment", "AlignmentQuality", "DtwResult", "Pin", "RoutePoints", "align",
-    "align_session", "alignment_quality", "driving_heading", "dtw", "route_points", "session_aligner",
-    "session_route_points", "session_trajectory",
+    "FAKES", "LEVELS", "AlignSettings", "Aligner", "Alignment", "AlignmentConflict", "AlignmentQuality",
+    "DtwResult", "Instruction", "InstructionConfig", "InstructionRenderer", "JunctionAhead", "Offset", "Pin",
+    "RoadColours", "RoutePoints", "align", "align_session", "alignment_history", "alignment_quality",
+    "apply_offset", "driving_heading", "dtw", "find_junction_ahead", "frame_instruction", "load_alignment",
+    "load_revision", "read_alignment", "render_instruction", "route_points", "sample_offset", "save_alignment",
+    "session_aligner", "session_route_points", "session_trajectory", "undo_alignment",
 ]
