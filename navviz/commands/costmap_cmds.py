@@ -1,0 +1,178 @@
+"""``navviz costmap`` and ``navviz label``: look at one frame's cost map or weak label."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from navviz.costmap import (
+    DIRECTIONS,
+    CostMap,
+    CostMapConfig,
+    build_cost_map,
+    cost_map_mesh,
+    path_deviation,
+    plan_path,
+    render_cost_map,
+    save_ros_map,
+    trajectory_nll,
+)
+from navviz.errors import NavvizError
+from navviz.labels import LabelConfig, future_trajectory_vehicle, weak_label
+from navviz.session import Session, atomic_write_bytes
+from navviz.session.classes import drivable_mask
+
+OUT_KINDS = (".png", ".npy", ".pgm", ".yaml", ".ply", ".glb", ".obj")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("costmap", help="build one frame's navigation cost map and write it out",
+                       description="Predict the path of a frame (the shipped model, or --real-path for the weak "
+                       "label), fuse it with the laser obstacles into the cost map, plan on it, and write it: "
+                       ".png top view (forward up; green dots: the human trajectory, white: the planned path), "
+                       ".npy layers (5, X, Y) = potential, cost, path layer, obstacle, known; .pgm/.yaml ROS "
+                       "map_server files; .ply/.glb/.obj mesh coloured by cost.")
+    p.add_argument("session", help="session folder")
+    p.add_argument("--frame", type=int, required=True, help="frame index")
+    p.add_argument("--variant", default=None, help="shipped model variant (default: the UI's default)")
+    p.add_argument("--weights", default=None, help="a generator .safetensors instead of the shipped one")
+    p.add_argument("--source", choices=("gps", "pose"), default="gps",
+                   help="instruction centred on the low-cost GPS fix (default) or the precise pose")
+    p.add_argument("--offset", default=None, metavar="LAT,LON[,YAW_DEG]",
+                   help="extra localization error: metres left, metres ahead, degrees CCW")
+    p.add_argument("--fake", choices=("straight", "left", "right"), default=None, help="inject a fake instruction")
+    p.add_argument("--real-path", action="store_true", help="use the weak label as the path (no model)")
+    p.add_argument("--plan", choices=("auto", "none", *DIRECTIONS), default="auto",
+                   help="planner direction (auto: the --fake direction if given, else any)")
+    p.add_argument("--scale", type=int, default=3, help="PNG pixels per cell")
+    p.add_argument("--out", required=True, help=f"output file ({', '.join(OUT_KINDS)})")
+    p.set_defaults(func=run_costmap)
+
+    p = sub.add_parser("label", help="draw one frame's weak path label over its camera image",
+                       description="Weak label of a frame: path green, obstacle red, unknown as is. Prints the "
+                       "pixel counts and, with simulator truth, the share of path pixels that are drivable.")
+    p.add_argument("session", help="session folder")
+    p.add_argument("--frame", type=int, required=True, help="frame index")
+    p.add_argument("--width", type=float, default=LabelConfig().vehicle_width_m, help="vehicle width, metres")
+    p.add_argument("--max-distance", type=float, default=LabelConfig().max_distance_m, help="metres of trajectory")
+    p.add_argument("--out", required=True, help="output .png")
+    p.set_defaults(func=run_label)
+
+
+def parse_offset(text: str | None):  # noqa: ANN201  (navviz.route.instruction.Offset, imported lazily)
+    """``"lat,lon[,yaw_deg]"`` -> ``Offset`` (None for None)."""
+    if text is None:
+        return None
+    from navviz.route.instruction import Offset
+
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise NavvizError(f"--offset: expected LAT,LON[,YAW_DEG] numbers, got {text!r}") from None
+    if len(vals) not in (2, 3):
+        raise NavvizError(f"--offset: expected 2 or 3 numbers, got {text!r}")
+    return Offset(vals[0], vals[1], float(np.radians(vals[2])) if len(vals) == 3 else 0.0)
+
+
+def _check_frame(session: Session, frame: int) -> None:
+    if not 0 <= frame < session.num_frames:
+        raise NavvizError(f"{session.folder}: --frame {frame} outside 0..{session.num_frames - 1}")
+
+
+def predicted_path(session: Session, frame: int, args: argparse.Namespace) -> np.ndarray:
+    """(H, W) float32 path probability of the frame from the model (see ``register``)."""
+    from navviz.model import DEFAULT_VARIANT, Predictor, shipped_weights
+    from navviz.route.instruction import frame_instruction
+    from navviz.route.store import load_alignment
+
+    weights = Path(args.weights) if args.weights else shipped_weights(args.variant or DEFAULT_VARIANT)
+    predictor = Predictor.load(weights)
+    alignment, _ = load_alignment(session.folder)
+    ins = frame_instruction(session, alignment, frame, source=args.source, offset=parse_offset(args.offset),
+                            fake=args.fake)
+    return predictor.predict(session.image(frame), ins.image)
+
+
+def cost_map_layers(cm: CostMap) -> np.ndarray:
+    """(5, X, Y) float32: potential, cost, path layer, obstacle (0/1), known (0/1)."""
+    return np.stack([cm.potential, cm.cost, cm.path_layer, cm.obstacle_layer, cm.known]).astype(np.float32)
+
+
+def write_cost_map(cm: CostMap, out: Path, scale: int, trajectory: np.ndarray, planned: np.ndarray | None) -> None:
+    """Write the cost map in the format ``out``'s suffix names."""
+    suffix = out.suffix.lower()
+    if suffix not in OUT_KINDS:
+        raise NavvizError(f"{out}: unknown output kind; use one of {', '.join(OUT_KINDS)}")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".png":
+        rgb = render_cost_map(cm, scale, trajectory_xy_m=trajectory, planned_xy_m=planned)
+        ok, buf = cv2.imencode(".png", rgb[:, :, ::-1])
+        atomic_write_bytes(out, buf.tobytes())
+    elif suffix == ".npy":
+        np.save(out, cost_map_layers(cm))
+    elif suffix in (".pgm", ".yaml"):
+        save_ros_map(cm, out.with_suffix(""))
+    else:
+        cost_map_mesh(cm).export(out)
+
+
+def run_costmap(args: argparse.Namespace) -> int:
+    session = Session.open(args.session)
+    _check_frame(session, args.frame)
+    if Path(args.out).suffix.lower() not in OUT_KINDS:
+        raise NavvizError(f"{args.out}: unknown output kind; use one of {', '.join(OUT_KINDS)}")
+    parse_offset(args.offset)  # fail on a bad --offset before loading anything
+    calib = session.manifest.calibration
+    if args.real_path:
+        prob = weak_label(session, args.frame).path_mask.astype(np.float32)
+    else:
+        prob = predicted_path(session, args.frame, args)
+    cm = build_cost_map(prob, session.laser(args.frame), calib, CostMapConfig())
+    fut = future_trajectory_vehicle(session, args.frame, 30.0, spacing_m=cm.grid.cell_m)
+    direction = args.fake if args.plan == "auto" else (None if args.plan in ("auto", "none") else args.plan)
+    planned = None
+    if args.plan != "none":
+        plan = plan_path(cm, direction)
+        planned = plan.xy_vehicle_m
+        dev = path_deviation(plan.xy_vehicle_m, fut)
+        print(f"planned ({direction or 'any'}): cost {plan.cost:.2f}, clearance {plan.min_clearance_m:.2f} m, "
+              f"{'clear' if plan.clear else 'NOT CLEAR'}, deviation from the human path "
+              f"{dev[5.0]:.2f} m at 5 m, {dev[10.0]:.2f} m at 10 m")
+    for d in (5.0, 10.0):
+        part = future_trajectory_vehicle(session, args.frame, d, spacing_m=cm.grid.cell_m)
+        nll = trajectory_nll(cm, part)
+        print(f"human trajectory {d:.0f} m: NLL {nll:.3f}, probability {np.exp(-nll):.3f}")
+    write_cost_map(cm, Path(args.out), args.scale, fut, planned)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def label_overlay(image: np.ndarray, path: np.ndarray, obstacle: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8 RGB: the image with path pixels tinted green and obstacle pixels red."""
+    out = image.astype(np.float32)
+    out[path] = 0.45 * out[path] + 0.55 * np.array([40, 230, 60])
+    out[obstacle] = 0.55 * out[obstacle] + 0.45 * np.array([230, 40, 40])
+    return np.round(out).astype(np.uint8)
+
+
+def run_label(args: argparse.Namespace) -> int:
+    session = Session.open(args.session)
+    _check_frame(session, args.frame)
+    cfg = LabelConfig(vehicle_width_m=args.width, max_distance_m=args.max_distance)
+    lab = weak_label(session, args.frame, cfg)
+    rgb = label_overlay(session.image(args.frame), lab.path_mask, lab.obstacle_mask)
+    ok, buf = cv2.imencode(".png", rgb[:, :, ::-1])
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(out, buf.tobytes())
+    n = lab.path_mask.size
+    print(f"path {lab.path_mask.sum()} px ({lab.path_mask.sum() / n:.1%}), obstacle {lab.obstacle_mask.sum()} px, "
+          f"unknown {lab.unknown_mask.sum()} px")
+    truth = session.truth_classes(args.frame)
+    if truth is not None and lab.path_mask.any():
+        print(f"drivable share of path pixels (simulator truth): {drivable_mask(truth)[lab.path_mask].mean():.2%}")
+    print(f"wrote {out}")
+    return 0
