@@ -44,6 +44,13 @@ def _settings():
     return InstructionConfig(), LabelConfig(), frame_instruction, weak_label, load_alignment
 
 
+def _renderer(session, alignment, ins_cfg):
+    """The route stage's per-session instruction renderer (one map/route setup for all frames)."""
+    from navviz.route.instruction import InstructionRenderer
+
+    return InstructionRenderer.for_session(session, alignment.settings, ins_cfg)
+
+
 def cache_key(folder: Path, input_hw: tuple[int, int], frame_step: int, revision: int,
               settings_repr: str) -> str:
     """A short hash of what the samples of ``folder`` depend on."""
@@ -66,10 +73,11 @@ def build_session_samples(folder: Path | str, input_hw: tuple[int, int], frame_s
     images = np.empty((len(frames), h, w, 3), np.uint8)
     instructions = np.empty_like(images)
     masks = np.empty((len(frames), h, w), np.uint8)
+    renderer = _renderer(session, alignment, ins_cfg)
     bar = tqdm(frames, desc=f"samples {Path(folder).name}", unit="frame", disable=not progress)
     for k, i in enumerate(bar):
         images[k] = resize_rgb(session.image(i), input_hw)
-        ins = frame_instruction(session, alignment, i, config=ins_cfg, source="pose")
+        ins = frame_instruction(session, alignment, i, config=ins_cfg, source="pose", renderer=renderer)
         instructions[k] = resize_rgb(ins.image, input_hw)
         masks[k] = resize_mask(weak_label(session, i, config=lab_cfg).path_mask, input_hw)
     return SampleArrays(images, instructions, masks), revision
