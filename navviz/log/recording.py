@@ -74,6 +74,7 @@ class FrameProducts:
     instruction_xy_m: (2,) ENU position the instruction was rendered around (GPS + offset);
     aligned_xy_m: (2,) DTW-aligned route position; path_prob: (H, W) float32 in [0, 1];
     path_mask: (H, W) bool real path; cost_map: a ``CostMap``; cost_mesh: its trimesh;
+    cost_image_rgb: (h, w, 3) uint8 top view to show instead of the plain potential;
     human_future_xy_vehicle_m / planned_xy_vehicle_m: (n, 2) vehicle frame;
     metrics: name -> value.
     """
@@ -86,6 +87,7 @@ class FrameProducts:
     path_mask: np.ndarray | None = None
     cost_map: Any | None = None
     cost_mesh: Any | None = None
+    cost_image_rgb: np.ndarray | None = None
     human_future_xy_vehicle_m: np.ndarray | None = None
     planned_xy_vehicle_m: np.ndarray | None = None
     metrics: Mapping[str, float] = field(default_factory=dict)
@@ -151,7 +153,7 @@ def _log_products(rec: rr.RecordingStream, p: FrameProducts) -> None:
     if p.path_mask is not None:
         S.log_path_mask(rec, p.path_mask)
     if p.cost_map is not None:
-        S.log_cost_map(rec, p.cost_map, p.cost_mesh)
+        S.log_cost_map(rec, p.cost_map, p.cost_mesh, p.cost_image_rgb)
     if p.human_future_xy_vehicle_m is not None:
         S.log_human_future(rec, p.human_future_xy_vehicle_m)
     if p.planned_xy_vehicle_m is not None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass, field
-from types import ModuleType
+from types import SimpleNamespace
 from typing import Any, Literal
 
 import numpy as np
@@ -67,15 +67,21 @@ class ExportConfig:
         return range(a, min(b, num_frames))
 
 
-def _stage(name: str, *attrs: str) -> ModuleType | None:
-    """``navviz.<name>`` if it is installed with ``attrs``; None if it has not landed."""
-    try:
-        mod = importlib.import_module(f"navviz.{name}")
-    except ModuleNotFoundError as exc:
-        if exc.name is not None and exc.name.startswith("navviz."):  # the stage or one it needs has not landed
-            return None
-        raise
-    return mod if all(hasattr(mod, a) for a in attrs) else None
+def _stage(*modules: str, need: tuple[str, ...]) -> SimpleNamespace | None:
+    """The names ``need`` gathered from ``navviz.<module>`` packages (first found wins); None if
+    a module or a name has not landed yet."""
+    found: dict[str, Any] = {}
+    for name in modules:
+        try:
+            mod = importlib.import_module(f"navviz.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name is not None and exc.name.startswith("navviz."):  # the stage or one it needs is absent
+                return None
+            raise
+        for attr in need:
+            if attr not in found and hasattr(mod, attr):
+                found[attr] = getattr(mod, attr)
+    return SimpleNamespace(**found) if all(a in found for a in need) else None
 
 
 @dataclass
@@ -84,13 +90,14 @@ class DriveStages:
 
     session: Session
     config: ExportConfig
-    route: ModuleType | None = None
-    labels: ModuleType | None = None
-    costmap: ModuleType | None = None
-    metrics: ModuleType | None = None
+    route: SimpleNamespace | None = None
+    labels: SimpleNamespace | None = None
+    costmap: SimpleNamespace | None = None
+    metrics: SimpleNamespace | None = None
     route_points: Any = None
     alignment: Any = None
     predictor: Any = None
+    renderer: Any = None
     variant: str | None = None
     missing: list[str] = field(default_factory=list)
 
@@ -99,10 +106,12 @@ class DriveStages:
         st = cls(session, config)
         if not config.products:
             return st
-        st.route = _stage("route", "route_points", "load_alignment", "frame_instruction", "Offset")
-        st.labels = _stage("labels", "weak_label", "future_trajectory_vehicle", "geometric_path_mask")
-        st.costmap = _stage("costmap", "build_cost_map", "cost_map_mesh", "plan_path", "trajectory_nll")
-        st.metrics = _stage("evaluate.metrics", "iou", "cover_rate", "dyaw")
+        st.route = _stage("route", "route.store", "route.instruction",
+                          need=("route_points", "load_alignment", "frame_instruction", "Offset", "InstructionRenderer"))
+        st.labels = _stage("labels", need=("weak_label", "future_trajectory_vehicle", "geometric_path_mask"))
+        st.costmap = _stage("costmap", need=("build_cost_map", "cost_map_mesh", "plan_path", "trajectory_nll",
+                                             "render_cost_map"))
+        st.metrics = _stage("evaluate.metrics", need=("iou", "cover_rate", "dyaw"))
         for name, mod in (("navviz.route", st.route), ("navviz.labels", st.labels),
                           ("navviz.costmap", st.costmap), ("navviz.evaluate", st.metrics)):
             if mod is None:
@@ -110,6 +119,7 @@ class DriveStages:
         if st.route is not None:
             st.route_points = st.route.route_points(session.route, session.manifest.georef)
             st.alignment, _ = st.route.load_alignment(session.folder)
+            st.renderer = st.route.InstructionRenderer.for_session(session, st.alignment.settings)
         st._load_predictor()
         return st
 
@@ -120,7 +130,7 @@ class DriveStages:
                 raise NavvizError("--variant geometric needs navviz.labels and navviz.route")
             self.variant = GEOMETRIC
             return
-        model = _stage("model", "Predictor", "shipped_weights", "DEFAULT_VARIANT")
+        model = _stage("model", need=("Predictor", "shipped_weights", "DEFAULT_VARIANT"))
         if model is None:
             if variant is not None:
                 raise NavvizError(f"--variant {variant}: navviz.model is not installed")
@@ -159,7 +169,8 @@ class DriveStages:
             return None
         lat, lon, yaw = self.config.offset_m_rad
         inst = self.route.frame_instruction(self.session, self.alignment, frame, source=self.config.source,
-                                            offset=self.route.Offset(lat, lon, yaw), fake=self.config.fake)
+                                            offset=self.route.Offset(lat, lon, yaw), fake=self.config.fake,
+                                            renderer=self.renderer)
         out.update(instruction_rgb=inst.image, fake=self.config.fake,
                    instruction_xy_m=np.asarray(inst.center_xy_m, np.float64),
                    aligned_xy_m=np.asarray(self.alignment.xy_m[frame], np.float64))
@@ -181,8 +192,11 @@ class DriveStages:
             return {}
         cm = self.costmap.build_cost_map(prob, self.session.laser(frame), self.session.manifest.calibration)
         plan = self.costmap.plan_path(cm, self.config.fake)
+        planned = np.asarray(plan.xy_vehicle_m)
+        future = self.labels.future_trajectory_vehicle(self.session, frame, 30.0) if self.labels is not None else None
         return {"cost_map": cm, "cost_mesh": self.costmap.cost_map_mesh(cm) if with_mesh else None,
-                "planned_xy_vehicle_m": np.asarray(plan.xy_vehicle_m)}
+                "cost_image_rgb": self.costmap.render_cost_map(cm, 2, future, planned),
+                "planned_xy_vehicle_m": planned}
 
     def _metrics(self, frame: int, out: dict[str, Any]) -> dict[str, float]:
         m: dict[str, float] = {}

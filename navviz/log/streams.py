@@ -300,11 +300,14 @@ def cost_map_image(potential: np.ndarray, known: np.ndarray | None = None) -> np
     return np.ascontiguousarray(rgb[::-1, ::-1])
 
 
-def log_cost_map(rec: rr.RecordingStream, cost_map: Any, mesh: Any | None = None) -> None:
-    """Cost map (``CostMap``: ``potential``, ``known``) as a top-down image and, given
-    ``mesh`` (``vertices (V, 3)``, ``faces (F, 3)``, ``visual.vertex_colors (V, 4)``, vehicle frame,
-    e.g. ``cost_map_mesh(cost_map)``), as a 3D surface under the vehicle."""
-    rec.log(COST_IMAGE, _png(cost_map_image(cost_map.potential, getattr(cost_map, "known", None))))
+def log_cost_map(rec: rr.RecordingStream, cost_map: Any, mesh: Any | None = None,
+                 image_rgb: np.ndarray | None = None) -> None:
+    """Cost map (``CostMap``: ``potential``, ``known``) as a top-down image (``image_rgb: (h, w, 3)
+    uint8`` if given, e.g. ``render_cost_map``, else the potential) and, given ``mesh``
+    (``vertices (V, 3)``, ``faces (F, 3)``, ``visual.vertex_colors (V, 4)``, vehicle frame, e.g.
+    ``cost_map_mesh(cost_map)``), as a 3D surface under the vehicle."""
+    img = image_rgb if image_rgb is not None else cost_map_image(cost_map.potential, getattr(cost_map, "known", None))
+    rec.log(COST_IMAGE, _png(np.asarray(img, np.uint8)))
     if mesh is not None:
         colors = getattr(getattr(mesh, "visual", None), "vertex_colors", None)
         rec.log(COST_MESH, rr.Mesh3D(vertex_positions=np.asarray(mesh.vertices, np.float32),
