@@ -20,9 +20,18 @@ from tqdm import tqdm
 from navviz.costmap import CostMapConfig, build_cost_map, trajectory_nll
 from navviz.errors import NavvizError
 from navviz.evaluate.metrics import cover_rate, dyaw, iou, turn_direction
-from navviz.labels import LabelConfig, footprint_mask, future_trajectory_vehicle, weak_label
+from navviz.labels import LabelConfig, future_trajectory_vehicle, geometric_path_mask, weak_label
 from navviz.model import Predictor
-from navviz.route import InstructionConfig, Offset, frame_instruction, load_alignment, route_points, sample_offset
+from navviz.route import (
+    InstructionConfig,
+    InstructionRenderer,
+    Offset,
+    apply_offset,
+    frame_instruction,
+    load_alignment,
+    sample_offset,
+    session_route_points,
+)
 from navviz.session import Session
 
 GEOMETRIC = "geometric"
@@ -77,20 +86,14 @@ def conditions_for_frame(cfg: EvalConfig, rng: np.random.Generator) -> list[Cond
     return out
 
 
-def geometric_path(session: Session, frame: int, rp, s_m: float, offset: Offset, width_m: float,
-                   max_distance_m: float) -> np.ndarray:
+def geometric_path(session: Session, frame: int, route_xy_m: np.ndarray, s_m: float, offset: Offset,
+                   label_cfg: LabelConfig) -> np.ndarray:
     """The baseline of a precise-localization system: the drawn route ahead, placed with the
-    erroneous pose (true pose + ``offset`` in the vehicle frame), as a (H, W) bool band."""
+    erroneous pose (true pose + ``offset``), swept to the vehicle width: (H, W) bool."""
     x, y, _, yaw = session.pose_at_frames(np.array([frame]))[0]
-    c, s = np.cos(yaw), np.sin(yaw)
-    bx, by = x + c * offset.longitudinal_m - s * offset.lateral_m, y + s * offset.longitudinal_m + c * offset.lateral_m
-    byaw = yaw + offset.yaw_rad
-    keep = (rp.s_m >= s_m - 5.0) & (rp.s_m <= s_m + max_distance_m + 5.0)
-    d = rp.xy_m[keep] - np.array([bx, by])
-    cb, sb = np.cos(byaw), np.sin(byaw)
-    local = np.stack([cb * d[:, 0] + sb * d[:, 1], -sb * d[:, 0] + cb * d[:, 1]], 1)
-    calib = session.manifest.calibration
-    return footprint_mask(local, width_m, calib, max_distance_m)
+    xy, heading = apply_offset(np.array([x, y]), yaw, offset)
+    return geometric_path_mask(route_xy_m, np.array([xy[0], xy[1], heading]), session.manifest.calibration,
+                               label_cfg.vehicle_width_m, label_cfg.max_distance_m, near_s_m=s_m)
 
 
 def _metrics(pred: np.ndarray, real: np.ndarray, cost_map, fut5: np.ndarray, fut10: np.ndarray, calib) -> dict:
@@ -104,7 +107,7 @@ def _metrics(pred: np.ndarray, real: np.ndarray, cost_map, fut5: np.ndarray, fut
 
 
 def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str, Predictor], cfg: EvalConfig,
-                   rng: np.random.Generator, label_cfg: LabelConfig, inst_cfg: InstructionConfig,
+                   rng: np.random.Generator, label_cfg: LabelConfig, renderer: InstructionRenderer,
                    cm_cfg: CostMapConfig) -> list[dict]:
     """All rows of one frame: every model and the geometric baseline under every condition."""
     label = weak_label(session, frame, label_cfg)
@@ -116,7 +119,8 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
     fut5 = future_trajectory_vehicle(session, frame, 5.0)
     fut10 = future_trajectory_vehicle(session, frame, 10.0)
     conds = conditions_for_frame(cfg, rng)
-    insts = [frame_instruction(session, alignment, frame, inst_cfg, source="pose", offset=c.offset).image for c in conds]
+    insts = [frame_instruction(session, alignment, frame, renderer.config, source="pose", offset=c.offset,
+                               renderer=renderer).image for c in conds]
     rows = []
     for name, model in models.items():
         probs = model.predict_batch(np.repeat(image[None], len(conds), 0), np.stack(insts))
@@ -126,14 +130,15 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
                          **_metrics(prob > cfg.threshold, real, cm, fut5, fut10, calib)})
     s_m = float(alignment.s_m[frame])
     for c in conds:
-        geo = geometric_path(session, frame, rp, s_m, c.offset, label_cfg.vehicle_width_m, label_cfg.max_distance_m)
+        geo = geometric_path(session, frame, rp.xy_m, s_m, c.offset, label_cfg)
         cm = build_cost_map(geo.astype(np.float32), scan, calib, cm_cfg)
         rows.append({"model": GEOMETRIC, "condition": c.name, "group": c.group, "frame": frame,
                      **_metrics(geo, real, cm, fut5, fut10, calib)})
     return rows
 
 
-def compliance_rows(session: Session, alignment, models: dict[str, Predictor], inst_cfg: InstructionConfig) -> list[dict]:
+def compliance_rows(session: Session, alignment, models: dict[str, Predictor],
+                    renderer: InstructionRenderer) -> list[dict]:
     """At each junction of the drive's truth, inject every possible fake and check the turn taken."""
     path = session.folder / "truth" / "junctions.json"
     if not path.is_file():
@@ -146,7 +151,8 @@ def compliance_rows(session: Session, alignment, models: dict[str, Predictor], i
             continue
         image = session.image(f)
         for opt in j["options"]:
-            inst = frame_instruction(session, alignment, f, inst_cfg, source="pose", fake=opt).image
+            inst = frame_instruction(session, alignment, f, renderer.config, source="pose", fake=opt,
+                                     renderer=renderer).image
             for name, model in models.items():
                 got = turn_direction(model.predict(image, inst) > 0.5, calib)
                 rows.append({"model": name, "frame": f, "told": opt, "went": got, "ok": got == opt})
@@ -161,14 +167,15 @@ def evaluate_sessions(folders: list[Path], models: dict[str, Predictor], cfg: Ev
     for folder in folders:
         session = Session.open(folder)
         alignment, _ = load_alignment(folder)
-        rp = route_points(session.route, session.manifest.georef)
+        rp = session_route_points(session, alignment.settings)
+        renderer = InstructionRenderer.for_session(session, alignment.settings, inst_cfg)
         frames = list(range(0, session.num_frames, cfg.stride))
         if cfg.max_frames is not None:
             frames = frames[: cfg.max_frames]
         for f in tqdm(frames, desc=f"evaluate {session.name}", unit="frame"):
-            rec.rows += evaluate_frame(session, alignment, rp, f, models, cfg, rng, label_cfg, inst_cfg, cm_cfg)
+            rec.rows += evaluate_frame(session, alignment, rp, f, models, cfg, rng, label_cfg, renderer, cm_cfg)
         if cfg.compliance:
-            rec.compliance += compliance_rows(session, alignment, models, inst_cfg)
+            rec.compliance += compliance_rows(session, alignment, models, renderer)
     if not rec.rows:
         raise NavvizError("evaluation found no frame with a path label; is the drive empty?")
     return rec
