@@ -2,9 +2,9 @@
 the trajectory NLL of the paper's Table III; a lattice planner; mesh and ROS exports."""
 
 from navviz.costmap.export import cost_map_mesh, render_cost_map, save_ros_map
-from navviz.costmap.fusion import CostMap, CostMapConfig, build_cost_map, trajectory_nll
+from navviz.costmap.fusion import CostMap, CostMapBuilder, CostMapConfig, build_cost_map, trajectory_nll
 from navviz.costmap.grid import GridConfig, top_view
-from navviz.costmap.ground import cast_obstacles, path_to_ground, visible_cells
+from navviz.costmap.ground import GroundProjection, cast_obstacles, ground_projection, path_to_ground, visible_cells
 from navviz.costmap.planner import (
     DIRECTIONS,
     Lattice,
@@ -16,7 +16,7 @@ from navviz.costmap.planner import (
 )
 
 __all__ = [
-    "DIRECTIONS", "CostMap", "CostMapConfig", "GridConfig", "Lattice", "PlannedPath", "PlannerConfig",
-    "build_cost_map", "build_lattice", "cast_obstacles", "cost_map_mesh", "path_deviation", "path_to_ground",
+    "DIRECTIONS", "CostMap", "CostMapBuilder", "CostMapConfig", "GridConfig", "GroundProjection", "Lattice", "PlannedPath", "PlannerConfig",
+    "build_cost_map", "build_lattice", "cast_obstacles", "cost_map_mesh", "ground_projection", "path_deviation", "path_to_ground",
     "plan_path", "render_cost_map", "save_ros_map", "top_view", "trajectory_nll", "visible_cells",
 ]

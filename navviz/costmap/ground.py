@@ -10,6 +10,8 @@ image, in front of the camera and within ``max_range_m`` of the vehicle origin.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 
@@ -63,10 +65,64 @@ def cell_pixels(calibration: Calibration, grid: GridConfig) -> tuple[np.ndarray,
     return (q[..., :2] / safe[..., None]).astype(np.float32), depth.astype(np.float32)
 
 
+@dataclass(frozen=True)
+class GroundProjection:
+    """Where each grid cell lies in the image, computed once per (calibration, grid).
+
+    ``warp``: (3, 3) grid (column, row) -> pixel-index matrix for ``cv2.warpPerspective``
+    (None with distortion, then ``map_uv: (X, Y, 2) float32`` pixel-index coordinates
+    for ``cv2.remap``); ``visible: (X, Y) bool`` cells the camera sees within range;
+    ``below: (X, Y) bool`` cells in front of the camera that fall below the bottom image
+    row, ``below_u: (n,) float32`` the pixel-index column each of them continues.
+    """
+
+    image_hw: tuple[int, int]
+    grid: GridConfig
+    warp: np.ndarray | None
+    map_uv: np.ndarray | None
+    visible: np.ndarray
+    below: np.ndarray
+    below_u: np.ndarray
+
+    def sample(self, path_prob: np.ndarray) -> np.ndarray:
+        """(X, Y) float32: ``path_prob: (H, W) float32`` at the visible cell centres, 0 elsewhere."""
+        img = np.ascontiguousarray(path_prob, dtype=np.float32)
+        if img.shape != tuple(self.image_hw):
+            raise ValueError(f"path_prob: expected {self.image_hw}, got {img.shape}")
+        X, Y = self.grid.shape
+        if self.warp is not None:
+            layer = cv2.warpPerspective(img, self.warp, (Y, X), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                                        borderMode=cv2.BORDER_REPLICATE)
+        else:
+            layer = cv2.remap(img, self.map_uv[..., 0], self.map_uv[..., 1], cv2.INTER_LINEAR,
+                              borderMode=cv2.BORDER_REPLICATE)
+        layer[~self.visible] = 0.0
+        return layer
+
+    def continue_bottom_row(self, path_prob: np.ndarray) -> np.ndarray:
+        """(n,) float32: the bottom image row of ``path_prob`` at the ``below`` cells' columns."""
+        bottom = np.asarray(path_prob, np.float32)[-1]
+        return np.interp(self.below_u, np.arange(len(bottom), dtype=np.float32), bottom).astype(np.float32)
+
+
+def ground_projection(calibration: Calibration, grid: GridConfig, max_range_m: float = 30.0) -> GroundProjection:
+    """Precompute the cell-to-image geometry (a few ms; reuse it for every frame)."""
+    h, w = calibration.image_hw
+    uv, depth = cell_pixels(calibration, grid)
+    visible = _visible(calibration, grid, max_range_m, uv, depth)
+    x, y = grid.centres()
+    below = ((depth > MIN_DEPTH_M) & (uv[..., 1] >= h) & (uv[..., 0] >= 0) & (uv[..., 0] < w)
+             & (np.hypot(x[:, None], y[None, :]) <= max_range_m))
+    idx = (uv - np.float32(PIXEL_CENTRE)).astype(np.float32)
+    distorted = has_distortion(calibration)
+    warp = None if distorted else _to_index(grid_to_image_matrix(calibration, grid))
+    return GroundProjection(tuple(calibration.image_hw), grid, warp, idx if distorted else None, visible, below,
+                            idx[..., 0][below])
+
+
 def visible_cells(calibration: Calibration, grid: GridConfig, max_range_m: float) -> np.ndarray:
     """(X, Y) bool: cells whose centre the camera sees on the ground within ``max_range_m``."""
-    uv, depth = cell_pixels(calibration, grid)
-    return _visible(calibration, grid, max_range_m, uv, depth)
+    return ground_projection(calibration, grid, max_range_m).visible
 
 
 def path_to_ground(
@@ -75,20 +131,10 @@ def path_to_ground(
     """Sample a path probability image ``(H, W) float32`` at the ground cells.
 
     Returns ``layer: (X, Y) float32`` (0 where not visible) and ``visible: (X, Y) bool``.
+    For many frames keep a ``ground_projection`` and call its ``sample``.
     """
-    img = np.ascontiguousarray(path_prob, dtype=np.float32)
-    if img.shape != tuple(calibration.image_hw):
-        raise ValueError(f"path_prob: expected {calibration.image_hw}, got {img.shape}")
-    X, Y = grid.shape
-    uv, depth = cell_pixels(calibration, grid)
-    if has_distortion(calibration):
-        idx = uv - np.float32(PIXEL_CENTRE)
-        layer = cv2.remap(img, idx[..., 0], idx[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    else:
-        layer = cv2.warpPerspective(img, _to_index(grid_to_image_matrix(calibration, grid)), (Y, X),
-                                    flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE)
-    visible = _visible(calibration, grid, max_range_m, uv, depth)
-    return np.where(visible, layer, np.float32(0.0)), visible
+    proj = ground_projection(calibration, grid, max_range_m)
+    return proj.sample(path_prob), proj.visible
 
 
 def cast_obstacles(
@@ -96,8 +142,9 @@ def cast_obstacles(
 ) -> np.ndarray:
     """(X, Y) int32 count of laser points ``(M, 3)`` with ``min_z_m <= z <= max_z_m`` per cell."""
     pts = np.asarray(points_vehicle_m, dtype=np.float32).reshape(-1, 3)
-    keep = (pts[:, 2] >= min_z_m) & (pts[:, 2] <= max_z_m)
-    ixy, inside = grid.cell_of(pts[keep, :2])
     X, Y = grid.shape
-    flat = ixy[inside, 0] * Y + ixy[inside, 1]
-    return np.bincount(flat, minlength=X * Y).reshape(X, Y).astype(np.int32)
+    a = (pts[:, :2] - np.array([grid.x_min_m, grid.y_min_m], np.float32)) * np.float32(1.0 / grid.cell_m)
+    z = pts[:, 2]
+    ok = (z >= min_z_m) & (z <= max_z_m) & (a[:, 0] >= 0) & (a[:, 0] < X) & (a[:, 1] >= 0) & (a[:, 1] < Y)
+    ai = a[ok].astype(np.int64)  # truncation is floor here: a >= 0
+    return np.bincount(ai[:, 0] * Y + ai[:, 1], minlength=X * Y).reshape(X, Y).astype(np.int32)

@@ -19,6 +19,7 @@ from typing import Literal
 import numpy as np
 
 from navviz.costmap.fusion import CostMap
+from navviz.costmap.grid import GridConfig
 from navviz.errors import NavvizError
 from navviz.labels.trajectory import arc_length
 
@@ -52,12 +53,15 @@ class PlannerConfig:
 
 @dataclass(frozen=True)
 class Lattice:
-    """All candidates: ``xy_m: (C, n, 2)``, ``heading_rad: (C, n)``, ``curvature_1pm: (C, n)``."""
+    """All candidates: ``xy_m: (C, n, 2)``, ``heading_rad: (C, n)``, ``curvature_1pm: (C, n)``;
+    with ``grid``, also each point's flat cell index ``cells: (C, n) int32`` (-1 off the grid)."""
 
     xy_m: np.ndarray
     heading_rad: np.ndarray
     curvature_1pm: np.ndarray
     step_m: float
+    grid: GridConfig | None = None
+    cells: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -78,8 +82,16 @@ class PlannedPath:
     candidates: int
 
 
-def build_lattice(config: PlannerConfig = PlannerConfig()) -> Lattice:
-    """Every chain of ``segments`` constant-curvature arcs from the origin heading +x."""
+def flat_cells(grid: GridConfig, xy_m: np.ndarray) -> np.ndarray:
+    """Flat cell index ``ix * Y + iy`` of points ``(..., 2)``, int32, -1 off the grid."""
+    ixy, inside = grid.cell_of(xy_m.reshape(-1, 2))
+    flat = np.where(inside, ixy[:, 0] * grid.shape[1] + ixy[:, 1], -1)
+    return flat.reshape(xy_m.shape[:-1]).astype(np.int32)
+
+
+def build_lattice(config: PlannerConfig = PlannerConfig(), grid: GridConfig | None = None) -> Lattice:
+    """Every chain of ``segments`` constant-curvature arcs from the origin heading +x; with
+    ``grid`` (the cost maps' grid), the cells they cross are indexed once here."""
     ks = np.asarray(config.curvatures_1pm, dtype=np.float64)
     n = int(round(config.length_m / config.step_m))
     combos = np.stack(np.meshgrid(*[ks] * config.segments, indexing="ij"), -1).reshape(-1, config.segments)
@@ -90,7 +102,9 @@ def build_lattice(config: PlannerConfig = PlannerConfig()) -> Lattice:
     steps = np.stack([np.cos(mid), np.sin(mid)], -1) * config.step_m
     xy = np.concatenate([np.zeros((len(k), 1, 2)), np.cumsum(steps, axis=1)], axis=1)
     curv = np.concatenate([k[:, :1], k], axis=1)
-    return Lattice(xy.astype(np.float32), heading.astype(np.float32), curv.astype(np.float32), config.step_m)
+    xy32 = xy.astype(np.float32)
+    cells = None if grid is None else flat_cells(grid, xy32)
+    return Lattice(xy32, heading.astype(np.float32), curv.astype(np.float32), config.step_m, grid, cells)
 
 
 def direction_mask(final_heading_rad: np.ndarray, direction: Direction | None, config: PlannerConfig) -> np.ndarray:
@@ -111,18 +125,20 @@ def plan_path(cost_map: CostMap, direction: Direction | None = None, config: Pla
               lattice: Lattice | None = None) -> PlannedPath:
     """The minimum-cost clear lattice path on ``cost_map`` going ``direction`` (any if None).
 
-    ``lattice`` is ``build_lattice(config)`` when the caller keeps one (it is the same for
-    every frame); otherwise it is built here.
+    ``lattice`` is ``build_lattice(config, cost_map.grid)`` when the caller keeps one (it
+    is the same for every frame: ~0.1 s to build); otherwise it is built here.
     """
-    lat = lattice if lattice is not None else build_lattice(config)
+    lat = lattice if lattice is not None else build_lattice(config, cost_map.grid)
     ok_dir = direction_mask(lat.heading_rad[:, -1], direction, config)
     if not ok_dir.any():
         raise NavvizError(f"planner: no candidate turns {direction}; widen PlannerConfig.curvatures_1pm")
-    xy, C = lat.xy_m[ok_dir], int(ok_dir.sum())
-    ixy, inside = cost_map.cell_of(xy.reshape(-1, 2))
+    cells = lat.cells[ok_dir] if lat.grid == cost_map.grid else flat_cells(cost_map.grid, lat.xy_m[ok_dir])
+    off = cells < 0
+    # one padding cell at the end of the flat arrays stands for "off the grid"
     p_off = np.float32(-np.log(cost_map.config.p_unknown + cost_map.config.eps))
-    cost = np.where(inside, cost_map.cost[ixy[:, 0], ixy[:, 1]], p_off).reshape(C, -1)
-    clear_m = np.where(inside, cost_map.obstacle_distance_m[ixy[:, 0], ixy[:, 1]], np.inf).reshape(C, -1)
+    idx = np.where(off, cost_map.cost.size, cells)
+    cost = np.append(cost_map.cost.ravel(), p_off)[idx]
+    clear_m = np.append(cost_map.obstacle_distance_m.ravel(), np.float32(np.inf))[idx]
     k = lat.curvature_1pm[ok_dir]
     score = (cost.sum(axis=1) + config.curvature_weight * (k**2).sum(axis=1)) * lat.step_m
     min_clear = clear_m.min(axis=1)
@@ -133,7 +149,7 @@ def plan_path(cost_map: CostMap, direction: Direction | None = None, config: Pla
         xy_vehicle_m=lat.xy_m[idx].astype(np.float64), heading_rad=lat.heading_rad[idx].astype(np.float64),
         curvature_1pm=lat.curvature_1pm[idx].astype(np.float64), cost=float(score[best]),
         mean_cost=float(cost[best].mean()), min_clearance_m=float(min_clear[best]), clear=bool(is_clear[best]),
-        direction=direction, candidates=C,
+        direction=direction, candidates=len(score),
     )
 
 

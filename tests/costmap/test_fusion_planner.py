@@ -10,6 +10,7 @@ from costmap_world import camera, path_image, scan, straight, wall
 
 from navviz.costmap import (
     CostMapConfig,
+    GridConfig,
     PlannerConfig,
     build_cost_map,
     build_lattice,
@@ -25,7 +26,7 @@ from navviz.labels import resample_polyline
 
 @pytest.fixture(scope="module")
 def lattice():
-    return build_lattice(PlannerConfig())
+    return build_lattice(PlannerConfig(), GridConfig())
 
 
 def test_kernels_raise_the_path_and_sink_the_obstacles() -> None:
