@@ -48,6 +48,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="centre the instruction on the noisy GPS (default, as in the paper) or the precise pose")
     p.add_argument("--laser-stride", type=int, default=1, metavar="K", help="log every K-th laser point")
     p.add_argument("--mesh-every", type=int, default=1, metavar="K", help="log the 3D cost-map mesh every K-th frame")
+    p.add_argument("--mesh-stride", type=int, default=3, metavar="K",
+                   help="log the 3D cost-map mesh on every K-th grid row and column (1: full, ~0.9 MB a frame)")
     p.add_argument("--sensors-only", action="store_true", help="log the recorded streams only (no stages)")
     p.add_argument("--no-map-3d", action="store_true", help="do not lay the map image on the 3D ground")
     p.add_argument("--summary", action="store_true", help="print the entity tree of the written file")
@@ -67,6 +69,7 @@ def _config(args: argparse.Namespace):  # noqa: ANN202
 
     return ExportConfig(frames=args.frames, variant=args.variant, offset_m_rad=args.offset, fake=args.fake,
                         source=args.source, laser_stride=args.laser_stride, mesh_every=args.mesh_every,
+                        mesh_stride=args.mesh_stride,
                         products=not args.sensors_only, map_in_3d=not args.no_map_3d)
 
 

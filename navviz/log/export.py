@@ -60,7 +60,8 @@ def log_drive(
     try:
         for k, i in enumerate(frames):
             products = stages.products(i, with_mesh=(k % config.mesh_every == 0))
-            log_frame(rec, session, i, products, laser_stride=config.laser_stride, epoch=epoch)
+            log_frame(rec, session, i, products, laser_stride=config.laser_stride, epoch=epoch,
+                      mesh_stride=config.mesh_stride)
             if bar is not None:
                 bar.update(1)
             elif callable(progress):

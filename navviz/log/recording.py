@@ -124,9 +124,11 @@ def log_frame(
     products: FrameProducts = FrameProducts(),
     laser_stride: int = 1,
     epoch: bool | None = None,
+    mesh_stride: int = 3,
 ) -> None:
     """Log frame ``frame`` of ``session``: time, pose, camera JPEG, laser, map positions, then
-    every product that is not None. ``epoch``: see ``streams.set_frame_time``."""
+    every product that is not None. ``epoch``: see ``streams.set_frame_time``; strides: see
+    ``streams.log_laser`` and ``streams.log_cost_map``."""
     stamp = float(session.frame_stamp_s[frame])
     if epoch is None:
         epoch = S.time_is_epoch(float(session.frame_stamp_s[0]))
@@ -138,10 +140,10 @@ def log_frame(
     S.log_map_positions(rec, georef, pose[:2], gps if products.instruction_xy_m is None else products.instruction_xy_m)
     S.log_camera_image(rec, session.image_jpeg(frame))
     S.log_laser(rec, session.laser(frame), stride=laser_stride)
-    _log_products(rec, products)
+    _log_products(rec, products, mesh_stride)
 
 
-def _log_products(rec: rr.RecordingStream, p: FrameProducts) -> None:
+def _log_products(rec: rr.RecordingStream, p: FrameProducts, mesh_stride: int) -> None:
     if p.instruction_rgb is not None:
         S.log_instruction(rec, p.instruction_rgb, p.fake)
     if p.instruction_xy_m is not None:
@@ -153,7 +155,7 @@ def _log_products(rec: rr.RecordingStream, p: FrameProducts) -> None:
     if p.path_mask is not None:
         S.log_path_mask(rec, p.path_mask)
     if p.cost_map is not None:
-        S.log_cost_map(rec, p.cost_map, p.cost_mesh, p.cost_image_rgb)
+        S.log_cost_map(rec, p.cost_map, p.cost_mesh, p.cost_image_rgb, mesh_stride)
     if p.human_future_xy_vehicle_m is not None:
         S.log_human_future(rec, p.human_future_xy_vehicle_m)
     if p.planned_xy_vehicle_m is not None:

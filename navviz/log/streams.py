@@ -300,19 +300,40 @@ def cost_map_image(potential: np.ndarray, known: np.ndarray | None = None) -> np
     return np.ascontiguousarray(rgb[::-1, ::-1])
 
 
+def grid_mesh(vertices: np.ndarray, colors: np.ndarray | None, shape: tuple[int, int], stride: int
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Every ``stride``-th row and column of a height-field mesh whose ``vertices: (X*Y, 3)`` lie
+    on an (X, Y) grid in row-major order (``cost_map_mesh``): (vertices, faces (F, 3) uint32,
+    colours) of the coarser grid, two triangles per quad, counter-clockwise from above."""
+    X, Y = shape
+    v = np.asarray(vertices, np.float32).reshape(X, Y, 3)[::stride, ::stride]
+    c = None if colors is None else np.asarray(colors, np.uint8).reshape(X, Y, -1)[::stride, ::stride]
+    x, y = v.shape[:2]
+    i = np.arange(x * y, dtype=np.uint32).reshape(x, y)
+    a, b, cc, d = i[:-1, :-1].ravel(), i[1:, :-1].ravel(), i[1:, 1:].ravel(), i[:-1, 1:].ravel()
+    faces = np.concatenate([np.stack([a, b, cc], 1), np.stack([a, cc, d], 1)])
+    return v.reshape(-1, 3), faces, None if c is None else c.reshape(x * y, -1)
+
+
 def log_cost_map(rec: rr.RecordingStream, cost_map: Any, mesh: Any | None = None,
-                 image_rgb: np.ndarray | None = None) -> None:
+                 image_rgb: np.ndarray | None = None, mesh_stride: int = 1) -> None:
     """Cost map (``CostMap``: ``potential``, ``known``) as a top-down image (``image_rgb: (h, w, 3)
     uint8`` if given, e.g. ``render_cost_map``, else the potential) and, given ``mesh``
     (``vertices (V, 3)``, ``faces (F, 3)``, ``visual.vertex_colors (V, 4)``, vehicle frame, e.g.
-    ``cost_map_mesh(cost_map)``), as a 3D surface under the vehicle."""
+    ``cost_map_mesh(cost_map)``), as a 3D surface under the vehicle. A mesh with one vertex per
+    cell is logged on every ``mesh_stride``-th row and column (it is the biggest stream: a
+    150 x 150 grid is ~0.9 MB a frame at stride 1, ~0.1 MB at stride 3)."""
     img = image_rgb if image_rgb is not None else cost_map_image(cost_map.potential, getattr(cost_map, "known", None))
     rec.log(COST_IMAGE, _png(np.asarray(img, np.uint8)))
-    if mesh is not None:
-        colors = getattr(getattr(mesh, "visual", None), "vertex_colors", None)
-        rec.log(COST_MESH, rr.Mesh3D(vertex_positions=np.asarray(mesh.vertices, np.float32),
-                                     triangle_indices=np.asarray(mesh.faces, np.uint32),
-                                     vertex_colors=None if colors is None else np.asarray(colors, np.uint8)))
+    if mesh is None:
+        return
+    colors = getattr(getattr(mesh, "visual", None), "vertex_colors", None)
+    verts, faces = np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32)
+    shape = tuple(np.shape(cost_map.potential))
+    if mesh_stride > 1 and len(verts) == shape[0] * shape[1]:
+        verts, faces, colors = grid_mesh(verts, colors, shape, mesh_stride)
+    rec.log(COST_MESH, rr.Mesh3D(vertex_positions=verts, triangle_indices=faces,
+                                 vertex_colors=None if colors is None else np.asarray(colors, np.uint8)))
 
 
 def _vehicle_line(rec: rr.RecordingStream, path: str, xy_vehicle_m: np.ndarray, rgb: tuple[int, int, int]) -> None:

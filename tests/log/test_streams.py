@@ -107,3 +107,26 @@ def test_cost_map_image_orientation() -> None:
 def test_new_recording_needs_a_sink() -> None:
     with pytest.raises(NavvizError):
         new_recording("t")
+
+
+def test_cost_map_mesh_subsampling(tmp_path: Path, tiny_session: Path) -> None:
+    from navviz.costmap import build_cost_map, cost_map_mesh
+
+    s = Session.open(tiny_session)
+    prob = np.zeros((64, 96), np.float32)
+    prob[40:, 30:66] = 1.0
+    cm = build_cost_map(prob, s.laser(0), s.manifest.calibration)
+    mesh = cost_map_mesh(cm)
+    verts, faces, colors = S.grid_mesh(mesh.vertices, mesh.visual.vertex_colors, cm.potential.shape, 1)
+    np.testing.assert_array_equal(np.sort(np.sort(faces, 1), 0), np.sort(np.sort(mesh.faces, 1), 0))
+    X, Y = cm.potential.shape
+    v3, f3, c3 = S.grid_mesh(mesh.vertices, mesh.visual.vertex_colors, (X, Y), 3)
+    nx, ny = len(range(0, X, 3)), len(range(0, Y, 3))
+    assert len(v3) == nx * ny and len(f3) == 2 * (nx - 1) * (ny - 1) and len(c3) == len(v3)
+    np.testing.assert_allclose(v3[ny + 1], mesh.vertices[3 * Y + 3], atol=1e-6)  # grid (1, 1) = cell (3, 3)
+    out = tmp_path / "mesh.rrd"
+    rec = new_recording("t", rrd_path=out)
+    S.log_cost_map(rec, cm, mesh, mesh_stride=3)
+    close_recording(rec)
+    (_, logged), = component_values(out, S.COST_MESH, "Mesh3D:vertex_positions", timeline="log_tick")
+    assert len(logged) == len(v3)
