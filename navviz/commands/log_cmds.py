@@ -38,7 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="the .rrd file to write (required unless --serve)")
     p.add_argument("--frames", type=_frames, default=None, metavar="A:B", help="frame range, B exclusive (default: all)")
     p.add_argument("--variant", default=None,
-                   help="model variant (basic, rand_navi, rand_per...), or 'geometric' for the baseline "
+                   help="model variant (basic, rand_navi, rand_per...), a .safetensors checkpoint, or 'geometric' "
+                   "for the baseline "
                    "(default: the default variant if its weights are shipped)")
     p.add_argument("--offset", type=_offset, default=(0.0, 0.0, 0.0), metavar="LAT_M,LON_M[,YAW_DEG]",
                    help="shift the instruction's GPS position: metres left, metres ahead, degrees CCW")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import SimpleNamespace
 from typing import Any, Literal
 
@@ -29,7 +30,7 @@ class ExportConfig:
     """What ``export_session`` logs."""
 
     frames: tuple[int, int] | None = None  # [start, stop) frame range; None: the whole drive
-    variant: str | None = None  # model variant, "geometric" for the baseline; None: the default if shipped
+    variant: str | None = None  # shipped variant, a .safetensors checkpoint, or "geometric"; None: default if shipped
     offset_m_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)  # instruction offset: lateral m, longitudinal m, yaw rad
     fake: Fake | None = None  # inject a fake instruction on every frame
     source: Literal["gps", "pose"] = "gps"  # where the instruction is centred (the paper: the noisy GPS)
@@ -136,6 +137,12 @@ class DriveStages:
             if variant is not None:
                 raise NavvizError(f"--variant {variant}: navviz.model is not installed")
             self.missing.append("navviz.model")
+            return
+        if variant is not None and variant.endswith(".safetensors"):  # a checkpoint file, not a shipped name
+            path = Path(variant)
+            if not path.is_file():
+                raise NavvizError(f"{path}: no such checkpoint")
+            self.predictor, self.variant = model.Predictor.load(path), path.stem
             return
         name = variant or model.DEFAULT_VARIANT
         try:

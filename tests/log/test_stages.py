@@ -52,3 +52,25 @@ def test_geometric_export_logs_every_stage(tmp_path: Path, tiny_session: Path) -
 def test_unknown_variant_is_a_user_error(tmp_path: Path, tiny_session: Path) -> None:
     with pytest.raises(NavvizError, match="no_such_model"):
         export_session(tiny_session, tmp_path / "x.rrd", ExportConfig(variant="no_such_model", frames=(0, 2)))
+
+
+def test_checkpoint_variant_logs_the_models_prediction(tmp_path: Path, tiny_session: Path) -> None:
+    import torch
+
+    from navviz.model import GeneratorConfig, Predictor, build_generator, save_checkpoint
+
+    torch.set_num_threads(1)
+    torch.manual_seed(0)
+    g = build_generator(GeneratorConfig((32, 64), ngf=8, depth=5, dropout_blocks=1))
+    g.eval()
+    ckpt = save_checkpoint(tmp_path / "tiny_model.safetensors", g)
+    out = tmp_path / "model.rrd"
+    res = export_session(tiny_session, out, ExportConfig(variant=str(ckpt), frames=(2, 4)))
+    assert res.variant == "tiny_model" and not res.missing
+    # the logged probability is the model's prediction for the logged camera image and instruction
+    s = Session.open(tiny_session)
+    (_, inst), = [tv for tv in component_values(out, S.INSTRUCTION, "EncodedImage:blob") if tv[0] == 3]
+    (_, prob), = [tv for tv in component_values(out, S.PATH_PROB, "EncodedImage:blob") if tv[0] == 3]
+    instruction = cv2.cvtColor(_png(inst[0]), cv2.COLOR_BGR2RGB)
+    want = Predictor.load(ckpt).predict(s.image(3), instruction)
+    assert np.abs(_png(prob[0]) / 255.0 - want).max() <= 0.5 / 255 + 1e-4
