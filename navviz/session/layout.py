@@ -20,6 +20,7 @@ A logged drive is a folder::
       alignment.json             (optional) DTW alignment + pins, written by navviz.route
       truth/route_s_m.npy        (optional, simulator) (N,) true arc length along the route
       truth/classes/000000.png   (optional, simulator) (H, W) uint8 class ids per frame
+      truth/junctions.json       (optional, simulator) [{frame, xy_m, options, taken}] junctions passed
 
 Arrays are ``.npy`` files opened memory-mapped, so opening is O(1) in drive length.
 """
@@ -50,6 +51,7 @@ ROUTE = "route/route.json"
 ALIGNMENT = "alignment.json"
 TRUTH_ROUTE_S = "truth/route_s_m.npy"
 TRUTH_CLASSES = "truth/classes/{index:06d}.png"
+TRUTH_JUNCTIONS = "truth/junctions.json"  # (optional, simulator) junctions on the route, see navviz.sim
 
 
 @dataclass(frozen=True)

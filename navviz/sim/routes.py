@@ -1,0 +1,34 @@
+"""The named routes over the campus grid (node = (column, row), see ``navviz.sim.roads``).
+
+``demo``: short, through a T-junction (straight), a T-junction (left) and a crossroad.
+``train``: a counter-clockwise loop; every turn it takes is a left turn.
+``test``: a longer tour in the same world that also turns right and drives the loop's
+junctions in the other direction, along the curved east road.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from navviz.sim.roads import Node
+
+
+@dataclass(frozen=True)
+class RouteSpec:
+    """A route: node sequence, where the drive starts and ends (metres from the lane path's
+    start / before its end) and its default frame cap."""
+
+    nodes: tuple[Node, ...]
+    start_m: float
+    end_margin_m: float
+    default_frames: int | None
+
+
+ROUTES: dict[str, RouteSpec] = {
+    "demo": RouteSpec(((0, 0), (1, 0), (2, 0), (2, 1), (2, 2)), 40.0, 25.0, 500),
+    "train": RouteSpec(((0, 0), (1, 0), (2, 0), (2, 1), (1, 1), (0, 1), (0, 0)), 15.0, 25.0, None),
+    "test": RouteSpec(
+        ((0, 0), (0, 1), (1, 1), (2, 1), (2, 0), (3, 0), (3, 1), (3, 2), (2, 2), (1, 2), (1, 1), (1, 0), (0, 0)),
+        15.0, 25.0, None,
+    ),
+}
