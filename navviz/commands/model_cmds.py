@@ -31,11 +31,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--gan-weight", type=float, default=1.0, help="0 trains the L1-only baseline")
     p.add_argument("--l1-only", action="store_true", help="same as --gan-weight 0")
     p.add_argument("--max-offset-rate", type=float, default=0.15, help="largest random offset / input width")
+    p.add_argument("--flip-prob", type=float, default=0.5, help="probability of mirroring a sample left-right")
     p.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (0: all epochs)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--ngf", type=int, default=DEFAULT_NGF, help="generator filters of the outermost layer")
     p.add_argument("--depth", type=int, default=DEFAULT_DEPTH, help="generator down blocks")
-    p.add_argument("--ndf", type=int, default=32, help="PatchGAN filters of the first layer")
+    p.add_argument("--ndf", type=int, default=16, help="PatchGAN filters of the first layer")
     p.add_argument("--n-layers", type=int, default=3, help="PatchGAN strided layers (3 = 70x70 patches)")
     p.add_argument("--dropout-blocks", type=int, default=None, help="decoder blocks with dropout (default min(3, depth-2))")
     p.add_argument("--resume", help="continue from this checkpoint.safetensors")
@@ -78,7 +79,8 @@ def run_train(args: argparse.Namespace) -> int:
     gen = GeneratorConfig(tuple(args.input_hw), ngf=args.ngf, depth=args.depth,
                           dropout_blocks=min(3, args.depth - 2) if args.dropout_blocks is None else args.dropout_blocks)
     disc = DiscriminatorConfig(in_channels=gen.in_channels + gen.out_channels, ndf=args.ndf, n_layers=args.n_layers)
-    cfg = TrainConfig(variant=args.variant, max_offset_rate=args.max_offset_rate, epochs=args.epochs,
+    cfg = TrainConfig(variant=args.variant, max_offset_rate=args.max_offset_rate,
+                      flip_prob=args.flip_prob, epochs=args.epochs,
                       epochs_decay=args.epochs_decay, batch_size=args.batch_size, lr=args.lr,
                       lambda_l1=args.lambda_l1, gan_weight=0.0 if args.l1_only else args.gan_weight,
                       seed=args.seed, max_steps=args.max_steps)

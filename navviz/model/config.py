@@ -101,6 +101,7 @@ class TrainConfig:
 
     variant: str = "basic"  # one of VARIANTS: which inputs get a random horizontal offset
     max_offset_rate: float = 0.15  # largest random horizontal offset, as a share of the input width
+    flip_prob: float = 0.5  # mirror a whole sample left-right with this probability (pix2pix flips by default)
     epochs: int = 100  # epochs at the initial learning rate (pix2pix n_epochs)
     epochs_decay: int = 100  # epochs over which the rate decays linearly to 0 (pix2pix n_epochs_decay)
     batch_size: int = 12
@@ -117,6 +118,8 @@ class TrainConfig:
             raise ModelConfigError(f"TrainConfig.variant must be one of {VARIANTS}, got {self.variant!r}")
         if not 0.0 <= self.max_offset_rate < 0.5:
             raise ModelConfigError(f"TrainConfig.max_offset_rate must be in [0, 0.5), got {self.max_offset_rate}")
+        if not 0.0 <= self.flip_prob <= 1.0:
+            raise ModelConfigError(f"TrainConfig.flip_prob must be in [0, 1], got {self.flip_prob}")
         if self.epochs < 0 or self.epochs_decay < 0 or self.epochs + self.epochs_decay < 1:
             raise ModelConfigError("TrainConfig: epochs and epochs_decay must be >= 0 with at least one epoch")
         if self.batch_size < 1 or self.lr <= 0 or self.max_steps < 0:

@@ -9,7 +9,10 @@ the variant's random horizontal offsets (the paper's "random cropping strategy")
 - ``rand_per``: the image (with its path mask) and the instruction are both shifted, each
   by its own random offset.
 
-Offsets are uniform integers in [-r W, r W] pixels, r = ``max_offset_rate``. The randomness
+Offsets are uniform integers in [-r W, r W] pixels, r = ``max_offset_rate``. Like pix2pix
+(which flips by default), every variant also mirrors the whole sample left-right with
+probability ``flip_prob``: a drive that only turns left then also teaches right turns.
+The randomness
 of sample i in epoch e comes from ``(seed, epoch, i)`` alone, so a run is reproducible
 under any number of loader workers or DDP ranks.
 """
@@ -103,17 +106,21 @@ class Sample:
     mask: np.ndarray  # (H, W) uint8 in {0, 1}
     image_offset_px: int
     instruction_offset_px: int
+    flipped: bool  # image, instruction and mask mirrored left-right (before the offsets)
 
 
 class PathDataset(Dataset):
     """Tensors for training: x (6, H, W) float32 in [-1, 1], y (1, H, W) float32 in {-1, 1}."""
 
     def __init__(self, samples: SampleArrays, variant: str = "basic", max_offset_rate: float = 0.15,
-                 seed: int = 0) -> None:
+                 seed: int = 0, flip_prob: float = 0.0) -> None:
         if variant not in VARIANT_OFFSETS:
             raise ModelConfigError(f"unknown variant {variant!r}; choose one of {VARIANTS}")
         if not 0.0 <= max_offset_rate < 0.5:
             raise ModelConfigError(f"max_offset_rate must be in [0, 0.5), got {max_offset_rate}")
+        if not 0.0 <= flip_prob <= 1.0:
+            raise ModelConfigError(f"flip_prob must be in [0, 1], got {flip_prob}")
+        self.flip_prob = flip_prob
         self.samples = samples
         self.variant = variant
         self.max_offset_px = int(round(max_offset_rate * samples.input_hw[1]))
@@ -131,11 +138,15 @@ class PathDataset(Dataset):
         """Sample ``i`` of the current epoch with its offsets applied."""
         rng = np.random.default_rng([self.seed, self.epoch, int(i)])
         d_img, d_ins = VARIANT_OFFSETS[self.variant](rng, self.max_offset_px)
+        flip = bool(rng.random() < self.flip_prob)
         s = self.samples
-        image = shift_horizontal(np.asarray(s.images[i]), d_img)
-        mask = shift_horizontal(np.asarray(s.masks[i]), d_img, replicate=False)
-        instruction = shift_horizontal(np.asarray(s.instructions[i]), d_ins)
-        return Sample(image, instruction, mask, d_img, d_ins)
+        image, mask, instruction = np.asarray(s.images[i]), np.asarray(s.masks[i]), np.asarray(s.instructions[i])
+        if flip:
+            image, mask, instruction = image[:, ::-1], mask[:, ::-1], instruction[:, ::-1]
+        image = np.ascontiguousarray(shift_horizontal(image, d_img))
+        mask = np.ascontiguousarray(shift_horizontal(mask, d_img, replicate=False))
+        instruction = np.ascontiguousarray(shift_horizontal(instruction, d_ins))
+        return Sample(image, instruction, mask, d_img, d_ins, flip)
 
     def __getitem__(self, i: int) -> tuple[torch.Tensor, torch.Tensor]:
         s = self.sample(i)

@@ -47,7 +47,7 @@ class Drive:
 
 TRAIN_DRIVES = (Drive("train_0", 1, 10, 1500), Drive("train_1", 2, 11, 1500))
 GENERATOR = GeneratorConfig((64, 128), ngf=16, depth=6, dropout_blocks=3)
-DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=32, n_layers=3)
+DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=16, n_layers=3)  # ndf = ngf, as pix2pix (64 and 64)
 FRAME_STEP = 2  # neighbouring frames at 10 Hz are near duplicates
 EPOCHS, EPOCHS_DECAY = 6, 6
 

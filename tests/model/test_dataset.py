@@ -86,3 +86,14 @@ def test_bad_inputs_are_refused(samples):
         PathDataset(samples, "rand_everything")
     with pytest.raises(InputError):
         SampleArrays(samples.images, samples.instructions[:, :8], samples.masks)
+
+
+def test_flip_mirrors_all_three_together(samples):
+    ds = PathDataset(samples, "basic", 0.2, flip_prob=0.5)
+    flips = [ds.sample(i).flipped for i in range(len(ds))]
+    assert any(flips) and not all(flips)
+    i = flips.index(True)
+    s = ds.sample(i)
+    assert np.array_equal(s.image, samples.images[i][:, ::-1])
+    assert np.array_equal(s.instruction, samples.instructions[i][:, ::-1])
+    assert np.array_equal(s.mask, samples.masks[i][:, ::-1])
