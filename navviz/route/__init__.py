@@ -30,6 +30,7 @@ from navviz.route.quality import AlignmentQuality, alignment_quality, driving_he
 from navviz.route.store import (
     AlignmentConflict,
     alignment_history,
+    current_revision,
     load_alignment,
     load_revision,
     read_alignment,
@@ -41,7 +42,7 @@ __all__ = [
     "FAKES", "LEVELS", "AlignSettings", "Aligner", "Alignment", "AlignmentConflict", "AlignmentQuality",
     "DtwResult", "Instruction", "InstructionConfig", "InstructionRenderer", "JunctionAhead", "Offset", "Pin",
     "RoadColours", "RoutePoints", "align", "align_session", "alignment_history", "alignment_quality",
-    "apply_offset", "driving_heading", "dtw", "find_junction_ahead", "frame_instruction", "load_alignment",
+    "apply_offset", "current_revision", "driving_heading", "dtw", "find_junction_ahead", "frame_instruction", "load_alignment",
     "load_revision", "read_alignment", "render_instruction", "route_points", "sample_offset", "save_alignment",
     "session_aligner", "session_route_points", "session_trajectory", "undo_alignment",
 ]

@@ -16,7 +16,6 @@ giving a continuous arc length ``s_m``, position and heading.
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
 
@@ -24,14 +23,15 @@ import numba
 import numpy as np
 
 from navviz.errors import NavvizError
-from navviz.route.dtw import DtwResult, dtw
+from navviz.route.blocks import Block as _Block
+from navviz.route.blocks import BlockSolver
+from navviz.route.dtw import nearest_distance
 from navviz.route.points import RoutePoints, route_points
 
 PinKind = Literal["pin", "break"]
 if TYPE_CHECKING:
     from navviz.session import Session
 
-_BLOCK_CACHE = 64  # solved blocks kept per Aligner beyond the current ones
 
 
 @dataclass(frozen=True, order=True)
@@ -106,18 +106,6 @@ class Alignment:
         return len(self.s_m)
 
 
-@dataclass(frozen=True)
-class _Block:
-    """One independent DTW problem: rows [r0, r1), route columns [c0, c1], windows absolute."""
-
-    r0: int
-    r1: int
-    c0: int
-    c1: int
-    start: tuple[int, int]
-    end: tuple[int, int]
-
-
 def _piece_blocks(f0: int, f1: int, m: int, pins: list[Pin], first: bool, last: bool,
                   settings: AlignSettings) -> list[_Block]:
     """Blocks of frames [f0, f1) between ``pins`` (sorted, inside the piece)."""
@@ -168,10 +156,10 @@ def plan_blocks(n: int, m: int, pins: tuple[Pin, ...], settings: AlignSettings) 
 
 
 @numba.njit(cache=True, nogil=True)
-def _project(traj, pts, s, heading, col_lo, col_hi, out_s, out_xy, out_h, out_idx):  # noqa: ANN001, ANN202
-    """Project each frame onto the segments next to its matched route points."""
+def _project(traj, pts, s, heading, col_lo, col_hi, frames, out_s, out_xy, out_h, out_idx):  # noqa: ANN001, ANN202
+    """Project ``frames`` onto the route segments next to their matched route points."""
     m = pts.shape[0]
-    for i in range(traj.shape[0]):
+    for i in frames:
         lo, hi = col_lo[i], col_hi[i]
         best, bj = np.inf, lo
         for j in range(lo, hi + 1):
@@ -202,8 +190,9 @@ class Aligner:
     """Incremental aligner: pins change, ``solve()`` re-solves only the blocks that changed.
 
     After each ``solve``: ``changed_frames`` (k,) int64 frames whose matched route point
-    changed since the previous solve (all frames the first time) and ``resolved_frames``,
-    how many frames were in re-solved blocks.
+    changed since the previous solve (all frames the first time); ``resolved_frames``, how
+    many frames were in blocks solved by a new DP, and ``derived_frames``, in blocks answered
+    from a stored pass (see ``navviz.route.blocks``).
     """
 
     def __init__(self, trajectory_xy_m: np.ndarray, route: RoutePoints, settings: AlignSettings = AlignSettings(),
@@ -215,10 +204,20 @@ class Aligner:
         self.route = route
         self.settings = settings
         self._pins: dict[int, Pin] = {}
-        self._cache: OrderedDict[_Block, DtwResult] = OrderedDict()
         self._last: Alignment | None = None
+        # nearest distances over the whole problem: lower bounds for every block's rows and
+        # columns, computed once
+        row_min, col_min = nearest_distance(traj, route.xy_m), nearest_distance(route.xy_m, traj)
+        self._solver = BlockSolver(traj, np.ascontiguousarray(route.xy_m, np.float64), row_min, col_min,
+                                   settings.max_cells)
         self.changed_frames = np.arange(0)
         self.resolved_frames = 0
+        self.derived_frames = 0
+        n = len(traj)
+        # the last solve's per-frame path and projection: only frames whose matched route
+        # points change are projected again
+        self._cols = np.full((2, n), -1, np.int64)
+        self._proj = (np.empty(n), np.empty((n, 2)), np.empty(n), np.empty(n, np.int64))
         self.set_pins(pins)
 
     @property
@@ -237,41 +236,32 @@ class Aligner:
     def remove_pin(self, frame: int) -> None:
         self.set_pins([p for f, p in self._pins.items() if f != frame])
 
-    def _solve_block(self, b: _Block) -> DtwResult:
-        r = self._cache.get(b)
-        if r is not None:
-            self._cache.move_to_end(b)
-            return r
-        r = dtw(self.trajectory_xy_m[b.r0:b.r1], self.route.xy_m[b.c0:b.c1 + 1],
-                (b.start[0] - b.c0, b.start[1] - b.c0), (b.end[0] - b.c0, b.end[1] - b.c0), self.settings.max_cells)
-        r = DtwResult(r.cost, r.col_lo + b.c0, r.col_hi + b.c0, r.cells, r.passes)
-        self._cache[b] = r
-        self.resolved_frames += b.r1 - b.r0
-        return r
-
     def solve(self) -> Alignment:
         """The exact alignment under the current pins."""
         n, rp = len(self.trajectory_xy_m), self.route
         blocks, pins = plan_blocks(n, len(rp), self.pins, self.settings)
         col_lo, col_hi = np.empty(n, np.int64), np.empty(n, np.int64)
-        self.resolved_frames = 0
+        self.resolved_frames = self.derived_frames = 0
         cost = 0.0
         for b in blocks:
-            r = self._solve_block(b)
+            r = self._solver.solve(b)
             col_lo[b.r0:b.r1], col_hi[b.r0:b.r1] = r.col_lo, r.col_hi
             cost += r.cost
+            if r.how == "dp":
+                self.resolved_frames += b.r1 - b.r0
+            elif r.how == "store":
+                self.derived_frames += b.r1 - b.r0
         for p in pins:
             col_lo[p.frame] = col_hi[p.frame] = p.route_index
             cost += float(np.linalg.norm(self.trajectory_xy_m[p.frame] - rp.xy_m[p.route_index]))
-        keep = set(blocks)
-        while len(self._cache) > len(keep) + _BLOCK_CACHE:
-            old = next(b for b in self._cache if b not in keep)
-            del self._cache[old]
-        s, xy, h, idx = np.empty(n), np.empty((n, 2)), np.empty(n), np.empty(n, np.int64)
-        _project(self.trajectory_xy_m, rp.xy_m, rp.s_m, rp.heading_rad, col_lo, col_hi, s, xy, h, idx)
-        out = Alignment(idx, s, h, xy, tuple(pins), self.settings, cost)
-        prev = self._last
-        self.changed_frames = np.arange(n) if prev is None else np.flatnonzero(prev.route_index != idx)
+        self._solver.keep_only(set(blocks))
+        s, xy, h, idx = self._proj
+        old_idx = idx.copy()
+        moved = np.flatnonzero((col_lo != self._cols[0]) | (col_hi != self._cols[1]))
+        _project(self.trajectory_xy_m, rp.xy_m, rp.s_m, rp.heading_rad, col_lo, col_hi, moved, s, xy, h, idx)
+        self._cols = np.stack([col_lo, col_hi])
+        out = Alignment(idx.copy(), s.copy(), h.copy(), xy.copy(), tuple(pins), self.settings, cost)
+        self.changed_frames = np.arange(n) if self._last is None else np.flatnonzero(old_idx != idx)
         self._last = out
         return out
 

@@ -24,13 +24,33 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy.spatial import cKDTree
 
 from navviz.errors import NavvizError
 
 _OK, _NO_PATH, _FULL = 0, 1, 2
 # direction codes stored per surviving cell: where gamma(i, j) came from
 _DIAG, _UP, _LEFT, _START, _NONE = 0, 1, 2, 3, 255
+
+
+@dataclass(frozen=True)
+class PassStore:
+    """The surviving cells of one successful pruned pass, row by row (cells of row i are
+    columns ``row_start[i] ..`` in ``dirs`` / ``vals`` from ``offs[i]``). Every surviving
+    gamma is exact, and every other cell x has gamma(x) > ub - completion(x) (see the
+    module docstring), so sub-problems with the same start can be answered from it."""
+
+    dirs: np.ndarray
+    vals: np.ndarray
+    row_start: np.ndarray
+    row_len: np.ndarray
+    offs: np.ndarray
+    row_lb: np.ndarray
+    col_lb: np.ndarray
+    ub: float
+
+    @property
+    def nbytes(self) -> int:
+        return int(self.dirs.nbytes + self.vals.nbytes + 3 * self.row_start.nbytes + self.row_lb.nbytes)
 
 
 @dataclass(frozen=True)
@@ -44,20 +64,15 @@ class DtwResult:
     col_hi: np.ndarray
     cells: int
     passes: int
+    store: PassStore | None = None  # with keep=True: the pass, for answering sub-problems
 
 
 @numba.njit(cache=True, nogil=True)
-def _dist(a: np.ndarray, b: np.ndarray, i: int, j: int) -> float:
-    dx = a[i, 0] - b[j, 0]
-    dy = a[i, 1] - b[j, 1]
-    return np.sqrt(dx * dx + dy * dy)
-
-
-@numba.njit(cache=True, nogil=True)
-def _first_row(a, b, start_lo, start_hi, lb, ub, cur, dirs):  # noqa: ANN001, ANN202
+def _first_row(a, b, start_lo, start_hi, row_lb, col_lb, ub, cur, dirs, vals, keep):  # noqa: ANN001, ANN202
     """Row 0: start in [start_lo, start_hi] or continue from the left. Returns (lo, hi, used)."""
     m = b.shape[0]
     lo, hi, used = -1, -1, 0
+    ax, ay, rlb = a[0, 0], a[0, 1], row_lb[1]
     for j in range(start_lo, m):
         best, code = np.inf, _NONE
         if j <= start_hi:
@@ -66,14 +81,21 @@ def _first_row(a, b, start_lo, start_hi, lb, ub, cur, dirs):  # noqa: ANN001, AN
             best, code = cur[j - 1], _LEFT
         if best == np.inf:
             break
-        f = best + _dist(a, b, 0, j)
-        if f + max(lb[0, 1], lb[1, j + 1]) > ub:
-            cur[j], dirs[used] = np.inf, _NONE
+        dx, dy = ax - b[j, 0], ay - b[j, 1]
+        f = best + np.sqrt(dx * dx + dy * dy)
+        if f + max(rlb, col_lb[j + 1]) > ub:
+            cur[j] = np.inf
+            dirs[used] = _NONE
+            if keep:
+                vals[used] = np.inf
             used += 1
             if j >= start_hi:
                 break
             continue
-        cur[j], dirs[used] = f, code
+        cur[j] = f
+        dirs[used] = code
+        if keep:
+            vals[used] = f
         used += 1
         if lo < 0:
             lo = j
@@ -82,13 +104,16 @@ def _first_row(a, b, start_lo, start_hi, lb, ub, cur, dirs):  # noqa: ANN001, AN
 
 
 @numba.njit(cache=True, nogil=True)
-def _pruned_pass(a, b, start_lo, start_hi, lb, ub, dirs, row_start, row_len, prev, cur, last):  # noqa: ANN001, ANN202
+def _pruned_pass(a, b, start_lo, start_hi, row_lb, col_lb, ub, dirs, vals, keep, row_start, row_len, buf0, buf1,  # noqa: ANN001, ANN202
+                 last):
     """One pruned DP pass over all rows; the last row's gamma goes to ``last``.
+    With ``keep`` the gamma of every cell goes to ``vals`` (inf where pruned).
     Returns (status, lo, hi, cells) with [lo, hi] the last row's surviving columns."""
     n, m, cap = a.shape[0], b.shape[0], dirs.shape[0]
     if m - start_lo > cap:
         return _FULL, -1, -1, 0
-    lo, hi, used = _first_row(a, b, start_lo, start_hi, lb, ub, cur, dirs)
+    cur, prev = buf0, buf1
+    lo, hi, used = _first_row(a, b, start_lo, start_hi, row_lb, col_lb, ub, cur, dirs, vals, keep)
     row_start[0], row_len[0] = start_lo, used
     if lo < 0:
         return _NO_PATH, -1, -1, used
@@ -97,32 +122,49 @@ def _pruned_pass(a, b, start_lo, start_hi, lb, ub, dirs, row_start, row_len, pre
         plo, phi = lo, hi
         lo, hi = -1, -1
         base = used
-        rowlb = lb[0, i + 1]
+        rlb = row_lb[i + 1]
+        ax, ay = a[i, 0], a[i, 1]
+        left = np.inf  # gamma(i, j - 1)
+        diag = np.inf  # gamma(i - 1, j - 1)
         for j in range(plo, m):
             if used >= cap:
                 return _FULL, -1, -1, used
-            best, code = np.inf, _NONE
-            if j <= phi:
-                best, code = prev[j], _UP
-            if plo <= j - 1 <= phi and prev[j - 1] <= best:
-                best, code = prev[j - 1], _DIAG
-            if j > plo and cur[j - 1] < best:
-                best, code = cur[j - 1], _LEFT
+            up = prev[j] if j <= phi else np.inf
+            best, code = up, _UP
+            if diag <= best:
+                best, code = diag, _DIAG
+            if left < best:
+                best, code = left, _LEFT
+            diag = up
             if best == np.inf:
                 if j > phi:
                     break
-                cur[j], dirs[used] = np.inf, _NONE
+                cur[j] = np.inf
+                dirs[used] = _NONE
+                if keep:
+                    vals[used] = np.inf
                 used += 1
+                left = np.inf
                 continue
-            f = best + _dist(a, b, i, j)
-            if f + max(rowlb, lb[1, j + 1]) > ub:
-                cur[j], dirs[used] = np.inf, _NONE
+            dx, dy = ax - b[j, 0], ay - b[j, 1]
+            f = best + np.sqrt(dx * dx + dy * dy)
+            lbj = col_lb[j + 1]
+            if f + (rlb if rlb > lbj else lbj) > ub:
+                cur[j] = np.inf
+                dirs[used] = _NONE
+                if keep:
+                    vals[used] = np.inf
                 used += 1
+                left = np.inf
                 if j > phi:
                     break
                 continue
-            cur[j], dirs[used] = f, code
+            cur[j] = f
+            dirs[used] = code
+            if keep:
+                vals[used] = f
             used += 1
+            left = f
             if lo < 0:
                 lo = j
             hi = j
@@ -157,18 +199,106 @@ def _backtrack(dirs, row_start, row_len, n, j_end, col_lo, col_hi):  # noqa: ANN
         col_hi[i] = j
 
 
-def _completion_bounds(traj_xy: np.ndarray, route_xy: np.ndarray, end_lo: int, use_cols: bool) -> np.ndarray:
+@numba.njit(cache=True, nogil=True)
+def _grid_nearest(q, pts, cell_m):  # noqa: ANN001, ANN202
+    """(len(q),) exact distance from each query point to its nearest point of ``pts``,
+    searching rings of a uniform grid of ``cell_m`` cells until no closer point can exist."""
+    x0, y0 = pts[:, 0].min(), pts[:, 1].min()
+    nx = int((pts[:, 0].max() - x0) / cell_m) + 1
+    ny = int((pts[:, 1].max() - y0) / cell_m) + 1
+    cell = np.empty(pts.shape[0], np.int64)
+    for k in range(pts.shape[0]):
+        cell[k] = int((pts[k, 1] - y0) / cell_m) * nx + int((pts[k, 0] - x0) / cell_m)
+    order = np.argsort(cell)
+    start = np.zeros(nx * ny + 1, np.int64)
+    for k in range(pts.shape[0]):
+        start[cell[k] + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    out = np.empty(q.shape[0])
+    for i in range(q.shape[0]):
+        qx, qy = q[i, 0], q[i, 1]
+        cx = min(max(int(np.floor((qx - x0) / cell_m)), 0), nx - 1)
+        cy = min(max(int(np.floor((qy - y0) / cell_m)), 0), ny - 1)
+        best = np.inf
+        r = 0
+        while True:
+            for gy in range(max(cy - r, 0), min(cy + r, ny - 1) + 1):
+                edge = gy == cy - r or gy == cy + r
+                step = 1 if edge else 2 * r
+                gx = cx - r
+                while gx <= cx + r:
+                    if 0 <= gx < nx:
+                        c = gy * nx + gx
+                        for k in range(start[c], start[c + 1]):
+                            p = order[k]
+                            d = (qx - pts[p, 0]) ** 2 + (qy - pts[p, 1]) ** 2
+                            if d < best:
+                                best = d
+                    gx += step if step > 0 else 1
+            # every point not yet seen is at least r cells away from the query's cell
+            if best <= (r * cell_m) ** 2 or (r > nx and r > ny):
+                break
+            r += 1
+        out[i] = np.sqrt(best)
+    return out
+
+
+def nearest_distance(query_xy: np.ndarray, points_xy: np.ndarray) -> np.ndarray:
+    """(n,) exact Euclidean distance from each of ``query_xy: (n, 2)`` to the nearest of
+    ``points_xy: (m, 2)`` (a uniform-grid search; O(n) for points along a route)."""
+    q = np.ascontiguousarray(query_xy, dtype=np.float64)
+    p = np.ascontiguousarray(points_xy, dtype=np.float64)
+    span = float(max(np.ptp(p[:, 0]), np.ptp(p[:, 1]), 1e-6))
+    seg = np.linalg.norm(np.diff(p, axis=0), axis=1) if len(p) > 1 else np.array([1.0])
+    cell_m = max(4.0 * float(np.median(seg)), span / 512.0, 1e-3)
+    return _grid_nearest(q, p, cell_m)
+
+
+def _completion_bounds(traj_xy: np.ndarray, route_xy: np.ndarray, end_lo: int, use_cols: bool,
+                       row_min: np.ndarray | None = None, col_min: np.ndarray | None = None) -> np.ndarray:
     """(2, L) admissible bounds: row 0 [i] = sum of row minima of rows >= i (length n + 1,
-    padded); row 1 [j] = sum of column minima of columns j..end_lo (0 past it or if unused)."""
+    padded); row 1 [j] = sum of column minima of columns j..end_lo (0 past it or if unused).
+    ``row_min`` / ``col_min`` may be given (any lower bounds of the true minima are valid)."""
     n, m = len(traj_xy), len(route_xy)
     width = max(n, m) + 2
     lb = np.zeros((2, width))
-    row_min, _ = cKDTree(route_xy).query(traj_xy)
+    if row_min is None:
+        row_min = nearest_distance(traj_xy, route_xy)
     lb[0, :n] = np.cumsum(row_min[::-1])[::-1]
     if use_cols:
-        col_min, _ = cKDTree(traj_xy).query(route_xy[: end_lo + 1])
-        lb[1, : end_lo + 1] = np.cumsum(col_min[::-1])[::-1]
+        if col_min is None:
+            col_min = nearest_distance(route_xy[: end_lo + 1], traj_xy)
+        lb[1, : end_lo + 1] = np.cumsum(col_min[: end_lo + 1][::-1])[::-1]
     return lb
+
+
+@numba.njit(cache=True, nogil=True)
+def _greedy_cost(a, b, s_lo, s_hi, e_lo, e_hi):  # noqa: ANN001, ANN202
+    """Cost of one feasible warping path (cheapest next step each time): an upper bound."""
+    n = a.shape[0]
+    j, best = s_lo, np.inf
+    for c in range(s_lo, min(s_hi, e_hi) + 1):
+        v = np.sqrt((a[0, 0] - b[c, 0]) ** 2 + (a[0, 1] - b[c, 1]) ** 2)
+        if v < best:
+            best, j = v, c
+    i, cost = 0, best
+    while i < n - 1:
+        up = np.sqrt((a[i + 1, 0] - b[j, 0]) ** 2 + (a[i + 1, 1] - b[j, 1]) ** 2)
+        if j + 1 <= e_hi:
+            dg = np.sqrt((a[i + 1, 0] - b[j + 1, 0]) ** 2 + (a[i + 1, 1] - b[j + 1, 1]) ** 2)
+            lf = np.sqrt((a[i, 0] - b[j + 1, 0]) ** 2 + (a[i, 1] - b[j + 1, 1]) ** 2)
+            if dg <= up and dg <= lf:
+                i, j, cost = i + 1, j + 1, cost + dg
+                continue
+            if lf < up:
+                j, cost = j + 1, cost + lf
+                continue
+        i, cost = i + 1, cost + up
+    while j < e_lo:
+        j += 1
+        cost += np.sqrt((a[i, 0] - b[j, 0]) ** 2 + (a[i, 1] - b[j, 1]) ** 2)
+    return cost
 
 
 def dtw(
@@ -177,12 +307,23 @@ def dtw(
     start: tuple[int, int] | None = None,
     end: tuple[int, int] | None = None,
     max_cells: int = 120_000_000,
+    row_min: np.ndarray | None = None,
+    col_min: np.ndarray | None = None,
+    keep: bool = False,
+    ub: float | None = None,
+    margin_frac: float = 0.0,
 ) -> DtwResult:
     """Exact DTW of ``traj_xy: (n, 2)`` to ``route_xy: (m, 2)`` (metres).
 
     ``start`` / ``end``: inclusive column windows the path starts in (row 0) and ends in
     (row n-1); None means (0, 0) and (m-1, m-1), the classic fixed ends. ``max_cells``
-    caps the one byte per surviving cell kept for the backtrack.
+    caps the one byte per surviving cell kept for the backtrack. ``row_min: (n,)`` /
+    ``col_min: (m,)``: optional lower bounds of each row's / column's smallest distance
+    (e.g. computed once over a larger problem), saving the nearest-point search.
+    ``keep``: also return the pass (``store``) so sub-problems can be answered without a new
+    DP; ``ub``: prune with this bound on the optimum instead of the greedy one (it must hold);
+    ``margin_frac``: prune only above the bound plus this fraction of the lower bound, so a
+    kept pass also answers sub-problems whose optimum is that much worse (pins).
     """
     a = np.ascontiguousarray(traj_xy, dtype=np.float64)
     b = np.ascontiguousarray(route_xy, dtype=np.float64)
@@ -193,18 +334,24 @@ def dtw(
     e_lo, e_hi = end if end is not None else (m - 1, m - 1)
     if not (0 <= s_lo <= s_hi < m and 0 <= e_lo <= e_hi < m and s_lo <= e_hi):
         raise NavvizError(f"dtw: windows start {start} / end {end} do not fit {m} route points")
-    lb = _completion_bounds(a, b, e_lo, use_cols=e_lo > s_hi)
+    lb = _completion_bounds(a, b, e_lo, e_lo > s_hi, row_min, col_min)
     full = n * (m - s_lo)
     cap = int(min(max_cells, full, max(4 * (n + m), 96 * n)))
     dirs = np.empty(cap, np.uint8)
+    vals = np.empty(cap if keep else 1)
     row_start, row_len = np.empty(n, np.int64), np.empty(n, np.int64)
     prev, cur, last = np.full(m, np.inf), np.full(m, np.inf), np.full(m, np.inf)
     base = lb[0, 0]
-    slack = max(1.0, 0.01 * base)
+    greedy = float(_greedy_cost(a, b, s_lo, s_hi, e_lo, e_hi))  # a feasible path: the optimum is below
+    # first try a third of the way from the lower to the upper bound (fewer cells); the
+    # greedy bound itself is certain to succeed
+    margin = margin_frac * base
+    bounds = [base + (greedy - base) / 3.0 + margin, greedy + margin] if ub is None else [ub, max(ub, greedy)]
     cells = 0
     for passes in range(1, 60):
-        ub = (base + slack) * (1 + 1e-9) + 1e-9
-        status, lo, hi, used = _pruned_pass(a, b, s_lo, s_hi, lb, ub, dirs, row_start, row_len, prev, cur, last)
+        bound = bounds[min(passes - 1, 1)] * (1 + 1e-9) + 1e-9
+        status, lo, hi, used = _pruned_pass(a, b, s_lo, s_hi, lb[0], lb[1], bound, dirs, vals, keep, row_start,
+                                            row_len, prev, cur, last)
         cells += used
         if status == _FULL:
             if cap >= min(max_cells, full):
@@ -212,6 +359,7 @@ def dtw(
                                   "is the trajectory far from the route?")
             cap = int(min(max_cells, full, 2 * cap))
             dirs = np.empty(cap, np.uint8)
+            vals = np.empty(cap if keep else 1)
             continue
         if status == _OK:
             lo_e, hi_e = max(lo, e_lo), min(hi, e_hi)
@@ -219,6 +367,37 @@ def dtw(
                 j_end = lo_e + int(np.argmin(last[lo_e:hi_e + 1]))
                 col_lo, col_hi = np.empty(n, np.int64), np.empty(n, np.int64)
                 _backtrack(dirs, row_start, row_len, n, j_end, col_lo, col_hi)
-                return DtwResult(float(last[j_end]), col_lo, col_hi, cells, passes)
-        slack *= 4.0
+                store = None
+                if keep:
+                    offs = np.concatenate([[0], np.cumsum(row_len)])
+                    store = PassStore(dirs[:offs[-1]].copy(), vals[:offs[-1]].copy(), row_start.copy(), row_len.copy(),
+                                      offs, lb[0].copy(), lb[1].copy(), bound)
+                return DtwResult(float(last[j_end]), col_lo, col_hi, cells, passes, store)
+        if passes >= 2:
+            break
     raise NavvizError("dtw: no warping path found (inconsistent windows?)")
+
+
+def store_answer(store: PassStore, row: int, window: tuple[int, int]) -> tuple[float, int] | None:
+    """The exact optimum over end cells (``row``, ``window[0]..window[1]``) of the stored
+    pass's problem, as (gamma, column), or None when pruning leaves it uncertain."""
+    best, best_j, bound = np.inf, -1, np.inf
+    r0, rl, off = int(store.row_start[row]), int(store.row_len[row]), int(store.offs[row])
+    for j in range(window[0], window[1] + 1):
+        k = j - r0
+        v = store.vals[off + k] if 0 <= k < rl else np.inf
+        if np.isfinite(v):
+            if v < best:
+                best, best_j = float(v), j
+        else:  # not kept: its true gamma exceeds ub minus its completion bound
+            bound = min(bound, store.ub - max(store.row_lb[row + 1], store.col_lb[j + 1]))
+    if best_j < 0 or best > bound:
+        return None
+    return best, best_j
+
+
+def store_path(store: PassStore, row: int, col: int) -> tuple[np.ndarray, np.ndarray]:
+    """The stored optimal path to cell (row, col): per-row column ranges for rows 0..row."""
+    col_lo, col_hi = np.empty(row + 1, np.int64), np.empty(row + 1, np.int64)
+    _backtrack(store.dirs, store.row_start, store.row_len, row + 1, col, col_lo, col_hi)
+    return col_lo, col_hi

@@ -114,8 +114,9 @@ def _locked(folder: Path) -> Iterator[None]:
             fcntl.flock(f.fileno(), fcntl.LOCK_UN)
 
 
-def _current_revision(folder: Path) -> int:
+def current_revision(folder: Path | str) -> int:
     """Revision of the file on disk (0 if none); a corrupt file counts as the newest history entry."""
+    folder = Path(folder)
     path = folder / L.ALIGNMENT
     if not path.exists():
         return 0
@@ -128,7 +129,7 @@ def _current_revision(folder: Path) -> int:
 
 def _write(folder: Path, al: Alignment, expected_revision: int, previous: int) -> int:
     with _locked(folder):
-        found = _current_revision(folder)
+        found = current_revision(folder)
         if found != expected_revision:
             raise AlignmentConflict(folder / L.ALIGNMENT, expected_revision, found)
         revision = max([found, *alignment_history(folder)]) + 1

@@ -45,26 +45,56 @@ def test_projection_gives_continuous_s_between_route_points() -> None:
     assert len(np.unique(np.round(al.s_m, 3))) > 3 * len(np.unique(al.route_index))
 
 
-def test_aligner_re_solves_only_the_block_a_pin_lands_in() -> None:
+def test_aligner_re_solves_only_what_a_pin_changes() -> None:
     route = curvy_route(600.0, seed=8)
     xy, s_true, _ = drive_along(route, 0.0, 600.0, seed=9)
     n = len(xy)
     aligner = Aligner(xy, route, AlignSettings())
     base = aligner.solve()
     assert aligner.resolved_frames == n and len(aligner.changed_frames) == n
-    j = int(base.route_index[n // 2]) + 5  # a deliberately wrong pin in the middle
+    j = int(base.route_index[n // 2]) + 2  # a deliberately wrong pin in the middle
     aligner.add_pin(Pin(n // 2, j))
     pinned = aligner.solve()
     assert pinned.route_index[n // 2] == j
-    assert aligner.resolved_frames == n - 1  # both halves re-solved once, the pin row fixed
+    # both halves come from the stored forward / backward passes: no new DP
+    assert aligner.resolved_frames == 0 and aligner.derived_frames == n - 1
     assert 0 < len(aligner.changed_frames) < n // 4  # only frames near the pin moved
-    aligner.add_pin(Pin(n // 4, int(base.route_index[n // 4])))  # lands in the first half only
+    fresh = align(xy, route, pins=(Pin(n // 2, j),))
+    assert abs(pinned.cost_m - fresh.cost_m) < 1e-6 * fresh.cost_m
+    aligner.add_pin(Pin(n // 4, int(base.route_index[n // 4])))  # lands in the first half
     aligner.solve()
-    assert aligner.resolved_frames == n // 2 - 1
+    assert aligner.resolved_frames < n // 4 + 1  # at most the rows between the two pins
     aligner.remove_pin(n // 4)
-    again = aligner.solve()  # the earlier blocks come from the cache
-    assert aligner.resolved_frames == 0
+    again = aligner.solve()  # every block comes from the cache
+    assert aligner.resolved_frames == 0 and aligner.derived_frames == 0
     np.testing.assert_array_equal(again.route_index, pinned.route_index)
+
+
+def test_incremental_pins_equal_solving_from_scratch() -> None:
+    """Random pin edits on one Aligner give the same optimum as a fresh solve each time."""
+    rng = np.random.default_rng(12)
+    route = curvy_route(300.0, seed=13)
+    xy, _, _ = drive_along(route, 20.0, 280.0, seed=14)
+    n, m = len(xy), len(route)
+    aligner = Aligner(xy, route)
+    base = aligner.solve()
+    ways = {"dp": 0, "store": 0}
+    for _ in range(25):
+        f = int(rng.integers(0, n))
+        if aligner.pins and rng.random() < 0.3:
+            aligner.remove_pin(aligner.pins[int(rng.integers(len(aligner.pins)))].frame)
+        else:
+            j = int(np.clip(base.route_index[f] + rng.integers(-4, 5), 0, m - 1))
+            try:
+                aligner.add_pin(Pin(f, j))
+            except NavvizError:
+                continue  # crosses another pin
+        got = aligner.solve()
+        ways["dp"] += aligner.resolved_frames > 0
+        ways["store"] += aligner.derived_frames > 0
+        want = align(xy, route, pins=aligner.pins)
+        assert abs(got.cost_m - want.cost_m) < 1e-6 * want.cost_m
+    assert ways["store"] > 0  # the stored passes were used, and gave the exact answer
 
 
 def test_conflicting_pins_are_user_errors() -> None:
