@@ -21,7 +21,7 @@ from navviz.costmap import (
     trajectory_nll,
 )
 from navviz.errors import NavvizError
-from navviz.labels import LabelConfig, future_trajectory_vehicle, weak_label
+from navviz.labels import LabelConfig, check_labels, future_trajectory_vehicle, weak_label
 from navviz.session import Session, atomic_write_bytes
 from navviz.session.classes import drivable_mask
 
@@ -51,14 +51,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, help=f"output file ({', '.join(OUT_KINDS)})")
     p.set_defaults(func=run_costmap)
 
-    p = sub.add_parser("label", help="draw one frame's weak path label over its camera image",
-                       description="Weak label of a frame: path green, obstacle red, unknown as is. Prints the "
-                       "pixel counts and, with simulator truth, the share of path pixels that are drivable.")
+    p = sub.add_parser("label", help="draw one frame's weak path label, or check a drive's labels against truth",
+                       description="Weak label of a frame (--frame K --out x.png): path green, obstacle red, unknown "
+                       "as is; prints the pixel counts and, with simulator truth, the share of path pixels that are "
+                       "drivable. With --check: that share over every --every-th frame of the drive.")
     p.add_argument("session", help="session folder")
-    p.add_argument("--frame", type=int, required=True, help="frame index")
+    p.add_argument("--frame", type=int, help="frame index")
+    p.add_argument("--check", action="store_true", help="check the labels of the whole drive against truth")
+    p.add_argument("--every", type=int, default=10, help="with --check: every K-th frame")
     p.add_argument("--width", type=float, default=LabelConfig().vehicle_width_m, help="vehicle width, metres")
     p.add_argument("--max-distance", type=float, default=LabelConfig().max_distance_m, help="metres of trajectory")
-    p.add_argument("--out", required=True, help="output .png")
+    p.add_argument("--out", help="output .png (with --frame)")
     p.set_defaults(func=run_label)
 
 
@@ -158,10 +161,27 @@ def label_overlay(image: np.ndarray, path: np.ndarray, obstacle: np.ndarray) -> 
     return np.round(out).astype(np.uint8)
 
 
+def run_label_check(session: Session, cfg: LabelConfig, every: int) -> int:
+    if every < 1:
+        raise NavvizError(f"--every must be >= 1, got {every}")
+    res = check_labels(session, range(0, session.num_frames, every), cfg)
+    shares = res.per_frame_share[np.isfinite(res.per_frame_share)]
+    print(f"{len(res.frames)} frames, {res.path_px} path pixels: {res.share:.2%} drivable (simulator truth); "
+          f"worst frame {shares.min() if len(shares) else float('nan'):.2%}; "
+          f"frames with a path {len(shares)}")
+    if res.off_classes:
+        print("path pixels on: " + ", ".join(f"{k} {v}" for k, v in sorted(res.off_classes.items(), key=lambda kv: -kv[1])))
+    return 0
+
+
 def run_label(args: argparse.Namespace) -> int:
     session = Session.open(args.session)
-    _check_frame(session, args.frame)
     cfg = LabelConfig(vehicle_width_m=args.width, max_distance_m=args.max_distance)
+    if args.check:
+        return run_label_check(session, cfg, args.every)
+    if args.frame is None or args.out is None:
+        raise NavvizError("label: give --frame K --out x.png, or --check")
+    _check_frame(session, args.frame)
     lab = weak_label(session, args.frame, cfg)
     rgb = label_overlay(session.image(args.frame), lab.path_mask, lab.obstacle_mask)
     ok, buf = cv2.imencode(".png", rgb[:, :, ::-1])

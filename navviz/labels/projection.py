@@ -1,8 +1,11 @@
 """Flat-ground camera geometry shared by the labels and the cost map.
 
 Conventions (DESIGN.md): vehicle frame x forward, y left, z up, the ground is z = 0;
-camera OpenCV (x right, y down, z forward); pixel (u, v) with integer values at pixel
-centres, as ``cv2.projectPoints`` uses. Distortion (``calibration.dist``) is honoured
+camera OpenCV (x right, y down, z forward). Pixels: the continuous image coordinates of
+``K`` (what ``cv2.projectPoints`` returns) put the *corner* of pixel (row 0, col 0) at
+(0, 0), so pixel (v, u) covers [u, u + 1) x [v, v + 1) and its centre is at
+(u + 0.5, v + 0.5) (``PIXEL_CENTRE``): the convention the simulator renders with and
+``navviz.evaluate`` reads. A point at ``uv`` falls in pixel ``floor(uv)``. Distortion (``calibration.dist``) is honoured
 everywhere: forward projection through ``cv2.projectPoints``, back-projection through
 ``cv2.undistortPoints``.
 """
@@ -16,6 +19,7 @@ from navviz.geometry import invert_T
 from navviz.session import Calibration, LaserScan
 
 MIN_DEPTH_M = 0.1  # points nearer than this to the camera plane are not projected
+PIXEL_CENTRE = 0.5  # continuous coordinate of a pixel's centre, relative to its index
 
 
 def has_distortion(calibration: Calibration) -> bool:
@@ -39,7 +43,7 @@ def project_vehicle_points(
     """Project (M, 3) vehicle-frame points into the image.
 
     Returns ``uv: (M, 2) float32`` pixels, ``depth: (M,) float32`` camera z in metres and
-    ``valid: (M,) bool`` (in front of the camera and inside the image bounds).
+    ``valid: (M,) bool`` (in front of the camera and inside the image; pixel ``floor(uv)``).
     """
     pts = np.asarray(points_vehicle_m, dtype=np.float64).reshape(-1, 3)
     T_cv = invert_T(calibration.T_vehicle_camera)
@@ -52,7 +56,7 @@ def project_vehicle_points(
                                     calibration.K, calibration.dist)
         uv[front] = proj.reshape(-1, 2)
     h, w = calibration.image_hw
-    inside = (uv[:, 0] >= -0.5) & (uv[:, 0] < w - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] < h - 0.5)
+    inside = (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
     return uv.astype(np.float32), depth.astype(np.float32), front & inside
 
 
@@ -70,7 +74,7 @@ def pixel_ground_xy(calibration: Calibration) -> tuple[np.ndarray, np.ndarray, n
     """
     h, w = calibration.image_hw
     vv, uu = np.mgrid[0:h, 0:w]
-    uv = np.stack([uu.ravel(), vv.ravel()], axis=1).astype(np.float64)
+    uv = np.stack([uu.ravel(), vv.ravel()], axis=1).astype(np.float64) + PIXEL_CENTRE
     if has_distortion(calibration):
         norm = cv2.undistortPoints(uv.reshape(-1, 1, 2), calibration.K, calibration.dist).reshape(-1, 2)
     else:

@@ -34,7 +34,8 @@ def cut_polyline(xy: np.ndarray, max_distance_m: float) -> np.ndarray:
 
 
 def resample_polyline(xy: np.ndarray, spacing_m: float) -> np.ndarray:
-    """Points every ``spacing_m`` metres of arc length along ``xy: (n, 2)`` (first point kept).
+    """Points every ``spacing_m`` metres of arc length along ``xy: (n, 2)``; the first and
+    the last point are kept (the last step may be shorter), so the length is preserved.
 
     Repeated points (a stopped vehicle) collapse, so each metre counts once.
     """
@@ -47,6 +48,8 @@ def resample_polyline(xy: np.ndarray, spacing_m: float) -> np.ndarray:
     keep = np.concatenate([[True], np.diff(s) > 1e-9])
     xy, s = xy[keep], s[keep]
     t = np.arange(0.0, s[-1] + 1e-9, spacing_m)
+    if s[-1] - t[-1] > 1e-6:
+        t = np.append(t, s[-1])
     return np.stack([np.interp(t, s, xy[:, 0]), np.interp(t, s, xy[:, 1])], axis=1)
 
 

@@ -94,8 +94,8 @@ def column_depth_image(points_vehicle_m: np.ndarray, calibration: Calibration) -
     n = np.clip(np.ceil(np.abs(uv_b[:, 1] - uv_t[:, 1])).astype(np.int64), 0, h) + 1
     seg = np.repeat(np.arange(len(n)), n)
     f = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.maximum(np.repeat(n - 1, n), 1)
-    u = np.round(uv_t[seg, 0] + f * (uv_b[seg, 0] - uv_t[seg, 0])).astype(np.int64)
-    v = np.round(uv_t[seg, 1] + f * (uv_b[seg, 1] - uv_t[seg, 1])).astype(np.int64)
+    u = np.floor(uv_t[seg, 0] + f * (uv_b[seg, 0] - uv_t[seg, 0])).astype(np.int64)
+    v = np.floor(uv_t[seg, 1] + f * (uv_b[seg, 1] - uv_t[seg, 1])).astype(np.int64)
     inside = (u >= 0) & (u < w) & (v >= 0) & (v < h)
     np.minimum.at(depth_img.reshape(-1), (v * w + u)[inside], d[seg][inside])
     return depth_img
@@ -124,7 +124,7 @@ def label_from_geometry(
     path &= ~(occluder + config.occlusion_margin_m < ground_depth)
     obstacle = np.isfinite(columns)
     uv, _, ok = project_vehicle_points(above, calibration)
-    ij = np.round(uv[ok]).astype(np.int64)
+    ij = np.floor(uv[ok]).astype(np.int64)
     obstacle[np.clip(ij[:, 1], 0, h - 1), np.clip(ij[:, 0], 0, w - 1)] = True
     if config.obstacle_dilate_px > 0:
         k = 2 * config.obstacle_dilate_px + 1

@@ -38,6 +38,9 @@ def test_label_command(tiny_session: Path, tmp_path: Path, capsys) -> None:
     assert main(["label", str(tiny_session), "--frame", "0", "--out", str(tmp_path / "l.png")]) == 0
     assert cv2.imread(str(tmp_path / "l.png")).shape == (64, 96, 3)
     assert "path" in capsys.readouterr().out
+    assert main(["label", str(tiny_session), "--check", "--every", "5"]) == 0
+    assert "drivable (simulator truth)" in capsys.readouterr().out
+    assert main(["label", str(tiny_session)]) == 1
 
 
 @pytest.mark.parametrize("text", ["1,2", "1,-2,5"])
