@@ -64,7 +64,7 @@ def evaluate_drive(
     for i in frames:
         cm = builder.build(path_prob(int(i)), session.laser(int(i)))
         fut = future_trajectory_vehicle(session, int(i), 10.0, spacing_m=config.grid.cell_m)
-        full = len(fut) > 1 and np.linalg.norm(np.diff(fut, axis=0), axis=1).sum() >= 10.0 - 1e-6
+        full = len(fut) > 1 and np.linalg.norm(np.diff(fut, axis=0), axis=1).sum() >= 10.0 - 1e-3
         near = fut[np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(fut, axis=0), axis=1))]) <= 5.0 + 1e-9]
         plan = plan_path(cm, direction(int(i)) if direction else None, planner, lattice)
         dev = path_deviation(plan.xy_vehicle_m, fut)

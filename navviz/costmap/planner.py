@@ -156,7 +156,7 @@ def plan_path(cost_map: CostMap, direction: Direction | None = None, config: Pla
 def point_at_distance(xy_m: np.ndarray, distance_m: float) -> np.ndarray | None:
     """The point (2,) ``distance_m`` metres of arc length along ``xy_m: (n, 2)``; None if shorter."""
     s = arc_length(xy_m)
-    if len(s) == 0 or s[-1] < distance_m - 1e-9:
+    if len(s) == 0 or s[-1] < distance_m - 1e-3:  # 1 mm: float noise of world-frame poses
         return None
     return np.array([np.interp(distance_m, s, xy_m[:, 0]), np.interp(distance_m, s, xy_m[:, 1])])
 
