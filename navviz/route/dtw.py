@@ -301,6 +301,13 @@ def _greedy_cost(a, b, s_lo, s_hi, e_lo, e_hi):  # noqa: ANN001, ANN202
     return cost
 
 
+def _make_store(dirs: np.ndarray, vals: np.ndarray, row_start: np.ndarray, row_len: np.ndarray, lb: np.ndarray,
+                bound: float) -> PassStore:
+    offs = np.concatenate([[0], np.cumsum(row_len)])
+    return PassStore(dirs[:offs[-1]].copy(), vals[:offs[-1]].copy(), row_start.copy(), row_len.copy(), offs,
+                     lb[0].copy(), lb[1].copy(), bound)
+
+
 def dtw(
     traj_xy: np.ndarray,
     route_xy: np.ndarray,
@@ -346,35 +353,32 @@ def dtw(
     # first try a third of the way from the lower to the upper bound (fewer cells); the
     # greedy bound itself is certain to succeed
     margin = margin_frac * base
-    bounds = [base + (greedy - base) / 3.0 + margin, greedy + margin] if ub is None else [ub, max(ub, greedy)]
-    cells = 0
-    for passes in range(1, 60):
-        bound = bounds[min(passes - 1, 1)] * (1 + 1e-9) + 1e-9
+    if ub is None:  # a third, two thirds, all of the way to the greedy bound (sure to succeed)
+        bounds = [base + (greedy - base) * f + margin for f in (1 / 3, 2 / 3, 1.0)]
+    else:
+        bounds = [ub, max(ub, greedy)]
+    cells, passes, k = 0, 0, 0
+    while k < len(bounds):
+        passes += 1
+        bound = bounds[k] * (1 + 1e-9) + 1e-9
         status, lo, hi, used = _pruned_pass(a, b, s_lo, s_hi, lb[0], lb[1], bound, dirs, vals, keep, row_start,
                                             row_len, prev, cur, last)
         cells += used
-        if status == _FULL:
+        if status == _FULL:  # more cells survive than the buffer holds: grow it, same bound
             if cap >= min(max_cells, full):
                 raise NavvizError(f"dtw: more than {max_cells} cells survive pruning ({n} x {m}); "
                                   "is the trajectory far from the route?")
             cap = int(min(max_cells, full, 2 * cap))
-            dirs = np.empty(cap, np.uint8)
-            vals = np.empty(cap if keep else 1)
+            dirs, vals = np.empty(cap, np.uint8), np.empty(cap if keep else 1)
             continue
-        if status == _OK:
-            lo_e, hi_e = max(lo, e_lo), min(hi, e_hi)
-            if lo_e <= hi_e and np.isfinite(last[lo_e:hi_e + 1]).any():
-                j_end = lo_e + int(np.argmin(last[lo_e:hi_e + 1]))
-                col_lo, col_hi = np.empty(n, np.int64), np.empty(n, np.int64)
-                _backtrack(dirs, row_start, row_len, n, j_end, col_lo, col_hi)
-                store = None
-                if keep:
-                    offs = np.concatenate([[0], np.cumsum(row_len)])
-                    store = PassStore(dirs[:offs[-1]].copy(), vals[:offs[-1]].copy(), row_start.copy(), row_len.copy(),
-                                      offs, lb[0].copy(), lb[1].copy(), bound)
-                return DtwResult(float(last[j_end]), col_lo, col_hi, cells, passes, store)
-        if passes >= 2:
-            break
+        lo_e, hi_e = max(lo, e_lo), min(hi, e_hi)
+        if status == _OK and lo_e <= hi_e and np.isfinite(last[lo_e:hi_e + 1]).any():
+            j_end = lo_e + int(np.argmin(last[lo_e:hi_e + 1]))
+            col_lo, col_hi = np.empty(n, np.int64), np.empty(n, np.int64)
+            _backtrack(dirs, row_start, row_len, n, j_end, col_lo, col_hi)
+            store = _make_store(dirs, vals, row_start, row_len, lb, bound) if keep else None
+            return DtwResult(float(last[j_end]), col_lo, col_hi, cells, passes, store)
+        k += 1  # no path under this bound: the optimum is above it
     raise NavvizError("dtw: no warping path found (inconsistent windows?)")
 
 
