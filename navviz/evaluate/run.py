@@ -126,13 +126,13 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
         probs = model.predict_batch(np.repeat(image[None], len(conds), 0), np.stack(insts))
         for c, prob in zip(conds, probs):
             cm = build_cost_map(prob, scan, calib, cm_cfg)
-            rows.append({"model": name, "condition": c.name, "group": c.group, "frame": frame,
+            rows.append({"session": session.name, "model": name, "condition": c.name, "group": c.group, "frame": frame,
                          **_metrics(prob > cfg.threshold, real, cm, fut5, fut10, calib)})
     s_m = float(alignment.s_m[frame])
     for c in conds:
         geo = geometric_path(session, frame, rp.xy_m, s_m, c.offset, label_cfg)
         cm = build_cost_map(geo.astype(np.float32), scan, calib, cm_cfg)
-        rows.append({"model": GEOMETRIC, "condition": c.name, "group": c.group, "frame": frame,
+        rows.append({"session": session.name, "model": GEOMETRIC, "condition": c.name, "group": c.group, "frame": frame,
                      **_metrics(geo, real, cm, fut5, fut10, calib)})
     return rows
 
@@ -155,7 +155,7 @@ def compliance_rows(session: Session, alignment, models: dict[str, Predictor],
                                      renderer=renderer).image
             for name, model in models.items():
                 got = turn_direction(model.predict(image, inst) > 0.5, calib)
-                rows.append({"model": name, "frame": f, "told": opt, "went": got, "ok": got == opt})
+                rows.append({"session": session.name, "model": name, "frame": f, "told": opt, "went": got, "ok": got == opt})
     return rows
 
 

@@ -1,0 +1,65 @@
+"""The evaluation runs end to end on a tiny simulated drive, and its baseline behaves."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+import torch
+
+from navviz.cli import main
+from navviz.evaluate.report import csv_text, markdown, tables
+from navviz.evaluate.run import GEOMETRIC, EvalConfig, evaluate_sessions
+from navviz.log.readback import read_rrd
+from navviz.model import GeneratorConfig, Predictor, build_generator, save_checkpoint
+from navviz.sim import SimConfig, simulate
+
+
+@pytest.fixture(scope="module")
+def tiny_drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("eval") / "tiny_demo"
+    cfg = SimConfig(route="demo", frames=100, image_hw=(96, 192), laser_azimuth_steps=360,
+                    cars=2, cyclists=1, pedestrians=4, drive_seed=3)
+    return simulate(cfg, out)
+
+
+def _tiny_model() -> Predictor:
+    torch.manual_seed(0)
+    return Predictor(build_generator(GeneratorConfig((32, 64), ngf=4, depth=5)))
+
+
+def test_evaluation_end_to_end(tiny_drive: Path) -> None:
+    cfg = EvalConfig(stride=20, gps_errors_m=(0.0, 8.0), curve_errors_m=(0.0, 2.0, 8.0))
+    rec = evaluate_sessions([tiny_drive], {"tiny": _tiny_model()}, cfg)
+    t = tables(rec, cfg)
+    assert t["frames"] >= 3
+    assert set(t["table_I"]) == {"tiny", GEOMETRIC}
+    geo = t["iou_vs_gps_error"][GEOMETRIC]
+    # the drawn route placed at the true pose overlaps the driven path; 8 m off it barely does
+    assert geo["0"] > 20.0
+    assert geo["8"] < geo["0"]
+    nll = t["table_III_gps"][GEOMETRIC]
+    assert nll["0"]["nll_5m"] < nll["8"]["nll_5m"]
+    assert math.isclose(t["table_III"][GEOMETRIC]["prob_5m"], math.exp(-t["table_III"][GEOMETRIC]["nll_5m"]))
+    # compliance probes exist at the junctions the simulator recorded
+    assert rec.compliance and all(r["told"] in ("straight", "left", "right") for r in rec.compliance)
+    md = markdown(t)
+    assert "Table I" in md and "(60.57)" not in md  # 'tiny' and 'geometric' have no paper row
+    assert csv_text(t).splitlines()[0] == "table,model,condition,metric,ours,paper"
+
+
+def test_cli_writes_report(tiny_drive: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    torch.manual_seed(0)
+    save_checkpoint(tmp_path / "w" / "basic.safetensors", build_generator(GeneratorConfig((32, 64), ngf=4, depth=5)))
+    out = tmp_path / "report.md"
+    code = main(["evaluate", "--sessions", str(tiny_drive), "--weights", str(tmp_path / "w"), "--models", "basic",
+                 "--stride", "40", "--json", "--out", str(out), "--rrd", str(tmp_path / "eval.rrd")])
+    assert code == 0
+    summary = read_rrd(tmp_path / "eval.rrd")
+    assert any(e.startswith("evaluation/") and e.endswith("/basic/precise/iou") for e in summary.entities), summary.entities
+    t = json.loads(capsys.readouterr().out)
+    assert t["table_I"]["basic"]["paper"] == [60.57, 98.85, 8.91]
+    assert out.is_file() and out.with_suffix(".csv").is_file()
+    assert main(["evaluate", "--sessions", str(tiny_drive), "--weights", str(tmp_path / "w"), "--models", "nope"]) == 1
