@@ -53,12 +53,14 @@ class PlannerConfig:
 
 @dataclass(frozen=True)
 class Lattice:
-    """All candidates: ``xy_m: (C, n, 2)``, ``heading_rad: (C, n)``, ``curvature_1pm: (C, n)``;
-    with ``grid``, also each point's flat cell index ``cells: (C, n) int32`` (-1 off the grid)."""
+    """All candidates: ``xy_m: (C, n, 2)``, ``heading_rad: (C, n)``, ``curvature_1pm: (C, n)``,
+    ``curvature_sq_sum: (C,)`` sum of k^2 over the points; with ``grid``, also each point's
+    flat cell index ``cells: (C, n) int32`` (X * Y, one past the last cell, off the grid)."""
 
     xy_m: np.ndarray
     heading_rad: np.ndarray
     curvature_1pm: np.ndarray
+    curvature_sq_sum: np.ndarray
     step_m: float
     grid: GridConfig | None = None
     cells: np.ndarray | None = None
@@ -83,9 +85,10 @@ class PlannedPath:
 
 
 def flat_cells(grid: GridConfig, xy_m: np.ndarray) -> np.ndarray:
-    """Flat cell index ``ix * Y + iy`` of points ``(..., 2)``, int32, -1 off the grid."""
+    """Flat cell index ``ix * Y + iy`` of points ``(..., 2)``, int32; X * Y off the grid."""
     ixy, inside = grid.cell_of(xy_m.reshape(-1, 2))
-    flat = np.where(inside, ixy[:, 0] * grid.shape[1] + ixy[:, 1], -1)
+    X, Y = grid.shape
+    flat = np.where(inside, ixy[:, 0] * Y + ixy[:, 1], X * Y)
     return flat.reshape(xy_m.shape[:-1]).astype(np.int32)
 
 
@@ -104,7 +107,8 @@ def build_lattice(config: PlannerConfig = PlannerConfig(), grid: GridConfig | No
     curv = np.concatenate([k[:, :1], k], axis=1)
     xy32 = xy.astype(np.float32)
     cells = None if grid is None else flat_cells(grid, xy32)
-    return Lattice(xy32, heading.astype(np.float32), curv.astype(np.float32), config.step_m, grid, cells)
+    curv32 = curv.astype(np.float32)
+    return Lattice(xy32, heading.astype(np.float32), curv32, (curv32**2).sum(axis=1), config.step_m, grid, cells)
 
 
 def direction_mask(final_heading_rad: np.ndarray, direction: Direction | None, config: PlannerConfig) -> np.ndarray:
@@ -132,24 +136,28 @@ def plan_path(cost_map: CostMap, direction: Direction | None = None, config: Pla
     ok_dir = direction_mask(lat.heading_rad[:, -1], direction, config)
     if not ok_dir.any():
         raise NavvizError(f"planner: no candidate turns {direction}; widen PlannerConfig.curvatures_1pm")
-    cells = lat.cells[ok_dir] if lat.grid == cost_map.grid else flat_cells(cost_map.grid, lat.xy_m[ok_dir])
-    off = cells < 0
-    # one padding cell at the end of the flat arrays stands for "off the grid"
-    p_off = np.float32(-np.log(cost_map.config.p_unknown + cost_map.config.eps))
-    idx = np.where(off, cost_map.cost.size, cells)
-    cost = np.append(cost_map.cost.ravel(), p_off)[idx]
-    clear_m = np.append(cost_map.obstacle_distance_m.ravel(), np.float32(np.inf))[idx]
-    k = lat.curvature_1pm[ok_dir]
-    score = (cost.sum(axis=1) + config.curvature_weight * (k**2).sum(axis=1)) * lat.step_m
-    min_clear = clear_m.min(axis=1)
-    is_clear = min_clear >= config.clearance_m
-    best = int(np.argmin(np.where(is_clear, score, np.inf))) if is_clear.any() else int(np.argmax(min_clear))
-    idx = np.nonzero(ok_dir)[0][best]
+    cand = np.nonzero(ok_dir)[0]
+    cells = lat.cells if lat.grid == cost_map.grid else flat_cells(cost_map.grid, lat.xy_m)
+    if len(cand) < len(cells):
+        cells = cells[cand]
+    # flat layers with one padding cell at the end for "off the grid"
+    cm_cfg = cost_map.config
+    cost = np.append(cost_map.cost.ravel(), np.float32(-np.log(cm_cfg.p_unknown + cm_cfg.eps)))
+    dist = np.append(cost_map.obstacle_distance_m.ravel(), np.float32(np.inf))
+    gated = np.where(dist < config.clearance_m, np.float32(np.inf), cost)  # a blocked point rules a candidate out
+    curv = config.curvature_weight * lat.curvature_sq_sum[cand]
+    score = (np.take(gated, cells).sum(axis=1) + curv) * lat.step_m
+    if np.isfinite(score).any():
+        best = int(np.argmin(score))
+    else:  # nothing is clear: the candidate with the most clearance, flagged
+        best = int(np.argmax(np.take(dist, cells).min(axis=1)))
+    i, path_cells = int(cand[best]), cells[best]
     return PlannedPath(
-        xy_vehicle_m=lat.xy_m[idx].astype(np.float64), heading_rad=lat.heading_rad[idx].astype(np.float64),
-        curvature_1pm=lat.curvature_1pm[idx].astype(np.float64), cost=float(score[best]),
-        mean_cost=float(cost[best].mean()), min_clearance_m=float(min_clear[best]), clear=bool(is_clear[best]),
-        direction=direction, candidates=len(score),
+        xy_vehicle_m=lat.xy_m[i].astype(np.float64), heading_rad=lat.heading_rad[i].astype(np.float64),
+        curvature_1pm=lat.curvature_1pm[i].astype(np.float64),
+        cost=float((cost[path_cells].sum() + curv[best]) * lat.step_m), mean_cost=float(cost[path_cells].mean()),
+        min_clearance_m=float(dist[path_cells].min()), clear=bool(np.isfinite(score[best])),
+        direction=direction, candidates=len(cand),
     )
 
 

@@ -118,3 +118,10 @@ def test_exports_round_trip(tmp_path: Path) -> None:
     assert (mesh.face_normals[:, 2] > 0).mean() > 0.99  # faces look up
     img = render_cost_map(cm, 2, trajectory_xy_m=straight(10.0), planned_xy_m=straight(20.0))
     assert img.shape == (2 * X, 2 * Y, 3) and img.dtype == np.uint8
+
+
+def test_the_planner_says_when_nothing_is_clear(lattice) -> None:
+    cal = camera()
+    cm = build_cost_map(path_image(straight(), cal), scan(wall(6.0, -15.0, 15.0)), cal)
+    p = plan_path(cm, lattice=lattice)
+    assert not p.clear and p.min_clearance_m < 0.9
