@@ -122,6 +122,8 @@ def test_exports_round_trip(tmp_path: Path) -> None:
 
 def test_the_planner_says_when_nothing_is_clear(lattice) -> None:
     cal = camera()
-    cm = build_cost_map(path_image(straight(), cal), scan(wall(6.0, -15.0, 15.0)), cal)
+    side = wall(0.0, -2.0, 8.0)[:, [1, 0, 2]]  # a wall along x from -2 to 8 m at y = 0
+    box = np.vstack([wall(8.0, -3.0, 3.0), side + [0, 2.5, 0], side - [0, 2.5, 0]])  # a dead end
+    cm = build_cost_map(path_image(straight(), cal), scan(box), cal)
     p = plan_path(cm, lattice=lattice)
     assert not p.clear and p.min_clearance_m < 0.9
