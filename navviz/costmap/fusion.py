@@ -5,8 +5,10 @@ On the vehicle-frame grid (``GridConfig``; arrays (X, Y), x forward, y left):
 - ``P`` (path layer, [0, 1]): the path probability image sampled at the cell centres on
   the flat ground (``path_to_ground``); ``V`` (seen) marks the cells it is defined on.
   Two optional near-field rules add to ``V``: ``near_fill`` carries the bottom image row
-  down along the camera rays over the ground the camera cannot see below its field of
-  view, and ``ego_box_m`` gives the vehicle's own footprint ``P = 1`` (it stands there).
+  down along the camera rays over the ground in front of the camera that lies below its
+  field of view (the model's own prediction, extended), and ``ego_box_m`` gives the
+  vehicle's own footprint ``P = 1`` where nothing else covers it (it stands there: in
+  practice the cells behind the camera).
 - ``O`` (obstacle layer, bool): cells holding at least ``min_points`` laser points with
   ``obstacle_min_z_m <= z <= obstacle_max_z_m``.
 - positive kernel: ``P_s = (G * (P V)) / (G * V)`` on V, a normalised Gaussian blur with
@@ -145,9 +147,9 @@ class CostMapBuilder:
         if config.ego_box_m is not None:
             x0, x1, width = config.ego_box_m
             self.ego = ((x >= x0) & (x <= x1))[:, None] & (np.abs(y) <= width / 2)[None, :]
-        self.seen = self.projection.visible | self.ego
-        if config.near_fill:
-            self.seen = self.seen | self.projection.below
+        covered = self.projection.visible | (self.projection.below if config.near_fill else False)
+        self.ego_only = self.ego & ~covered
+        self.seen = covered | self.ego
         self.blurred_seen = _blur(self.seen.astype(np.float32), config.path_sigma_m / config.grid.cell_m)
 
     def path_layer(self, path_prob: np.ndarray) -> np.ndarray:
@@ -155,7 +157,7 @@ class CostMapBuilder:
         P = self.projection.sample(path_prob)
         if self.config.near_fill:
             P[self.projection.below] = self.projection.continue_bottom_row(path_prob)
-        P[self.ego] = 1.0
+        P[self.ego_only] = 1.0
         return P
 
     def build(self, path_prob: np.ndarray, scan: LaserScan) -> CostMap:

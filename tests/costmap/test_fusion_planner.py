@@ -64,6 +64,11 @@ def test_near_field_rules_cover_the_blind_zone() -> None:
     ixy = full.cell_of(near)[0]
     assert (full.potential_at(near) > 0.9).all() and full.known[ixy[:, 0], ixy[:, 1]].all()
     assert np.allclose(bare.potential_at(near), 0.5) and not bare.known[ixy[:, 0], ixy[:, 1]].any()
+    # the ego box only fills what the camera rays do not reach: in front of the camera the
+    # model decides (here it predicts nothing)
+    empty = build_cost_map(np.zeros(cal.image_hw, np.float32), scan(np.zeros((0, 3))), cal)
+    under, ahead = empty.potential_at(np.array([[0.5, 0.0], [3.0, 0.0]]))
+    assert under > 0.9 and ahead < 0.05
 
 
 def test_the_planner_avoids_a_wall(lattice) -> None:
