@@ -117,7 +117,7 @@ class InstructionRenderer:
         if map_rgb.ndim != 3 or map_rgb.shape[2] != 3 or map_rgb.dtype != np.uint8:
             raise NavvizError(f"map: expected (H, W, 3) uint8 RGB, got {map_rgb.shape} {map_rgb.dtype}")
         self.map_rgb, self.georef, self.route, self.config = map_rgb, georef, route, config
-        self._colours: RoadColours | None = None
+        self._road_mask: np.ndarray | None = None  # (H, W) uint8 of the whole map, made on the first fake
 
     @classmethod
     def for_session(cls, session: Session, settings: AlignSettings | None = None,
@@ -136,12 +136,23 @@ class InstructionRenderer:
         p = np.asarray(center_xy_m, np.float64)
         return np.array([[*(-k * n), cx + k * n @ p], [*(-k * u), cy + k * u @ p]])
 
-    def _crop(self, M_world: np.ndarray) -> np.ndarray:
+    def _out_from_map(self, M_world: np.ndarray) -> np.ndarray:
         A = self.georef.world_from_map_px
-        M = np.concatenate([M_world[:, :2] @ A[:, :2], (M_world[:, :2] @ A[:, 2] + M_world[:, 2])[:, None]], 1)
+        return np.concatenate([M_world[:, :2] @ A[:, :2], (M_world[:, :2] @ A[:, 2] + M_world[:, 2])[:, None]], 1)
+
+    def _crop(self, M_world: np.ndarray) -> np.ndarray:
         s = self.config.size_px
-        return cv2.warpAffine(self.map_rgb, M, (s, s), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                              borderValue=self.config.outside_rgb)
+        return cv2.warpAffine(self.map_rgb, self._out_from_map(M_world), (s, s), flags=cv2.INTER_LINEAR,
+                              borderMode=cv2.BORDER_CONSTANT, borderValue=self.config.outside_rgb)
+
+    def road_mask(self, M_world: np.ndarray) -> np.ndarray:
+        """(S, S) bool road mask of the crop with output-from-world affine ``M_world``."""
+        if self._road_mask is None:
+            colours = RoadColours.from_map(self.map_rgb, self.route.px)
+            self._road_mask = colours.mask(self.map_rgb).astype(np.uint8)
+        s = self.config.size_px
+        return cv2.warpAffine(self._road_mask, self._out_from_map(M_world), (s, s), flags=cv2.INTER_NEAREST,
+                              borderMode=cv2.BORDER_CONSTANT, borderValue=0) > 0
 
     def _route_ahead_xy(self, route_s_m: float) -> np.ndarray:
         """(k, 2) world points of the route from ``route_s_m`` to ``ahead_m`` beyond it."""
@@ -152,7 +163,7 @@ class InstructionRenderer:
         s = np.concatenate([[s0], rp.s_m[a:b], [s1]])
         return np.stack([np.interp(s, rp.s_m, rp.xy_m[:, 0]), np.interp(s, rp.s_m, rp.xy_m[:, 1])], 1)
 
-    def _fake_polyline(self, img: np.ndarray, start_px: np.ndarray, fake: str) -> tuple[np.ndarray, JunctionAhead | None]:
+    def _fake_polyline(self, M: np.ndarray, start_px: np.ndarray, fake: str) -> tuple[np.ndarray, JunctionAhead | None]:
         """(3, 2) output pixels of a fake route from ``start_px`` and the junction it uses."""
         c = self.config
         size, k = c.size_px, c.px_per_m
@@ -160,9 +171,7 @@ class InstructionRenderer:
         row0 = float(np.clip(start_px[1], 0, size - 1))
         if fake == "straight":
             return np.array([[col, row0], [col, row0 - 2 * size]]), None
-        if self._colours is None:
-            self._colours = RoadColours.from_map(self.map_rgb, self.route.px)
-        junction = find_junction_ahead(self._colours.mask(img), col, row0, k)
+        junction = find_junction_ahead(self.road_mask(M), col, row0, k)
         turn_row = junction.row if junction is not None else row0 - c.default_turn_m * k
         side = -1.0 if fake == "left" else 1.0
         pts = np.array([[col, row0], [col, turn_row], [col + side * 2 * size, turn_row]])
@@ -180,7 +189,7 @@ class InstructionRenderer:
         route_px = self._route_ahead_xy(route_s_m) @ M[:, :2].T + M[:, 2]
         junction = None
         if fake is not None:
-            route_px, junction = self._fake_polyline(img, route_px[0], fake)
+            route_px, junction = self._fake_polyline(M, route_px[0], fake)
         shift = 4  # sub-pixel drawing: coordinates in 1/16 px
         pts = np.round(route_px * (1 << shift)).astype(np.int32)
         cv2.polylines(img, [pts], False, c.route_rgb, c.route_width_px, cv2.LINE_AA, shift)
