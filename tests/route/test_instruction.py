@@ -152,3 +152,13 @@ def test_frame_instruction_on_a_session(tiny_session: Path) -> None:
         assert red_mask(inst.image).sum() > 100
     with pytest.raises(NavvizError, match="unknown fake"):
         frame_instruction(session, al, 0, fake="uturn")
+
+
+def test_a_t_junction_to_the_right_only() -> None:
+    map_rgb = crossroad_map()
+    map_rgb[184:216, :184] = BG  # remove the west arm: a T-junction with the road going east
+    route = north_route()
+    r = InstructionRenderer(map_rgb, GEOREF, route, CFG)
+    inst = r.render(np.array([0.0, -8.0]), np.pi / 2, s_at(route, -8.0), fake="right")
+    assert inst.junction is not None and inst.junction.right and not inst.junction.left
+    assert abs(inst.junction.distance_m - 8.0) < 1.0
