@@ -1,7 +1,9 @@
 """Export a whole drive to an ``.rrd`` file (or a live viewer), streaming frame by frame.
 
 The recording gets its sink before the first log call, so every chunk goes to the file (or
-the live server) as the batcher flushes it and memory stays flat over long drives
+the live server) as the batcher flushes it, and every ``flush_every`` frames the export waits
+for the sink to catch up (without that, logging outruns the writer and its queue grows with
+the drive: +80 MB over the 500-frame demo). Memory then stays flat over long drives
 (``bench/bench_rrd.py`` measures it).
 """
 
@@ -62,6 +64,8 @@ def log_drive(
             products = stages.products(i, with_mesh=(k % config.mesh_every == 0))
             log_frame(rec, session, i, products, laser_stride=config.laser_stride, epoch=epoch,
                       mesh_stride=config.mesh_stride)
+            if (k + 1) % config.flush_every == 0:
+                rec.flush()  # back-pressure: logging can outrun the file writer, whose queue then grows
             if bar is not None:
                 bar.update(1)
             elif callable(progress):

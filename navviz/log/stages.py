@@ -41,6 +41,7 @@ class ExportConfig:
     threshold: float = 0.5  # path probability above which a pixel counts as path (metrics)
     mesh_every: int = 1  # log the cost-map 3D mesh on every k-th frame (it is the biggest stream)
     mesh_stride: int = 3  # ... on every k-th grid row and column (1: every cell; 3: ~0.1 MB a frame)
+    flush_every: int = 20  # wait for the sink every k frames: without it the writer's queue grows with the drive
 
     def __post_init__(self) -> None:
         if self.frames is not None:
@@ -53,7 +54,7 @@ class ExportConfig:
             raise NavvizError(f"ExportConfig.source: expected gps or pose, got {self.source!r}")
         if len(self.offset_m_rad) != 3 or not all(np.isfinite(v) for v in self.offset_m_rad):
             raise NavvizError(f"ExportConfig.offset_m_rad: expected 3 finite numbers, got {self.offset_m_rad}")
-        for name in ("laser_stride", "mesh_every", "mesh_stride"):
+        for name in ("laser_stride", "mesh_every", "mesh_stride", "flush_every"):
             if int(getattr(self, name)) < 1:
                 raise NavvizError(f"ExportConfig.{name}: must be >= 1")
         if not self.human_future_m > 0 or not 0 < self.threshold < 1:
