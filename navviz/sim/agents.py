@@ -81,7 +81,7 @@ def spawn_vehicles(graph: RoadGraph, ego: Vehicle, rng: np.random.Generator, n_c
             if rng.random() < 0.5:
                 a, b = b, a
             path = lane_path(graph, random_route(graph, rng, [a, b], 40), CYCLIST_OFFSET_M if cyclist else LANE_OFFSET_M)
-            s = float(rng.uniform(5.0, 60.0))
+            s = float(rng.uniform(12.0, 60.0))  # outside the start junction zone
             xy = path.at(s)[0]
             if _clear(xy, taken, 15.0):
                 break

@@ -42,3 +42,26 @@ class Boxes:
         x = self.center_xy[:, :1] + c[:, None] * sx - s[:, None] * sy
         y = self.center_xy[:, 1:] + s[:, None] * sx + c[:, None] * sy
         return np.stack([x, y], -1)
+
+
+def rect_corners(center_xy: np.ndarray, yaw: float, half_l: float, half_w: float) -> np.ndarray:
+    """(4, 2) corners of one rectangle (same order as ``Boxes.corners_xy``)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    local = np.array([[half_l, half_w], [half_l, -half_w], [-half_l, -half_w], [-half_l, half_w]])
+    return center_xy + local @ np.array([[c, s], [-s, c]])
+
+
+def overlaps(quad_xy: np.ndarray, quads_xy: np.ndarray) -> np.ndarray:
+    """(n,) bool: does the rectangle ``quad_xy (4, 2)`` overlap each of ``quads_xy (n, 4, 2)``?
+    Separating-axis test on the edge normals of both rectangles."""
+    out = np.ones(len(quads_xy), bool)
+    for k in range(2):
+        e = quad_xy[k + 1] - quad_xy[k]
+        axes = [np.broadcast_to(np.array([-e[1], e[0]]), (len(quads_xy), 2))]
+        f = quads_xy[:, k + 1] - quads_xy[:, k]
+        axes.append(np.stack([-f[:, 1], f[:, 0]], 1))
+        for ax in axes:
+            pa = np.einsum("ij,nj->ni", quad_xy, ax)
+            pb = np.einsum("nij,nj->ni", quads_xy, ax)
+            out &= (pa.max(1) > pb.min(1)) & (pb.max(1) > pa.min(1))
+    return out

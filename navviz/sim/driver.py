@@ -98,27 +98,42 @@ class Traffic:
     def __init__(self, vehicles: list[Vehicle], junction_xy: np.ndarray, pedestrians, rng: np.random.Generator,
                  wander_sigma_m: float, wander_length_m: float, wander_max_m: float) -> None:
         self.vehicles, self.pedestrians, self.rng = vehicles, pedestrians, rng
-        self.holder: dict[int, int] = {}  # junction id -> vehicle ident inside it
+        self.holder: dict[int, tuple[int, float]] = {}  # junction id -> (vehicle ident, s_in of its pass)
+        self.queue: dict[int, dict[int, tuple[float, float]]] = {}  # junction id -> {ident: (time asked, distance)}
+        self.time_s = 0.0
         self.wander = (wander_sigma_m, wander_length_m, wander_max_m)
         for v in vehicles:
             v.zones = junction_zones(v.path, junction_xy)
             v.v_limit = speed_limit_profile(v.path, v.cruise_mps)
             v.v_mps = float(np.interp(v.s_m, v.path.s_m, v.v_limit))
 
+    def _register(self) -> None:
+        """Queue every vehicle that has come within ASK_AHEAD_M of a junction zone (first come, first served;
+        vehicles arriving in the same step queue by distance)."""
+        for v in self.vehicles:
+            for j, s_in, s_out in v.zones:
+                if v.s_m > s_out:
+                    if self.holder.get(j) == (v.ident, s_in):
+                        del self.holder[j]
+                    continue
+                if v.front_s < s_in - ASK_AHEAD_M:
+                    break
+                if self.holder.get(j) != (v.ident, s_in) and v.ident not in self.queue.setdefault(j, {}):
+                    self.queue[j][v.ident] = (self.time_s, s_in - v.front_s)
+
     def _junction_gap(self, v: Vehicle) -> float:
         """Distance to a junction zone that ``v`` may not enter yet (inf if free or held by ``v``)."""
         gap = np.inf
         for j, s_in, s_out in v.zones:
             if v.s_m > s_out:
-                if self.holder.get(j) == v.ident:
-                    del self.holder[j]
                 continue
             if v.front_s < s_in - ASK_AHEAD_M:
                 break
-            holder = self.holder.get(j)
-            if holder is None and v.front_s < s_in + 1.0:
-                self.holder[j] = v.ident
-            elif holder is not None and holder != v.ident:
+            holder, queue = self.holder.get(j), self.queue.get(j, {})
+            if holder is None and queue and min(queue, key=queue.get) == v.ident:
+                self.holder[j] = (v.ident, s_in)
+                del queue[v.ident]
+            elif self.holder.get(j) != (v.ident, s_in):
                 gap = min(gap, s_in - v.front_s - 0.5)
         return gap
 
@@ -148,6 +163,7 @@ class Traffic:
 
     def step(self, dt: float) -> None:
         """Advance everything by ``dt`` seconds (vehicles in order: the ego first)."""
+        self._register()
         parts = [o.circles() for o in self.vehicles] + [p.xy_m()[None] for p in self.pedestrians]
         owner = np.concatenate([np.full(len(c), o.ident) for o, c in zip(self.vehicles, parts)] + [np.full(1, -1)] * len(self.pedestrians))
         circles = np.concatenate(parts)
@@ -157,6 +173,10 @@ class Traffic:
         gone = {v.ident for v in self.vehicles[1:] if v.s_m >= v.path.length_m - 1.0}
         if gone:
             self.vehicles = [v for v in self.vehicles if v.ident not in gone]
-            self.holder = {j: h for j, h in self.holder.items() if h not in gone}
+            self.holder = {j: h for j, h in self.holder.items() if h[0] not in gone}
+            for q in self.queue.values():
+                for ident in gone & q.keys():
+                    del q[ident]
+        self.time_s += dt
         for p in self.pedestrians:
             p.step(dt)

@@ -33,6 +33,7 @@ from navviz.sim.world import World, build_world
 
 SUBSTEPS = 1
 MAX_FRAMES = 50_000
+STALL_FRAMES = 600
 
 
 @dataclass(frozen=True)
@@ -73,8 +74,8 @@ def drive(world: World, config: SimConfig, progress: bool = False) -> Drive:
         poses.append((xy[0], xy[1], 0.0, yaw))
         s_list.append(ego.s_m)
         moving.append(moving_boxes(traffic.vehicles, traffic.pedestrians, first_inst, colours))
-        if ego.s_m >= end_s:
-            break
+        if ego.s_m >= end_s or (i > STALL_FRAMES and s_list[-1] - s_list[-STALL_FRAMES] < 0.01):
+            break  # arrived, or stuck for a minute (ends the drive rather than idling forever)
         for _ in range(SUBSTEPS):
             traffic.step(dt / SUBSTEPS)
         bar.update()

@@ -46,7 +46,8 @@ class World:
 
 
 def _px(xy: np.ndarray, x0: float, y0: float, res: float) -> np.ndarray:
-    return np.round((xy - [x0, y0]) / res * 16).astype(np.int32)  # cv2 shift=4 fixed point
+    """World metres to cv2 fixed-point (shift=4) raster coordinates; cv2 puts integers at pixel centres."""
+    return np.round(((xy - [x0, y0]) / res - 0.5) * 16).astype(np.int32)
 
 
 def paint_ground(graph: RoadGraph, x0: float, y0: float, shape: tuple[int, int], res: float) -> np.ndarray:
@@ -58,7 +59,7 @@ def paint_ground(graph: RoadGraph, x0: float, y0: float, shape: tuple[int, int],
         for ln in lines:
             cv2.polylines(g, [ln], False, int(cls), th, cv2.LINE_8, shift=4)
     marks = np.zeros(shape, np.uint8)
-    th = max(int(round(0.15 / res)), 1)
+    th = int(round(0.2 / res)) + 1  # about 0.2-0.25 m wide lines
     for e in graph.edges.values():
         for side in (-EDGE_LINE_M, EDGE_LINE_M):
             cv2.polylines(marks, [_px(offset_right(e, side), x0, y0, res)], False, 1, th, cv2.LINE_8, shift=4)
