@@ -308,6 +308,19 @@ def _make_store(dirs: np.ndarray, vals: np.ndarray, row_start: np.ndarray, row_l
                      lb[0].copy(), lb[1].copy(), bound)
 
 
+def _check_inputs(a: np.ndarray, b: np.ndarray, start: tuple[int, int] | None,
+                  end: tuple[int, int] | None) -> tuple[int, int, int, int]:
+    """The windows as (s_lo, s_hi, e_lo, e_hi); raises NavvizError on bad shapes or windows."""
+    n, m = len(a), len(b)
+    if n < 1 or m < 1 or a.shape[1:] != (2,) or b.shape[1:] != (2,):
+        raise NavvizError(f"dtw: expected (n>=1, 2) and (m>=1, 2) points, got {a.shape} and {b.shape}")
+    s_lo, s_hi = start if start is not None else (0, 0)
+    e_lo, e_hi = end if end is not None else (m - 1, m - 1)
+    if not (0 <= s_lo <= s_hi < m and 0 <= e_lo <= e_hi < m and s_lo <= e_hi):
+        raise NavvizError(f"dtw: windows start {start} / end {end} do not fit {m} route points")
+    return int(s_lo), int(s_hi), int(e_lo), int(e_hi)
+
+
 def dtw(
     traj_xy: np.ndarray,
     route_xy: np.ndarray,
@@ -335,12 +348,7 @@ def dtw(
     a = np.ascontiguousarray(traj_xy, dtype=np.float64)
     b = np.ascontiguousarray(route_xy, dtype=np.float64)
     n, m = len(a), len(b)
-    if n < 1 or m < 1 or a.shape[1:] != (2,) or b.shape[1:] != (2,):
-        raise NavvizError(f"dtw: expected (n>=1, 2) and (m>=1, 2) points, got {a.shape} and {b.shape}")
-    s_lo, s_hi = start if start is not None else (0, 0)
-    e_lo, e_hi = end if end is not None else (m - 1, m - 1)
-    if not (0 <= s_lo <= s_hi < m and 0 <= e_lo <= e_hi < m and s_lo <= e_hi):
-        raise NavvizError(f"dtw: windows start {start} / end {end} do not fit {m} route points")
+    s_lo, s_hi, e_lo, e_hi = _check_inputs(a, b, start, end)
     lb = _completion_bounds(a, b, e_lo, e_lo > s_hi, row_min, col_min)
     full = n * (m - s_lo)
     cap = int(min(max_cells, full, max(4 * (n + m), 96 * n)))

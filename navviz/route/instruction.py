@@ -223,7 +223,8 @@ def frame_instruction(session: Session, alignment: Alignment, frame: int,
                       renderer: InstructionRenderer | None = None) -> Instruction:
     """The instruction of ``frame``: crop at the precise pose or GPS fix (plus ``offset``),
     turned to the aligned route heading, route drawn from the aligned arc length.
-    Pass a ``renderer`` (``InstructionRenderer.for_session``) when rendering many frames."""
+    Pass a ``renderer`` (``InstructionRenderer.for_session``) when rendering many frames or
+    fakes (it keeps the map's road mask); ``config`` is then the renderer's own."""
     if not 0 <= frame < alignment.num_frames:
         raise NavvizError(f"frame {frame} outside 0..{alignment.num_frames - 1}")
     if source not in ("pose", "gps"):
