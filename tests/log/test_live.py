@@ -80,3 +80,13 @@ def test_live_replay_buffer_is_capped(tmp_path: Path, tiny_session: Path) -> Non
     kept = [t for t, _ in component_values(tmp_path / "replayed.rrd", S.CAMERA_IMAGE, "EncodedImage:blob")]
     assert 0 < len(kept) < 20
     assert kept[-1] == 19 and kept[0] > 0  # the oldest frames went, the newest stayed
+
+
+def test_cli_serve(tiny_session: Path, capsys) -> None:  # noqa: ANN001
+    from navviz.cli import main
+
+    require_tool(str(rerun_binary()))
+    assert main(["export-rrd", str(tiny_session), "--serve", "--serve-for", "0.5", "--sensors-only",
+                 "--server-memory-limit", "64MiB"]) == 0
+    out = capsys.readouterr().out
+    assert "live viewer: http://127.0.0.1:" in out and "replay buffer 64MiB" in out and "wrote 20 frames" in out
