@@ -4,11 +4,11 @@ On the vehicle-frame grid (``GridConfig``; arrays (X, Y), x forward, y left):
 
 - ``P`` (path layer, [0, 1]): the path probability image sampled at the cell centres on
   the flat ground (``path_to_ground``); ``V`` (seen) marks the cells it is defined on.
-  Two optional near-field rules add to ``V``: ``near_fill`` carries the bottom image row
-  down along the camera rays over the ground in front of the camera that lies below its
-  field of view (the model's own prediction, extended), and ``ego_box_m`` gives the
-  vehicle's own footprint ``P = 1`` where nothing else covers it (it stands there: in
-  practice the cells behind the camera).
+  Two near-field rules add to ``V``: ``near_fill_m`` continues each grid column's
+  nearest visible cell straight back (along -x, to the rear axle) over at most that many
+  metres, the ground between the vehicle and the bottom of the view (the model's own
+  prediction at the view's near edge, extended); ``ego_box_m`` gives the vehicle's own
+  footprint ``P = 1`` where neither covers it (it stands there).
 - ``O`` (obstacle layer, bool): cells holding at least ``min_points`` laser points with
   ``obstacle_min_z_m <= z <= obstacle_max_z_m``.
 - positive kernel: ``P_s = (G * (P V)) / (G * V)`` on V, a normalised Gaussian blur with
@@ -49,7 +49,7 @@ class CostMapConfig:
     p_unknown: float = 0.5  # potential of cells nobody has seen (the prior)
     eps: float = 1e-3  # cost = -log(p + eps), so the cost is at most -log(eps) = 6.9
     max_range_m: float = 30.0  # the path layer is trusted out to this range
-    near_fill: bool = True  # carry the bottom image row down to the vehicle
+    near_fill_m: float = 4.0  # continue the view's near edge back towards the vehicle (0: off)
     ego_box_m: tuple[float, float, float] | None = (-0.8, 3.6, 1.6)  # x from, x to, width; None: off
 
     def __post_init__(self) -> None:
@@ -60,6 +60,8 @@ class CostMapConfig:
                 raise NavvizError(f"CostMapConfig.{name} must be > 0, got {getattr(self, name)}")
         if not 0.0 <= self.p_unknown <= 1.0:
             raise NavvizError(f"CostMapConfig.p_unknown must be in [0, 1], got {self.p_unknown}")
+        if self.near_fill_m < 0:
+            raise NavvizError(f"CostMapConfig.near_fill_m must be >= 0, got {self.near_fill_m}")
         if self.min_points < 1:
             raise NavvizError(f"CostMapConfig.min_points must be >= 1, got {self.min_points}")
         if self.ego_box_m is not None and not (len(self.ego_box_m) == 3 and self.ego_box_m[1] > self.ego_box_m[0]
@@ -141,13 +143,13 @@ class CostMapBuilder:
 
     def __init__(self, calibration: Calibration, config: CostMapConfig = CostMapConfig()) -> None:
         self.calibration, self.config = calibration, config
-        self.projection = ground_projection(calibration, config.grid, config.max_range_m)
+        self.projection = ground_projection(calibration, config.grid, config.max_range_m, config.near_fill_m)
         x, y = config.grid.centres()
         self.ego = np.zeros(config.grid.shape, bool)
         if config.ego_box_m is not None:
             x0, x1, width = config.ego_box_m
             self.ego = ((x >= x0) & (x <= x1))[:, None] & (np.abs(y) <= width / 2)[None, :]
-        covered = self.projection.visible | (self.projection.below if config.near_fill else False)
+        covered = self.projection.visible | self.projection.near
         self.ego_only = self.ego & ~covered
         self.seen = covered | self.ego
         self.blurred_seen = _blur(self.seen.astype(np.float32), config.path_sigma_m / config.grid.cell_m)
@@ -155,8 +157,7 @@ class CostMapBuilder:
     def path_layer(self, path_prob: np.ndarray) -> np.ndarray:
         """(X, Y) float32 path layer P with the near-field rules (0 off ``seen``)."""
         P = self.projection.sample(path_prob)
-        if self.config.near_fill:
-            P[self.projection.below] = self.projection.continue_bottom_row(path_prob)
+        self.projection.fill_near(P)
         P[self.ego_only] = 1.0
         return P
 

@@ -72,8 +72,9 @@ class GroundProjection:
     ``warp``: (3, 3) grid (column, row) -> pixel-index matrix for ``cv2.warpPerspective``
     (None with distortion, then ``map_uv: (X, Y, 2) float32`` pixel-index coordinates
     for ``cv2.remap``); ``visible: (X, Y) bool`` cells the camera sees within range;
-    ``below: (X, Y) bool`` cells in front of the camera that fall below the bottom image
-    row, ``below_u: (n,) float32`` the pixel-index column each of them continues.
+    ``near: (X, Y) bool`` unseen cells at most ``near_fill_m`` behind the nearest visible
+    cell of their grid column (the ground between the vehicle and the bottom of the view),
+    ``near_source: (n,) int64`` the flat index of that visible cell for each of them.
     """
 
     image_hw: tuple[int, int]
@@ -81,8 +82,8 @@ class GroundProjection:
     warp: np.ndarray | None
     map_uv: np.ndarray | None
     visible: np.ndarray
-    below: np.ndarray
-    below_u: np.ndarray
+    near: np.ndarray
+    near_source: np.ndarray
 
     def sample(self, path_prob: np.ndarray) -> np.ndarray:
         """(X, Y) float32: ``path_prob: (H, W) float32`` at the visible cell centres, 0 elsewhere."""
@@ -99,25 +100,38 @@ class GroundProjection:
         layer[~self.visible] = 0.0
         return layer
 
-    def continue_bottom_row(self, path_prob: np.ndarray) -> np.ndarray:
-        """(n,) float32: the bottom image row of ``path_prob`` at the ``below`` cells' columns."""
-        bottom = np.asarray(path_prob, np.float32)[-1]
-        return np.interp(self.below_u, np.arange(len(bottom), dtype=np.float32), bottom).astype(np.float32)
+    def fill_near(self, layer: np.ndarray) -> None:
+        """Copy, in place, each ``near`` cell's value from the nearest visible cell ahead of it."""
+        layer[self.near] = layer.reshape(-1)[self.near_source]
 
 
-def ground_projection(calibration: Calibration, grid: GridConfig, max_range_m: float = 30.0) -> GroundProjection:
+def near_cells(visible: np.ndarray, grid: GridConfig, near_fill_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(near (X, Y) bool, near_source (n,) int64)`` of ``GroundProjection`` (x >= 0 only)."""
+    X, Y = visible.shape
+    near = np.zeros((X, Y), bool)
+    src = np.zeros((X, Y), np.int64)
+    if near_fill_m <= 0:
+        return near, src[near]
+    first = np.argmax(visible, axis=0)  # (Y,) first visible ix of each column
+    has = visible.any(axis=0)
+    ix = np.arange(X)[:, None]
+    x, _ = grid.centres()
+    reach = int(np.floor(near_fill_m / grid.cell_m + 1e-9))
+    near = has[None, :] & (ix < first[None, :]) & (ix >= first[None, :] - reach) & (x[:, None] >= 0.0)
+    src = first[None, :] * Y + np.arange(Y)[None, :] + np.zeros((X, 1), np.int64)
+    return near, src[near]
+
+
+def ground_projection(calibration: Calibration, grid: GridConfig, max_range_m: float = 30.0,
+                      near_fill_m: float = 0.0) -> GroundProjection:
     """Precompute the cell-to-image geometry (a few ms; reuse it for every frame)."""
-    h, w = calibration.image_hw
     uv, depth = cell_pixels(calibration, grid)
     visible = _visible(calibration, grid, max_range_m, uv, depth)
-    x, y = grid.centres()
-    below = ((depth > MIN_DEPTH_M) & (uv[..., 1] >= h) & (uv[..., 0] >= 0) & (uv[..., 0] < w)
-             & (np.hypot(x[:, None], y[None, :]) <= max_range_m))
+    near, source = near_cells(visible, grid, near_fill_m)
     idx = (uv - np.float32(PIXEL_CENTRE)).astype(np.float32)
     distorted = has_distortion(calibration)
     warp = None if distorted else _to_index(grid_to_image_matrix(calibration, grid))
-    return GroundProjection(tuple(calibration.image_hw), grid, warp, idx if distorted else None, visible, below,
-                            idx[..., 0][below])
+    return GroundProjection(tuple(calibration.image_hw), grid, warp, idx if distorted else None, visible, near, source)
 
 
 def visible_cells(calibration: Calibration, grid: GridConfig, max_range_m: float) -> np.ndarray:

@@ -60,14 +60,15 @@ def test_near_field_rules_cover_the_blind_zone() -> None:
     path = path_image(straight(), cal)
     near = np.array([[1.0, 0.0], [4.0, 0.0]])  # under the vehicle and below the image
     full = build_cost_map(path, scan(np.zeros((0, 3))), cal)
-    bare = build_cost_map(path, scan(np.zeros((0, 3))), cal, CostMapConfig(near_fill=False, ego_box_m=None))
+    bare = build_cost_map(path, scan(np.zeros((0, 3))), cal, CostMapConfig(near_fill_m=0.0, ego_box_m=None))
     ixy = full.cell_of(near)[0]
     assert (full.potential_at(near) > 0.9).all() and full.known[ixy[:, 0], ixy[:, 1]].all()
     assert np.allclose(bare.potential_at(near), 0.5) and not bare.known[ixy[:, 0], ixy[:, 1]].any()
-    # the ego box only fills what the camera rays do not reach: in front of the camera the
-    # model decides (here it predicts nothing)
-    empty = build_cost_map(np.zeros(cal.image_hw, np.float32), scan(np.zeros((0, 3))), cal)
-    under, ahead = empty.potential_at(np.array([[0.5, 0.0], [3.0, 0.0]]))
+    # the near fill continues what the model says at the view's near edge (here: nothing),
+    # the ego box covers only what the near fill does not reach
+    empty = build_cost_map(np.zeros(cal.image_hw, np.float32), scan(np.zeros((0, 3))), cal,
+                           CostMapConfig(near_fill_m=1.5))
+    under, ahead = empty.potential_at(np.array([[0.5, 0.0], [4.3, 0.0]]))
     assert under > 0.9 and ahead < 0.05
 
 

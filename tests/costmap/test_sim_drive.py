@@ -34,5 +34,5 @@ def test_cost_maps_of_the_real_path_predict_the_human_and_plans_stay_clear(drive
     assert s["dev_5m_median"] < 0.5
     # without the near-field rules the first metres are unknown (p = 0.5) and the NLL is worse
     bare = evaluate_drive(drive, range(0, 16, 5), lambda i: weak_label(drive, i).path_mask.astype(np.float32),
-                          config=CostMapConfig(near_fill=False, ego_box_m=None))
+                          config=CostMapConfig(near_fill_m=0.0, ego_box_m=None))
     assert bare.summary()["nll_5m"] > s["nll_5m"]
