@@ -54,9 +54,10 @@ def _swap(state: AppState, new: Any, message: str, resolved: int | None = None) 
     """Make ``new`` the current alignment and compute which frames moved and how far."""
     ctx, edit = state.ctx, state.edit
     old = ctx.alignment
-    moved = np.flatnonzero(np.asarray(old.route_index) != np.asarray(new.route_index))
+    shift_m = np.abs(np.asarray(new.s_m) - np.asarray(old.s_m))
+    moved = np.flatnonzero((np.asarray(old.route_index) != np.asarray(new.route_index)) | (shift_m > 0.01))
     edit.moved_frames = moved
-    edit.moved_m = np.abs(np.asarray(new.s_m)[moved] - np.asarray(old.s_m)[moved])
+    edit.moved_m = shift_m[moved]
     edit.pins = tuple(new.pins)
     edit.dirty = True
     extra = f", re-solved {resolved} frames" if resolved is not None else ""

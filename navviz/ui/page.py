@@ -59,6 +59,9 @@ class Page:
             scene.build(client, self.state, self.on_ground_click),
             editor_panel.build(client, self.state),
         )
+        client.camera.up_direction = (0.0, 0.0, 1.0)
+        client.camera.position = (-14.0, 0.0, 11.0)
+        client.camera.look_at = (10.0, 0.0, 0.0)
         self.refresher = Refresher(self.state, self.draw)
         self.player = Player(self.state, self.refresher, self.camera_rate_hz)
         self.state.set()  # first draw

@@ -55,12 +55,14 @@ class DriveContext:
     gps_xy_m: np.ndarray  # (N, 2) float64 GPS at frame stamps
     version: int = 0  # bumped when the alignment changes
     aligner: Any = None  # the route stage's incremental Aligner, made on the first edit
+    renderer: Any = None  # the route stage's InstructionRenderer (keeps the map's road mask)
 
     @classmethod
     def open(cls, session: Session) -> DriveContext:
         alignment, revision = seams.load_alignment(session)
         rp = seams.route_geometry(session, alignment)
-        return cls(session, rp, alignment, revision, session.pose_at_frames(), session.gps_at_frames())
+        return cls(session, rp, alignment, revision, session.pose_at_frames(), session.gps_at_frames(),
+                   renderer=seams.make_renderer(session, alignment))
 
     def with_alignment(self, alignment: Any, revision: int | None) -> DriveContext:
         return replace(self, alignment=alignment, revision=revision, version=self.version + 1)
@@ -148,7 +150,7 @@ def compute_frame(ctx: DriveContext, frame: int, probe: Probe, predictors: seams
     insts, centre = [], None
     for src in sources:
         img, c, _ = seams.instruction_image(s, ctx.alignment, ctx.rp, frame, ctx.gps_xy_m[frame], offset,
-                                            None if src == "route" else src)
+                                            None if src == "route" else src, ctx.renderer)
         insts.append(img)
         centre = c if centre is None else centre
     t["instruction"] = time.perf_counter()

@@ -108,3 +108,21 @@ def height_colours(points_vehicle_m: np.ndarray) -> np.ndarray:
 def intensity_colours(intensity: np.ndarray) -> np.ndarray:
     """(N, 3) uint8 colours of laser points by return intensity."""
     return turbo(intensity.astype(np.float64), 0.0, 255.0)
+
+
+def inset(image: np.ndarray, small: np.ndarray, height_frac: float = 0.45, margin_px: int = 4) -> np.ndarray:
+    """A copy of ``image`` with ``small`` scaled to ``height_frac`` of its height in the top-right corner."""
+    out = image.copy()
+    h = max(8, int(image.shape[0] * height_frac))
+    w = max(8, round(small.shape[1] * h / small.shape[0]))
+    tile = cv2.resize(small, (w, h), interpolation=cv2.INTER_AREA)
+    y0, x0 = margin_px, image.shape[1] - w - margin_px
+    out[y0 - 1:y0 + h + 1, x0 - 1:x0 + w + 1] = 255
+    out[y0:y0 + h, x0:x0 + w] = tile
+    return out
+
+
+def upscale(image: np.ndarray, min_side_px: int) -> np.ndarray:
+    """Nearest-neighbour upscale by an integer factor so the shorter side is >= ``min_side_px``."""
+    k = max(1, -(-min_side_px // min(image.shape[:2])))
+    return image if k == 1 else cv2.resize(image, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST)

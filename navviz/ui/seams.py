@@ -132,15 +132,24 @@ def save_alignment(folder: Path, alignment: Any, expected_revision: int | None) 
 
 
 # -- instruction -----------------------------------------------------------------------
+def make_renderer(session: Session, alignment: Any) -> Any | None:
+    """The route stage's InstructionRenderer for a session (kept per opened session)."""
+    if _route is not None and hasattr(_route, "InstructionRenderer"):
+        return _route.InstructionRenderer.for_session(session, getattr(alignment, "settings", None))
+    return None
+
+
 def instruction_image(session: Session, alignment: Any, rp: Any, frame: int, gps_xy_m: np.ndarray,
-                      offset_m_rad: tuple[float, float, float], fake: str | None) -> tuple[np.ndarray, np.ndarray, float]:
+                      offset_m_rad: tuple[float, float, float], fake: str | None,
+                      renderer: Any = None) -> tuple[np.ndarray, np.ndarray, float]:
     """The instruction as the model sees it: ((S, S, 3) uint8 RGB, centre xy (2,) metres,
     heading radians). Centred on the GPS position plus ``offset_m_rad`` = (lateral m,
     longitudinal m, yaw rad), turned to the aligned route heading."""
     lat, lon, yaw = offset_m_rad
     if _route is not None and hasattr(_route, "frame_instruction"):
         off = _route.Offset(lat, lon, yaw)
-        inst = _route.frame_instruction(session, alignment, frame, source="gps", offset=off, fake=fake)
+        inst = _route.frame_instruction(session, alignment, frame, source="gps", offset=off, fake=fake,
+                                        renderer=renderer)
         return inst.image, np.asarray(inst.center_xy_m, np.float64), float(inst.heading_rad)
     heading = float(alignment.heading_rad[frame]) + yaw
     c, s = np.cos(heading), np.sin(heading)
@@ -187,7 +196,7 @@ class Predictors:
     def variants(self) -> list[str]:
         if _model is not None and hasattr(_model, "shipped_weights"):
             out = []
-            for v in getattr(_model, "VARIANTS", ("basic", "rand_navi", "rand_per")):
+            for v in getattr(_model, "SHIPPED", getattr(_model, "VARIANTS", ())):
                 try:
                     if Path(_model.shipped_weights(v)).is_file():
                         out.append(v)

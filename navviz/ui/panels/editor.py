@@ -57,8 +57,8 @@ def build(client: Any, state: AppState) -> Handles:
 
     mode.on_update(from_user(lambda _: state.set(click_mode=str(mode.value))))
     ridx.on_update(from_user(lambda _: state.set(selected_route_index=int(ridx.value))))
-    pin.on_click(guarded(lambda: editor.pin(state, state.frame, int(ridx.value), "pin")))
-    brk.on_click(guarded(lambda: editor.pin(state, state.frame, int(ridx.value), "break")))
+    pin.on_click(guarded(lambda: editor.pin(state, state.frame, target_route_index(state), "pin")))
+    brk.on_click(guarded(lambda: editor.pin(state, state.frame, target_route_index(state), "break")))
     remove.on_click(guarded(lambda: editor.remove_pin(state, state.frame)))
     undo.on_click(guarded(lambda: editor.undo(state)))
     redo.on_click(guarded(lambda: editor.redo(state)))
@@ -77,6 +77,14 @@ def build(client: Any, state: AppState) -> Handles:
     return h
 
 
+def target_route_index(state: AppState) -> int:
+    """The route point a pin goes to: the one the user chose, else the frame's aligned one."""
+    with state.lock:
+        if state.selected_route_index is not None:
+            return int(state.selected_route_index)
+        return int(state.ctx.alignment.route_index[state.frame]) if state.ctx else 0
+
+
 def update(h: Handles, state: AppState) -> None:
     ctx, e = state.ctx, state.edit
     if ctx is None:
@@ -84,7 +92,7 @@ def update(h: Handles, state: AppState) -> None:
         return
     aligned = int(ctx.alignment.route_index[state.frame])
     h.route_index.max = len(ctx.rp.xy_m) - 1
-    h.route_index.value = aligned if state.selected_route_index is None else int(state.selected_route_index)
+    h.route_index.value = target_route_index(state)
     h.click_mode.value = state.click_mode
     pins = ", ".join(f"{p.frame}→{p.route_index}{' (break)' if p.kind == 'break' else ''}" for p in e.pins[:12])
     moved = ""

@@ -43,7 +43,7 @@ def build(client: Any, state: AppState) -> Handles:
             real = gui.add_checkbox("Real path mask", state.toggles.real_mask)
             laser = gui.add_checkbox("Laser points projected", state.toggles.laser)
             centre = gui.add_checkbox("Path centre line", state.toggles.centre_line)
-        compare = gui.add_image(BLANK, label="Compare: go straight | turn left | turn right", visible=False)
+        compare = gui.add_image(BLANK, label="Compare: go straight | turn left | turn right (instruction top right)", visible=False)
         instruction = gui.add_image(BLANK, label="Instruction (as the model sees it)", format="png")
         mapimg = gui.add_image(BLANK, label="Map: route (red), trajectory (blue), GPS (orange), DTW links (grey)")
         metrics = gui.add_markdown("")
@@ -71,14 +71,13 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas) -> 
     h.camera.image = render.camera_overlay(res.image, res.path_probs[0], calib, t, res.real_mask, res.scan)
     if len(res.sources) > 1:
         order = [res.sources.index(s) for s in ("straight", "left", "right")]
-        tiles = [render.label(render.camera_overlay(res.image, res.path_probs[k], calib, t), res.sources[k])
-                 for k in order]
-        insts = [render.label(res.instructions[k], res.sources[k]) for k in order]
-        h.compare.image = render.stacked([render.side_by_side(tiles), render.side_by_side(insts)])
+        tiles = [render.label(render.inset(render.camera_overlay(res.image, res.path_probs[k], calib, t),
+                                           res.instructions[k]), res.sources[k]) for k in order]
+        h.compare.image = render.side_by_side(tiles)
         h.compare.visible = True
     else:
         h.compare.visible = False
-    h.instruction.image = render.label(res.instructions[0], res.sources[0])
+    h.instruction.image = render.label(render.upscale(res.instructions[0], 192), res.sources[0])
     pose = ctx.pose_xyzyaw[res.frame]
     pins = [(ctx.pose_xyzyaw[p.frame, :2], ctx.rp.xy_m[p.route_index], p.kind) for p in state.edit.pins]
     h.map.image = canvas.view(pose[:2], MAP_WINDOW_M, MAP_PX, dtw_links(state, res.frame), pins,

@@ -1,0 +1,130 @@
+"""The web tool in a real browser (Debian's Chromium through Playwright).
+
+One tab is shared by the review tests (each opening costs a shader compile in software
+WebGL); the editor tests open their own tabs.
+"""
+
+from __future__ import annotations
+
+import io
+import time
+
+import numpy as np
+import pytest
+from PIL import Image
+from uihelpers import ARTIFACTS, app, browser, choose, open_page, sessions_root  # noqa: F401
+
+pytestmark = pytest.mark.slow
+
+
+def wait_for(cond, timeout_s: float = 60.0) -> None:  # noqa: ANN001
+    t0 = time.time()
+    while not cond():
+        if time.time() - t0 > timeout_s:
+            raise AssertionError("condition not reached in time")
+        time.sleep(0.05)
+
+
+def wait_idle(page, timeout_s: float = 60.0) -> None:  # noqa: ANN001
+    """Until the refresher has drawn the newest state."""
+    assert page.refresher.wait_drawn(page.state.revision, timeout_s)
+
+
+def shot(locator) -> np.ndarray:  # noqa: ANN001
+    return np.asarray(Image.open(io.BytesIO(locator.screenshot())).convert("RGB")).astype(np.int16)
+
+
+def camera_img(pg):  # noqa: ANN001
+    """The camera view: the page's image of the camera's size (648 x 314)."""
+    js = "() => [...document.images].findIndex(i => i.naturalWidth === 648 && i.naturalHeight === 314)"
+    wait_for(lambda: pg.evaluate(js) >= 0)
+    return pg.locator("img").nth(pg.evaluate(js))
+
+
+def settle(pg, page) -> None:  # noqa: ANN001
+    """The server drew the newest state and the browser painted it."""
+    wait_idle(page)
+    time.sleep(0.5)
+    pg.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+
+
+@pytest.fixture(scope="module")
+def tab(app, browser):  # noqa: ANN001, ANN201, F811
+    pg, page = open_page(browser, app)
+    yield pg, page
+    pg.close()
+
+
+def test_page_connects_and_shows_views(tab) -> None:  # noqa: ANN001
+    pg, page = tab
+
+    def shown() -> int:  # images decoded at their real size (not the 8x8 placeholders)
+        return pg.evaluate("() => [...document.images].filter(i => i.naturalWidth > 64).length")
+
+    wait_for(lambda: shown() >= 3)  # camera, instruction, map
+    assert page.last_result is not None and page.last_result.frame == 0
+    assert pg.get_by_text("frame 0", exact=False).count() >= 1
+    settle(pg, page)
+    ARTIFACTS.mkdir(exist_ok=True)
+    pg.screenshot(path=str(ARTIFACTS / "ui_main.png"))
+    # the camera view shows the predicted path: a green tint over the random camera image
+    img = shot(camera_img(pg))
+    green = (img[..., 1] > img[..., 0] + 40) & (img[..., 1] > img[..., 2] + 40)
+    assert green.mean() > 0.02
+
+
+def test_timeline_step_moves_the_frame(tab) -> None:  # noqa: ANN001
+    pg, page = tab
+    pg.get_by_role("button", name="step ▶").click()
+    wait_for(lambda: page.state.frame == 1)
+    wait_idle(page)
+    assert page.last_result.frame == 1
+    pg.get_by_text("frame 1", exact=False).first.wait_for()
+    pg.get_by_role("button", name="◀ step").click()
+    wait_for(lambda: page.state.frame == 0)
+
+
+def test_turn_left_changes_predicted_path(tab) -> None:  # noqa: ANN001
+    pg, page = tab
+    settle(pg, page)
+    before_prob = page.last_result.path_probs[0]
+    before_img = shot(camera_img(pg))
+    choose(pg, "Instruction", "turn left")
+    wait_for(lambda: page.state.probe.source == "left")
+    settle(pg, page)
+    assert page.last_result.sources[0] == "left"
+    after_prob = page.last_result.path_probs[0]
+    assert np.abs(after_prob - before_prob).mean() > 0.01, "the predicted path changed"
+    after_img = shot(camera_img(pg))
+    h, w = min(before_img.shape[0], after_img.shape[0]), min(before_img.shape[1], after_img.shape[1])
+    diff = np.abs(after_img[:h, :w] - before_img[:h, :w]).max(axis=2) > 40
+    assert diff.mean() > 0.01, "the camera view in the page changed"
+    pg.screenshot(path=str(ARTIFACTS / "ui_turn_left.png"))
+    choose(pg, "Instruction", "aligned route")
+    wait_for(lambda: page.state.probe.source == "route")
+
+
+def test_compare_mode_shows_three_fakes(tab) -> None:  # noqa: ANN001
+    pg, page = tab
+    pg.get_by_label("Compare straight / left / right", exact=True).check()
+    wait_for(lambda: page.state.probe.compare)
+    settle(pg, page)
+    res = page.last_result
+    assert res.sources[0] == "route" and set(res.sources[1:]) == {"straight", "left", "right"}
+    left, right = res.path_probs[res.sources.index("left")], res.path_probs[res.sources.index("right")]
+    assert np.abs(left - right).mean() > 0.01, "the fakes give different paths"
+    pg.screenshot(path=str(ARTIFACTS / "ui_compare.png"))
+    pg.get_by_label("Compare straight / left / right", exact=True).uncheck()
+    wait_for(lambda: not page.state.probe.compare)
+
+
+def test_broken_session_shows_error_and_server_keeps_running(tab) -> None:  # noqa: ANN001
+    pg, page = tab
+    choose(pg, "Drive", "broken (broken)")
+    wait_for(lambda: page.state.error is not None)
+    pg.get_by_text("Cannot open this session", exact=False).first.wait_for()
+    assert "manifest.json" in page.state.error
+    choose(pg, "Drive", next(lab for lab in page.h.sessions.by_label if lab.startswith("drive")))
+    wait_for(lambda: page.state.error is None and page.state.ctx is not None)
+    wait_idle(page)
+    assert page.last_result is not None

@@ -1,0 +1,60 @@
+"""The alignment editor's actions on a real session and the route stage's store."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from conftest import write_tiny_session
+
+from navviz.route import Pin, read_alignment
+from navviz.session import Session
+from navviz.ui import editor
+from navviz.ui.pipeline import DriveContext
+from navviz.ui.state import AppState
+
+
+def open_state(root: Path) -> AppState:
+    ctx = DriveContext.open(Session.open(root / "drive"))
+    st = AppState(root, session_name="drive", ctx=ctx)
+    st.edit = editor.fresh_edit(ctx)
+    return st
+
+
+def test_pin_moves_frames_undo_redo(tmp_path: Path) -> None:
+    write_tiny_session(tmp_path / "drive", frames=40)
+    st = open_state(tmp_path)
+    before = st.ctx.alignment
+    target = int(before.route_index[20]) + 3
+    editor.pin(st, 20, target)
+    after = st.ctx.alignment
+    assert Pin(20, target, "pin") in after.pins
+    assert after.route_index[20] == target
+    changed = np.flatnonzero(before.route_index != after.route_index)
+    assert set(changed) <= set(st.edit.moved_frames) and 20 in st.edit.moved_frames
+    k = int(np.flatnonzero(st.edit.moved_frames == 20)[0])
+    assert st.edit.moved_m[k] == abs(after.s_m[20] - before.s_m[20]) > 0
+    editor.undo(st)
+    assert np.array_equal(st.ctx.alignment.route_index, before.route_index) and not st.ctx.alignment.pins
+    editor.redo(st)
+    assert np.array_equal(st.ctx.alignment.route_index, after.route_index)
+    editor.remove_pin(st, 20)
+    assert not st.ctx.alignment.pins
+
+
+def test_save_writes_the_store_and_a_stale_tab_gets_a_conflict(tmp_path: Path) -> None:
+    write_tiny_session(tmp_path / "drive", frames=40)
+    a, b = open_state(tmp_path), open_state(tmp_path)
+    assert a.ctx.revision == b.ctx.revision
+    editor.pin(a, 10, int(a.ctx.alignment.route_index[10]) + 2)
+    ok, _ = editor.save(a)
+    assert ok
+    saved, rev = read_alignment(tmp_path / "drive")
+    assert rev == a.ctx.revision and tuple(saved.pins) == tuple(a.ctx.alignment.pins)
+    editor.pin(b, 30, int(b.ctx.alignment.route_index[30]) + 1)
+    ok, why = editor.save(b)
+    assert not ok and "conflict" in b.edit.message.lower()
+    saved2, rev2 = read_alignment(tmp_path / "drive")
+    assert rev2 == rev and tuple(saved2.pins) == tuple(saved.pins), "the first save was not overwritten"
+    editor.reload(b)
+    assert tuple(b.ctx.alignment.pins) == tuple(saved.pins) and b.ctx.revision == rev

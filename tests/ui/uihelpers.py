@@ -1,0 +1,76 @@
+"""Fixtures and helpers of the web-tool tests (imported by the test modules): a sessions root, the app on a free port, Chromium."""
+
+from __future__ import annotations
+
+import socket
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from conftest import require_tool, write_tiny_session
+
+from navviz.ui.app import App, build_app
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run"]
+ARTIFACTS = Path(__file__).resolve().parents[2] / "artifacts"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture(scope="module")
+def sessions_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A root with one camera-sized drive ("drive") and one broken folder ("broken")."""
+    root = tmp_path_factory.mktemp("sessions")
+    write_tiny_session(root / "drive", frames=40, h=314, w=648)
+    (root / "broken").mkdir()
+    (root / "broken" / "manifest.json").write_text("{ not json")
+    return root
+
+
+@pytest.fixture(scope="module")
+def app(sessions_root: Path) -> Iterator[App]:
+    a = build_app(sessions_root, "drive", port=free_port())
+    yield a
+    a.stop()
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    require_tool(CHROMIUM)
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def choose(pg: object, label: str, option: str) -> None:
+    """Pick ``option`` in the viser dropdown labelled ``label``, as a user would."""
+    pg.get_by_label(label, exact=True).click()
+    pg.get_by_role("option", name=option, exact=True).click()
+
+
+def open_page(browser: object, app: App, n_before: int = 0, width: int = 1280, height: int = 800) -> tuple:
+    """A new tab on the app: (playwright page, the server's Page for it, first drawn)."""
+    pg = browser.new_page(viewport={"width": width, "height": height})
+    pg.goto(f"http://127.0.0.1:{app.server.get_port()}")
+    pages = app.wait_for_pages(n_before + 1)
+    page = [p for p in pages if p not in app_pages_before(app, n_before)][-1] if n_before else pages[0]
+    pg.set_default_timeout(120_000)  # software WebGL on a busy 2-core machine is slow
+    assert page.refresher.wait_drawn(1, timeout_s=60)
+    pg.get_by_text("Views", exact=True).first.wait_for()
+    # the first frames compile the scene's shaders (seconds with software WebGL): wait for them
+    pg.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    return pg, page
+
+
+def app_pages_before(app: App, n: int) -> list:
+    with app.lock:
+        return list(app.pages.values())[:n]
