@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import json
+from collections.abc import Callable
 from pathlib import Path
 
 import cv2
@@ -20,9 +22,11 @@ from navviz.costmap import (
     save_ros_map,
     trajectory_nll,
 )
-from navviz.errors import NavvizError
+from navviz.costmap.drive import evaluate_drive
+from navviz.errors import NavvizError, SessionError
 from navviz.labels import LabelConfig, check_labels, future_trajectory_vehicle, weak_label
 from navviz.session import Session, atomic_write_bytes
+from navviz.session import layout as L
 from navviz.session.classes import drivable_mask
 
 OUT_KINDS = (".png", ".npy", ".pgm", ".yaml", ".ply", ".glb", ".obj")
@@ -36,7 +40,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                        ".npy layers (5, X, Y) = potential, cost, path layer, obstacle, known; .pgm/.yaml ROS "
                        "map_server files; .ply/.glb/.obj mesh coloured by cost.")
     p.add_argument("session", help="session folder")
-    p.add_argument("--frame", type=int, required=True, help="frame index")
+    p.add_argument("--frame", type=int, help="frame index")
+    p.add_argument("--drive", action="store_true",
+                   help="instead of one frame: NLL of the human trajectory and planner deviation/clearance over "
+                   "every --every-th frame (planner direction: the simulator's junction truth where known)")
+    p.add_argument("--every", type=int, default=10, help="with --drive: every K-th frame")
+    p.add_argument("--json", action="store_true", help="with --drive: print the summary as JSON")
     p.add_argument("--variant", default=None, help="shipped model variant (default: the UI's default)")
     p.add_argument("--weights", default=None, help="a generator .safetensors instead of the shipped one")
     p.add_argument("--source", choices=("gps", "pose"), default="gps",
@@ -48,7 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plan", choices=("auto", "none", *DIRECTIONS), default="auto",
                    help="planner direction (auto: the --fake direction if given, else any)")
     p.add_argument("--scale", type=int, default=3, help="PNG pixels per cell")
-    p.add_argument("--out", required=True, help=f"output file ({', '.join(OUT_KINDS)})")
+    p.add_argument("--out", help=f"output file ({', '.join(OUT_KINDS)}), with --frame")
     p.set_defaults(func=run_costmap)
 
     p = sub.add_parser("label", help="draw one frame's weak path label, or check a drive's labels against truth",
@@ -85,18 +94,41 @@ def _check_frame(session: Session, frame: int) -> None:
         raise NavvizError(f"{session.folder}: --frame {frame} outside 0..{session.num_frames - 1}")
 
 
-def predicted_path(session: Session, frame: int, args: argparse.Namespace) -> np.ndarray:
-    """(H, W) float32 path probability of the frame from the model (see ``register``)."""
+def path_source(session: Session, args: argparse.Namespace) -> Callable[[int], np.ndarray]:
+    """``frame -> (H, W) float32`` path probability: the weak label (``--real-path``) or the
+    model on the frame's instruction (``--source``, ``--offset``, ``--fake``)."""
+    if args.real_path:
+        return lambda i: weak_label(session, i).path_mask.astype(np.float32)
     from navviz.model import DEFAULT_VARIANT, Predictor, shipped_weights
-    from navviz.route.instruction import frame_instruction
+    from navviz.route.instruction import InstructionRenderer, frame_instruction
     from navviz.route.store import load_alignment
 
     weights = Path(args.weights) if args.weights else shipped_weights(args.variant or DEFAULT_VARIANT)
     predictor = Predictor.load(weights)
     alignment, _ = load_alignment(session.folder)
-    ins = frame_instruction(session, alignment, frame, source=args.source, offset=parse_offset(args.offset),
-                            fake=args.fake)
-    return predictor.predict(session.image(frame), ins.image)
+    renderer = InstructionRenderer.for_session(session, alignment.settings)
+    offset = parse_offset(args.offset)
+
+    def predict(i: int) -> np.ndarray:
+        ins = frame_instruction(session, alignment, i, renderer.config, source=args.source, offset=offset,
+                                fake=args.fake, renderer=renderer)
+        return predictor.predict(session.image(i), ins.image)
+
+    return predict
+
+
+def junction_directions(session: Session, before: int = 20, after: int = 15) -> Callable[[int], str | None]:
+    """``frame -> direction``: the turn taken at a simulator junction within ``before`` frames
+    ahead / ``after`` frames past it (``truth/junctions.json``), else None (any)."""
+    path = session.folder / L.TRUTH_JUNCTIONS
+    if not path.is_file():
+        return lambda i: None
+    try:
+        junctions = json.loads(path.read_text())
+        spans = [(int(j["frame"]) - before, int(j["frame"]) + after, str(j["taken"])) for j in junctions]
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+        raise SessionError(path, f"malformed junctions ({exc})") from None
+    return lambda i: next((d for a, b, d in spans if a <= i <= b), None)
 
 
 def cost_map_layers(cm: CostMap) -> np.ndarray:
@@ -122,17 +154,39 @@ def write_cost_map(cm: CostMap, out: Path, scale: int, trajectory: np.ndarray, p
         cost_map_mesh(cm).export(out)
 
 
+def run_drive(session: Session, args: argparse.Namespace) -> int:
+    if args.every < 1:
+        raise NavvizError(f"--every must be >= 1, got {args.every}")
+    frames = range(0, session.num_frames, args.every)
+    fixed = args.plan not in ("auto", "none")
+    direction = (lambda i: args.plan) if fixed else (lambda i: args.fake) if args.fake else junction_directions(session)
+    rep = evaluate_drive(session, frames, path_source(session, args), direction)
+    summary = rep.summary()
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    else:
+        print(f"{len(rep.frames)} frames of {session.name} ({'weak label' if args.real_path else 'model'} path)")
+        print(f"  human trajectory NLL  5 m {summary['nll_5m']:.3f} (probability {summary['prob_5m']:.3f}), "
+              f"10 m {summary['nll_10m']:.3f} (probability {summary['prob_10m']:.3f})")
+        print(f"  planner deviation     5 m median {summary['dev_5m_median']:.2f} m (mean {summary['dev_5m_mean']:.2f}), "
+              f"10 m median {summary['dev_10m_median']:.2f} m (mean {summary['dev_10m_mean']:.2f})")
+        print(f"  planner clearance     clear in {summary['clear_share']:.1%} of frames, "
+              f"closest {summary['min_clearance_m']:.2f} m to an obstacle cell")
+    return 0
+
+
 def run_costmap(args: argparse.Namespace) -> int:
     session = Session.open(args.session)
+    parse_offset(args.offset)  # fail on a bad --offset before loading anything
+    if args.drive:
+        return run_drive(session, args)
+    if args.frame is None or args.out is None:
+        raise NavvizError("costmap: give --frame K --out FILE, or --drive")
     _check_frame(session, args.frame)
     if Path(args.out).suffix.lower() not in OUT_KINDS:
         raise NavvizError(f"{args.out}: unknown output kind; use one of {', '.join(OUT_KINDS)}")
-    parse_offset(args.offset)  # fail on a bad --offset before loading anything
     calib = session.manifest.calibration
-    if args.real_path:
-        prob = weak_label(session, args.frame).path_mask.astype(np.float32)
-    else:
-        prob = predicted_path(session, args.frame, args)
+    prob = path_source(session, args)(args.frame)
     cm = build_cost_map(prob, session.laser(args.frame), calib, CostMapConfig())
     fut = future_trajectory_vehicle(session, args.frame, 30.0, spacing_m=cm.grid.cell_m)
     direction = args.fake if args.plan == "auto" else (None if args.plan in ("auto", "none") else args.plan)

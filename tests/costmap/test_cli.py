@@ -26,6 +26,14 @@ def test_costmap_command_writes_every_format(tiny_session: Path, tmp_path: Path,
     assert (tmp_path / "cm.ply").stat().st_size > 1000
 
 
+def test_costmap_drive_summary(tiny_session: Path, capsys) -> None:
+    assert main(["costmap", str(tiny_session), "--drive", "--every", "5", "--real-path", "--json"]) == 0
+    import json
+
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["frames"] == 4 and 0.0 < summary["prob_5m"] <= 1.0
+
+
 def test_costmap_command_rejects_bad_input(tiny_session: Path, tmp_path: Path, capsys) -> None:
     assert main(["costmap", str(tiny_session), "--frame", "99", "--real-path", "--out", str(tmp_path / "a.png")]) == 1
     assert main(["costmap", str(tiny_session), "--frame", "1", "--real-path", "--out", str(tmp_path / "a.bmp")]) == 1
