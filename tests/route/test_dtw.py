@@ -113,3 +113,38 @@ def test_block_split_pins_equal_infinite_cost_mask(n: int, m: int, seed: int, fr
     assert abs(got.cost_m - want) < 1e-9 * max(1.0, want)
     for p in pins:
         assert got.route_index[p.frame] == p.route_index
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(3, 16), m=st.integers(3, 12), seed=st.integers(0, 10_000), data=st.data())
+def test_incremental_pin_edits_equal_the_infinite_cost_mask(n: int, m: int, seed: int, data: st.DataObject) -> None:
+    """One Aligner, pins added and removed one at a time (answers may come from kept passes):
+    every solve equals brute force over the masked matrix."""
+    from navviz.errors import NavvizError
+    from navviz.route.align import Aligner
+
+    rng = np.random.default_rng(seed)
+    a = np.cumsum(rng.normal(0, 1, (n, 2)), 0)
+    b = a[np.linspace(0, n - 1, m).astype(int)] + rng.normal(0, 0.5, (m, 2))
+    aligner = Aligner(a, _route(b), AlignSettings(free_start=True, free_end=True))
+    aligner.solve()
+    for _ in range(4):
+        if aligner.pins and data.draw(st.booleans()):
+            aligner.remove_pin(aligner.pins[0].frame)
+        else:
+            try:
+                aligner.add_pin(Pin(data.draw(st.integers(0, n - 1)), data.draw(st.integers(0, m - 1))))
+            except NavvizError:
+                continue
+        pins = aligner.pins
+        masked = np.zeros((n, m), bool)
+        for p in pins:
+            masked[p.frame] = True
+            masked[p.frame, p.route_index] = False
+        want = brute_force(a, b, (0, m - 1), (0, m - 1), masked)
+        try:
+            got = aligner.solve()
+        except NavvizError:
+            assert not np.isfinite(want)
+            continue
+        assert abs(got.cost_m - want) < 1e-9 * max(1.0, want)
