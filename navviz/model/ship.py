@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import subprocess
 import sys
@@ -27,7 +28,7 @@ from navviz.model import SHIPPED, WEIGHTS_DIR
 from navviz.model.cache import sessions_samples
 from navviz.model.checkpoint import load_networks, save_checkpoint
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig, TrainConfig
-from navviz.model.train import train
+from navviz.model.train import CHECKPOINT_NAME, train
 
 
 @dataclass(frozen=True)
@@ -37,19 +38,20 @@ class Drive:
     name: str
     world_seed: int
     drive_seed: int
-    frames: int
+    frames: int | None = None  # None: one full lap of the train loop
 
     def command(self, sessions_dir: Path) -> list[str]:
-        return [sys.executable, "-m", "navviz.cli", "simulate", "--world-seed", str(self.world_seed),
-                "--route", "train", "--drive-seed", str(self.drive_seed), "--frames", str(self.frames),
-                "--out", str(sessions_dir / self.name)]
+        cmd = [sys.executable, "-m", "navviz.cli", "simulate", "--world-seed", str(self.world_seed),
+               "--route", "train", "--drive-seed", str(self.drive_seed), "--out", str(sessions_dir / self.name)]
+        return cmd + (["--frames", str(self.frames)] if self.frames else [])
 
 
-TRAIN_DRIVES = (Drive("train_0", 1, 10, 1500), Drive("train_1", 2, 11, 1500))
+# the test drives use world 0 with drive seeds 0 and 100: train on the same campus, other drives
+TRAIN_DRIVES = (Drive("train_0", 0, 1), Drive("train_1", 0, 2))
 GENERATOR = GeneratorConfig((64, 128), ngf=16, depth=6, dropout_blocks=3)
 DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=16, n_layers=3)  # ndf = ngf, as pix2pix (64 and 64)
 FRAME_STEP = 2  # neighbouring frames at 10 Hz are near duplicates
-EPOCHS, EPOCHS_DECAY = 6, 6
+EPOCHS, EPOCHS_DECAY = 5, 5
 
 
 def model_config(name: str) -> TrainConfig:
@@ -72,25 +74,31 @@ def simulate_missing(sessions_dir: Path) -> list[Path]:
 
 
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path) -> Path:
-    """Train shipped model ``name`` and write its float16 weights and provenance json."""
+    """Train shipped model ``name``, then export it."""
     cfg = model_config(name)
     samples = sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP)
-    t0 = time.perf_counter()
-    res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR,
-                extra={"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples)})
-    wall = time.perf_counter() - t0
-    gen, _, info = load_networks(res.generator)
-    prov = {"model": name, "train_config": cfg.to_dict(), "generator_config": GENERATOR.to_dict(),
-            "discriminator_config": DISCRIMINATOR.to_dict() if cfg.gan_weight > 0 else None,
-            "drives": [d.__dict__ for d in TRAIN_DRIVES], "frame_step": FRAME_STEP, "samples": len(samples),
-            "epochs": res.epochs, "steps": res.steps, "train_wall_s": round(wall, 1),
-            "epoch_losses": res.epoch_losses, "torch": torch.__version__, "threads": torch.get_num_threads(),
-            "machine": platform.processor() or platform.machine(),
-            "command": "python -m navviz.model.ship"}
+    extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples)}
+    res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR, extra=extra)
+    print(f"{name}: {res.steps} steps in {res.wall_s:.0f} s", flush=True)
+    return export_one(name, work_dir, out_dir, res.epoch_losses)
+
+
+def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | None = None) -> Path:
+    """Write the generator of ``<work_dir>/<name>/checkpoint.safetensors`` as float16 weights + json."""
+    gen, _, info = load_networks(work_dir / name / CHECKPOINT_NAME)
+    cfg = info.train
+    prov = {"model": name, "train_config": cfg.to_dict(), "generator_config": info.generator.to_dict(),
+            "discriminator_config": info.discriminator.to_dict() if info.discriminator else None,
+            "drives": [d.__dict__ for d in TRAIN_DRIVES], "frame_step": FRAME_STEP,
+            "samples": info.extra.get("samples"), "epochs_done": info.epoch, "epochs_planned": cfg.total_epochs,
+            "steps": info.step, "train_wall_s": round(float(info.extra.get("wall_s", 0.0)), 1),
+            "epoch_losses": epoch_losses or info.extra.get("epoch_losses"),
+            "torch": torch.__version__, "threads": torch.get_num_threads(),
+            "machine": f"{platform.machine()} x{os.cpu_count()}", "command": "python -m navviz.model.ship"}
     path = save_checkpoint(out_dir / f"{name}.safetensors", gen, train=cfg, epoch=info.epoch, step=info.step,
                            extra=prov, half=True)
     (out_dir / f"{name}.json").write_text(json.dumps(prov, indent=1) + "\n")
-    print(f"{name}: {res.steps} steps in {wall:.0f} s -> {path}", flush=True)
+    print(f"{name}: epoch {info.epoch}/{cfg.total_epochs}, step {info.step} -> {path}", flush=True)
     return path
 
 
@@ -100,10 +108,43 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--work-dir", default="artifacts/ship", help="full checkpoints (not shipped)")
     ap.add_argument("--out", default=str(WEIGHTS_DIR), help="where the shipped weights go")
     ap.add_argument("--only", nargs="+", choices=SHIPPED, default=list(SHIPPED))
+    ap.add_argument("--jobs", type=int, default=1, help="train this many models at once (one process each)")
+    ap.add_argument("--threads", type=int, default=0, help="torch threads per training (0: torch's default)")
+    ap.add_argument("--export-only", action="store_true",
+                    help="no training: export the checkpoints already in --work-dir")
     args = ap.parse_args(argv)
+    if args.export_only:
+        for name in args.only:
+            export_one(name, Path(args.work_dir), Path(args.out))
+        return 0
+    if args.threads:
+        torch.set_num_threads(args.threads)
     folders = simulate_missing(Path(args.sessions_dir))
+    for f in folders:  # build the sample caches once, before any parallel training reads them
+        sessions_samples([f], GENERATOR.input_hw, FRAME_STEP)
+    if args.jobs > 1 and len(args.only) > 1:
+        return _parallel(args)
     for name in args.only:
         ship_one(name, folders, Path(args.work_dir), Path(args.out))
+    return 0
+
+
+def _parallel(args: argparse.Namespace) -> int:
+    """Run one ``--only NAME`` process per model, at most ``--jobs`` at a time."""
+    pending, running = list(args.only), []
+    while pending or running:
+        while pending and len(running) < args.jobs:
+            name = pending.pop(0)
+            cmd = [sys.executable, "-m", "navviz.model.ship", "--only", name, "--sessions-dir", args.sessions_dir,
+                   "--work-dir", args.work_dir, "--out", args.out, "--threads", str(args.threads or 1)]
+            running.append((name, subprocess.Popen(cmd)))
+        time.sleep(2.0)
+        for name, proc in list(running):
+            if proc.poll() is not None:
+                running.remove((name, proc))
+                if proc.returncode:
+                    print(f"{name}: training failed (exit {proc.returncode})", file=sys.stderr)
+                    return proc.returncode
     return 0
 
 

@@ -217,11 +217,13 @@ def train(samples: SampleArrays, gen_cfg: GeneratorConfig, cfg: TrainConfig, out
                 tqdm.write(f"epoch {epoch}/{cfg.total_epochs} step {step}: "
                            + "  ".join(f"{k} {v:.4f}" for k, v in means.items()))
             if rank == 0:
-                _save(out_dir / CHECKPOINT_NAME, nets, False, cfg, epoch, step, dict(extra, losses=means))
+                _save(out_dir / CHECKPOINT_NAME, nets, False, cfg, epoch, step,
+                      dict(extra, losses=means, epoch_losses=history, wall_s=time.perf_counter() - t0))
         _sync_buffers(nets, world)
         ckpt = gen = None
         if rank == 0:
-            info = dict(extra, losses=history[-1] if history else {}, wall_s=time.perf_counter() - t0)
+            info = dict(extra, losses=history[-1] if history else {}, epoch_losses=history,
+                        wall_s=time.perf_counter() - t0)
             ckpt = _save(out_dir / CHECKPOINT_NAME, nets, False, cfg, epoch, step, info)
             gen = _save(out_dir / GENERATOR_NAME, nets, True, cfg, epoch, step, info)
         if save_every_rank:
