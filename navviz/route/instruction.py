@@ -173,6 +173,7 @@ class InstructionRenderer:
             return np.array([[col, row0], [col, row0 - 2 * size]]), None
         junction = find_junction_ahead(self.road_mask(M), col, row0, k)
         turn_row = junction.row if junction is not None else row0 - c.default_turn_m * k
+        turn_row = max(turn_row, 0.08 * size)  # a junction centre beyond the top edge: turn in view
         side = -1.0 if fake == "left" else 1.0
         pts = np.array([[col, row0], [col, turn_row], [col + side * 2 * size, turn_row]])
         return pts, junction

@@ -1,8 +1,8 @@
 """Junctions ahead in an instruction crop, found on the map's road mask.
 
-The plan-view map is web-map style: roads in one light colour on a different background.
-The road colour is read under the drawn route (the route runs on roads), the background
-colour from the whole map; a pixel is road when it is nearer the road colour. In a crop
+The plan-view map is web-map style: a few flat colours (roads, sidewalks, grass,
+buildings). The palette is the map's most frequent colours; the road entry is the one under
+the drawn route (the route runs on roads); a pixel is road when its nearest entry is. In a crop
 turned heading-up, a junction ahead is a run of rows where the road reaches much further
 sideways from the route's column than it does next to the vehicle.
 """
@@ -16,28 +16,37 @@ import numpy as np
 
 @dataclass(frozen=True)
 class RoadColours:
-    """Prototype colours: ``road_rgb`` and ``background_rgb`` (3,) float32."""
+    """The map's palette ``(P, 3) float32`` (its most frequent colours: web maps are flat
+    colours) and which entry is road. A pixel is road when its nearest entry is."""
 
-    road_rgb: np.ndarray
-    background_rgb: np.ndarray
+    palette: np.ndarray
+    road_index: int
 
     @classmethod
-    def from_map(cls, map_rgb: np.ndarray, route_px: np.ndarray) -> RoadColours:
-        """Road colour = median under the route points; background = median of the map."""
+    def from_map(cls, map_rgb: np.ndarray, route_px: np.ndarray, size: int = 8) -> RoadColours:
+        """Palette = the ``size`` most frequent colours; road = the entry nearest the median
+        colour under the route points."""
         h, w = map_rgb.shape[:2]
+        step = max(1, int(np.sqrt(h * w / 250_000)))
+        px = map_rgb[::step, ::step].reshape(-1, 3).astype(np.int64)
+        colours, counts = np.unique((px[:, 0] << 16) | (px[:, 1] << 8) | px[:, 2], return_counts=True)
+        top = colours[np.argsort(-counts)[:size]]
+        palette = np.stack([(top >> 16) & 255, (top >> 8) & 255, top & 255], 1).astype(np.float32)
         uv = np.round(route_px).astype(np.int64)
         ok = (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
         road = np.median(map_rgb[uv[ok, 1], uv[ok, 0]], axis=0) if ok.any() else np.array([255.0, 255, 255])
-        step = max(1, int(np.sqrt(h * w / 40_000)))
-        bg = np.median(map_rgb[::step, ::step].reshape(-1, 3), axis=0)
-        return cls(np.asarray(road, np.float32), np.asarray(bg, np.float32))
+        return cls(palette, int(np.argmin(np.abs(palette - road).sum(axis=1))))
 
-    def mask(self, rgb: np.ndarray, max_dist: float = 60.0) -> np.ndarray:
+    def mask(self, rgb: np.ndarray) -> np.ndarray:
         """(H, W) bool road mask of an RGB image."""
-        px = rgb.astype(np.float32)
-        d_road = np.abs(px - self.road_rgb).sum(axis=2)
-        d_bg = np.abs(px - self.background_rgb).sum(axis=2)
-        return (d_road < d_bg) & (d_road < max_dist)
+        px = rgb.reshape(-1, 3).astype(np.float32)
+        nearest = np.empty(len(px), np.int64)
+        best = np.full(len(px), np.inf, np.float32)
+        for k, c in enumerate(self.palette):  # a loop over P colours keeps memory at O(H W)
+            d = np.abs(px - c).sum(axis=1)
+            closer = d < best
+            best[closer], nearest[closer] = d[closer], k
+        return (nearest == self.road_index).reshape(rgb.shape[:2])
 
 
 @dataclass(frozen=True)
@@ -63,11 +72,15 @@ def _side_runs(road: np.ndarray, col: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def find_junction_ahead(road: np.ndarray, col: float, row_vehicle: float, px_per_m: float,
-                        min_ahead_m: float = 2.0, side_m: float = 4.0) -> JunctionAhead | None:
+                        min_ahead_m: float = 2.0, side_m: float = 4.0, edge_gap_m: float = 1.0,
+                        min_width_m: float = 3.0) -> JunctionAhead | None:
     """The first junction ahead of ``row_vehicle`` on the road mask of a heading-up crop.
 
-    ``col``: the route's column; a row is part of a junction when the road reaches at
-    least ``side_m`` further left or right than next to the vehicle.
+    ``col``: the route's column. A row is part of a junction when the road reaches at least
+    ``side_m`` further left or right than next to the vehicle, or reaches the crop's edge
+    where next to the vehicle it stops ``edge_gap_m`` short of it (a wide road fills most of
+    a small crop); a junction is at least ``min_width_m`` of such rows. A cross road cut by
+    the top edge is taken to be as wide as the road the vehicle is on.
     """
     run_l, run_r = _side_runs(road, int(round(col)))
     r0 = int(np.clip(round(row_vehicle), 0, road.shape[0] - 1))
@@ -75,24 +88,30 @@ def find_junction_ahead(road: np.ndarray, col: float, row_vehicle: float, px_per
     if not road[near, int(np.clip(round(col), 0, road.shape[1] - 1))].any():
         return None  # the route column is off the road here: no reference width
     base_l, base_r = np.median(run_l[near]), np.median(run_r[near])
-    extra = side_m * px_per_m
-    wide_l = run_l > base_l + extra
-    wide_r = run_r > base_r + extra
+    c = int(np.clip(round(col), 0, road.shape[1] - 1))
+    edge_l, edge_r = c + 1, road.shape[1] - c  # run lengths that reach the crop's edges
+    extra, gap = side_m * px_per_m, edge_gap_m * px_per_m
+    # the road must get wider, not just shift sideways (a bend does that)
+    grow = run_l + run_r > base_l + base_r + extra
+    wide_l = ((run_l > base_l + extra) & grow) | ((run_l >= edge_l) & (base_l < edge_l - gap) & (run_r >= base_r - gap))
+    wide_r = ((run_r > base_r + extra) & grow) | ((run_r >= edge_r) & (base_r < edge_r - gap) & (run_l >= base_l - gap))
     wide = wide_l | wide_r
     rows = np.arange(r0, -1, -1)  # walking ahead = up the image
-    start = int(min_ahead_m * px_per_m)
-    k = start
-    while k < len(rows) and not wide[rows[k]]:
-        k += 1
-    if k >= len(rows):
-        return None
-    e = k
-    while e + 1 < len(rows) and wide[rows[e + 1]]:
-        e += 1
+    k, min_rows = int(min_ahead_m * px_per_m), max(1, int(min_width_m * px_per_m))
+    while True:
+        while k < len(rows) and not wide[rows[k]]:
+            k += 1
+        if k >= len(rows):
+            return None
+        e = k
+        while e + 1 < len(rows) and wide[rows[e + 1]]:
+            e += 1
+        if e - k + 1 >= min_rows or e == len(rows) - 1:
+            break
+        k = e + 1  # a sliver (a driveway, a ragged edge): keep looking
     block = rows[k:e + 1]
     centre = float(block.mean())
     if e == len(rows) - 1:  # cut by the crop's top edge: assume a cross road as wide as ours
-        width = float(base_l + base_r)
-        centre = float(rows[k]) - min(width, float(len(block))) / 2.0
+        centre = float(rows[k]) - max(float(base_l + base_r), float(len(block))) / 2.0
     return JunctionAhead(centre, (row_vehicle - centre) / px_per_m, bool(wide_l[block].mean() > 0.5),
                          bool(wide_r[block].mean() > 0.5))
