@@ -17,6 +17,7 @@ from typing import Any
 import viser
 
 from navviz.ui.page import Page
+from navviz.ui.panels.record import Live
 from navviz.ui.seams import Predictors
 from navviz.ui.sessions import list_sessions
 
@@ -29,6 +30,7 @@ class App:
     sessions_root: Path
     session_name: str | None
     predictors: Predictors
+    live: Live = field(default_factory=Live)  # the shared live Rerun viewer (started on demand)
     pages: dict[int, Page] = field(default_factory=dict)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
@@ -42,10 +44,23 @@ class App:
             time.sleep(0.05)
         raise TimeoutError(f"{n} pages did not connect within {timeout_s} s")
 
+    def wait_for_new_page(self, known: set[int], timeout_s: float = 60.0) -> Page:
+        """The page of the first tab that connects and is not in ``known`` (client ids)."""
+        t0 = time.time()
+        while time.time() - t0 < timeout_s:
+            with self.lock:
+                new = [p for cid, p in self.pages.items() if cid not in known]
+            if new:
+                return new[0]
+            time.sleep(0.05)
+        raise TimeoutError(f"no new page connected within {timeout_s} s")
+
     def stop(self) -> None:
         for p in list(self.pages.values()):
             p.close()
         self.server.stop()
+        if self.live.viewer is not None:
+            self.live.viewer.close()
 
 
 def default_session(root: Path, wanted: str | None) -> str | None:
@@ -65,7 +80,7 @@ def build_app(sessions_root: Path, session_name: str | None = None, host: str = 
 
     @server.on_client_connect
     def _(client: Any) -> None:
-        page = Page(client, app.sessions_root, app.session_name, app.predictors)
+        page = Page(client, app.sessions_root, app.session_name, app.predictors, app.live)
         with app.lock:
             app.pages[client.client_id] = page
 

@@ -18,9 +18,10 @@ import numpy as np
 from navviz.errors import NavvizError
 from navviz.session import Session
 from navviz.ui import editor
+from navviz.ui.labelcache import LabelCache
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels import editor as editor_panel
-from navviz.ui.panels import probing, scene, sessions, timeline, views
+from navviz.ui.panels import probing, record, scene, sessions, timeline, views
 from navviz.ui.pipeline import DriveContext, FrameResult, Probe, compute_frame
 from navviz.ui.seams import Predictors
 from navviz.ui.sessions import resolve_session
@@ -35,16 +36,20 @@ class PanelHandles:
     views: views.Handles
     scene: scene.Handles
     editor: editor_panel.Handles
+    record: record.Handles
 
 
 class Page:
     """A connected tab: builds the panels, opens the first session, redraws on change."""
 
-    def __init__(self, client: Any, sessions_root: Path, session_name: str | None, predictors: Predictors) -> None:
+    def __init__(self, client: Any, sessions_root: Path, session_name: str | None, predictors: Predictors,
+                 live: record.Live | None = None) -> None:
         self.client = client
+        self.live = live or record.Live()
         self.predictors = predictors
         self.state = AppState(Path(sessions_root), probe=Probe(variant=predictors.default()))
         self.canvas: MapCanvas | None = None
+        self.labels: LabelCache | None = None
         self._cache: tuple[tuple, FrameResult] | None = None
         self.last_result: FrameResult | None = None
         self._draw_lock = threading.Lock()
@@ -58,6 +63,7 @@ class Page:
             views.build(client, self.state),
             scene.build(client, self.state, self.on_ground_click),
             editor_panel.build(client, self.state),
+            record.build(client, self.state, self.live),
         )
         client.camera.up_direction = (0.0, 0.0, 1.0)
         client.camera.position = (-14.0, 0.0, 11.0)
@@ -77,12 +83,20 @@ class Page:
             if notify:
                 self.client.add_notification("Cannot open session", str(exc), color="red", auto_close_seconds=10)
             return
+        labels = LabelCache(ctx.session, self._label_ready)
         canvas = MapCanvas(ctx.session.map_image, ctx.session.manifest.georef, ctx.rp.xy_m, ctx.pose_xyzyaw[:, :2],
                            ctx.session.gps_enu_m)
         with state.lock:
-            self.canvas = canvas
+            if self.labels is not None:
+                self.labels.stop()
+            self.canvas, self.labels = canvas, labels
             self._cache = None
             state.set(session_name=name, ctx=ctx, error=None, frame=0, playing=False, edit=editor.fresh_edit(ctx))
+
+    def _label_ready(self, frame: int) -> None:
+        """The weak label of ``frame`` was computed: redraw if the page still shows it."""
+        if self.state.frame == frame:
+            self.state.set()
 
     def on_ground_click(self, x_m: float, y_m: float) -> None:
         """A click on the ground map (vehicle frame metres): select a frame or pin."""
@@ -98,10 +112,11 @@ class Page:
         ctx = state.ctx
         if ctx is None:
             return None
-        key = (id(ctx.session), ctx.version, state.frame, state.probe)
+        real = self.labels.get(state.frame) if self.labels is not None else None
+        key = (id(ctx.session), ctx.version, state.frame, state.probe, real is not None)
         if self._cache is not None and self._cache[0] == key:
             return self._cache[1]
-        res = compute_frame(ctx, state.frame, state.probe, self.predictors)
+        res = compute_frame(ctx, state.frame, state.probe, self.predictors, real)
         self._cache = (key, res)
         return res
 
@@ -123,8 +138,13 @@ class Page:
                 if res is not None and self.canvas is not None:
                     views.update(self.h.views, state, res, self.canvas)
                     scene.update(self.client, self.h.scene, state, res, self.canvas)
+                record.update(self.h.record, state, res, self.live)
             self.last_result = res
 
     def close(self) -> None:
         self.player.stop()
         self.refresher.stop()
+        if self.labels is not None:
+            self.labels.stop()
+        if self.h.record.recorder is not None:
+            self.h.record.recorder.close()

@@ -56,13 +56,17 @@ class DriveContext:
     version: int = 0  # bumped when the alignment changes
     aligner: Any = None  # the route stage's incremental Aligner, made on the first edit
     renderer: Any = None  # the route stage's InstructionRenderer (keeps the map's road mask)
+    costmap_tools: Any = None  # (CostMapBuilder, planner Lattice), made once per camera
+    pixel_ground: Any = None  # each pixel's flat-ground point, made once per camera
 
     @classmethod
     def open(cls, session: Session) -> DriveContext:
         alignment, revision = seams.load_alignment(session)
         rp = seams.route_geometry(session, alignment)
         return cls(session, rp, alignment, revision, session.pose_at_frames(), session.gps_at_frames(),
-                   renderer=seams.make_renderer(session, alignment))
+                   renderer=seams.make_renderer(session, alignment),
+                   costmap_tools=seams.costmap_tools(session.manifest.calibration),
+                   pixel_ground=seams.pixel_ground(session.manifest.calibration))
 
     def with_alignment(self, alignment: Any, revision: int | None) -> DriveContext:
         return replace(self, alignment=alignment, revision=revision, version=self.version + 1)
@@ -139,8 +143,10 @@ def _metrics(ctx: DriveContext, frame: int, prob: np.ndarray, real: np.ndarray |
     return out
 
 
-def compute_frame(ctx: DriveContext, frame: int, probe: Probe, predictors: seams.Predictors) -> FrameResult:
-    """Run one frame through instruction -> path -> cost map -> metrics."""
+def compute_frame(ctx: DriveContext, frame: int, probe: Probe, predictors: seams.Predictors,
+                  real_mask: np.ndarray | None = None) -> FrameResult:
+    """Run one frame through instruction -> path -> cost map -> metrics; ``real_mask`` is
+    the frame's weak label (H, W) bool when known (see ``LabelCache``), for IOU & co."""
     t = {"start": time.perf_counter()}
     s = ctx.session
     image = s.image(frame)
@@ -156,12 +162,13 @@ def compute_frame(ctx: DriveContext, frame: int, probe: Probe, predictors: seams
     t["instruction"] = time.perf_counter()
     predictor = predictors.get(probe.variant)
     directions = [_direction(ctx, frame, src) for src in sources]
-    probs = seams.predict_paths(predictor, [image] * len(sources), insts, directions, s.manifest.calibration)
+    probs = seams.predict_paths(predictor, [image] * len(sources), insts, directions, s.manifest.calibration,
+                                ctx.pixel_ground)
     t["predict"] = time.perf_counter()
-    cm = seams.cost_map(probs[0], s, frame)
-    planned = seams.plan(cm, None if probe.source == "route" else probe.source)
+    cm = seams.cost_map(probs[0], s, frame, ctx.costmap_tools)
+    planned = seams.plan(cm, None if probe.source == "route" else probe.source, ctx.costmap_tools)
     t["costmap"] = time.perf_counter()
-    real = seams.weak_path_mask(s, frame)
+    real = real_mask
     future = future_trajectory(ctx, frame)
     metrics = _metrics(ctx, frame, probs[0], real, cm, future, centre)
     t["metrics"] = time.perf_counter()

@@ -234,11 +234,18 @@ def arc_centreline(direction: str, length_m: float = 20.0, n: int = 40) -> np.nd
     return np.stack([x, y + np.sign(r) * extra], 1)
 
 
+def pixel_ground(calibration: Calibration) -> Any | None:
+    """Each pixel's flat-ground point (``navviz.labels.pixel_ground_xy``), made once per camera."""
+    if _labels is not None and hasattr(_labels, "pixel_ground_xy"):
+        return _labels.pixel_ground_xy(calibration)
+    return None
+
+
 def band_mask(centre_vehicle_xy_m: np.ndarray, width_m: float, calibration: Calibration,
-              max_distance_m: float = 30.0) -> np.ndarray:
+              max_distance_m: float = 30.0, ground: Any | None = None) -> np.ndarray:
     """(H, W) bool: a ground band along a vehicle-frame centre line projected into the image."""
     if _labels is not None and hasattr(_labels, "footprint_mask"):
-        return _labels.footprint_mask(centre_vehicle_xy_m, width_m, calibration, max_distance_m)
+        return _labels.footprint_mask(centre_vehicle_xy_m, width_m, calibration, max_distance_m, pixel_ground=ground)
     h, w = calibration.image_hw
     mask = np.zeros((h, w), np.uint8)
     c = centre_vehicle_xy_m[np.linalg.norm(centre_vehicle_xy_m, axis=1) <= max_distance_m]
@@ -258,14 +265,14 @@ def band_mask(centre_vehicle_xy_m: np.ndarray, width_m: float, calibration: Cali
 
 
 def predict_paths(predictor: Any | None, images: list[np.ndarray], instructions: list[np.ndarray],
-                  directions: list[str], calibration: Calibration) -> list[np.ndarray]:
+                  directions: list[str], calibration: Calibration, ground: Any | None = None) -> list[np.ndarray]:
     """(H, W) float32 path probabilities, one per (image, instruction); the geometric
     stand-in draws a 3 m band along the instructed direction."""
     if predictor is not None:
         if len(images) == 1:
             return [predictor.predict(images[0], instructions[0])]
         return list(predictor.predict_batch(np.stack(images), np.stack(instructions)))
-    return [band_mask(arc_centreline(d), 3.0, calibration).astype(np.float32) for d in directions]
+    return [band_mask(arc_centreline(d), 3.0, calibration, ground=ground).astype(np.float32) for d in directions]
 
 
 # -- weak label, cost map --------------------------------------------------------------
@@ -276,18 +283,26 @@ def weak_path_mask(session: Session, frame: int) -> np.ndarray | None:
     return None
 
 
-def cost_map(path_prob: np.ndarray, session: Session, frame: int) -> Any | None:
-    """The frame's cost map (navviz.costmap.CostMap), or None without navviz.costmap."""
-    if _costmap is not None and hasattr(_costmap, "build_cost_map"):
-        return _costmap.build_cost_map(path_prob, session.laser(frame), session.manifest.calibration)
-    return None
-
-
-def plan(cm: Any, direction: str | None) -> np.ndarray | None:
-    """(n, 2) vehicle-frame planned path on a cost map, or None."""
-    if cm is None or _costmap is None or not hasattr(_costmap, "plan_path"):
+def costmap_tools(calibration: Calibration) -> tuple[Any, Any] | None:
+    """(CostMapBuilder, planner Lattice) made once per camera, or None without navviz.costmap."""
+    if _costmap is None or not hasattr(_costmap, "CostMapBuilder"):
         return None
-    return np.asarray(_costmap.plan_path(cm, direction).xy_vehicle_m)
+    builder = _costmap.CostMapBuilder(calibration)
+    return builder, _costmap.build_lattice(_costmap.PlannerConfig(), builder.config.grid)
+
+
+def cost_map(path_prob: np.ndarray, session: Session, frame: int, tools: tuple[Any, Any] | None) -> Any | None:
+    """The frame's cost map (navviz.costmap.CostMap), or None without navviz.costmap."""
+    if tools is None:
+        return None
+    return tools[0].build(path_prob, session.laser(frame))
+
+
+def plan(cm: Any, direction: str | None, tools: tuple[Any, Any] | None) -> np.ndarray | None:
+    """(n, 2) vehicle-frame planned path on a cost map, or None."""
+    if cm is None or tools is None:
+        return None
+    return np.asarray(_costmap.plan_path(cm, direction, lattice=tools[1]).xy_vehicle_m)
 
 
 def trajectory_nll(cm: Any, xy_vehicle_m: np.ndarray) -> float:

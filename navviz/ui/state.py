@@ -55,6 +55,7 @@ class AppState:
     edit: EditState = field(default_factory=EditState)
     recording: bool = False
     revision: int = 0  # bumped by every change; the refresher draws the newest
+    changed_at: float = 0.0  # perf_counter() of the first change not drawn yet (for latency)
     lock: threading.RLock = field(default_factory=threading.RLock, repr=False)
     wake: threading.Event = field(default_factory=threading.Event, repr=False)
 
@@ -65,6 +66,8 @@ class AppState:
                 if not hasattr(self, k):
                     raise AttributeError(f"AppState has no field {k!r}")
                 setattr(self, k, v)
+            if not self.changed_at:
+                self.changed_at = time.perf_counter()
             self.revision += 1
         self.wake.set()
 
@@ -91,7 +94,8 @@ class Refresher:
 
     def __init__(self, state: AppState, draw: Callable[[AppState], None]) -> None:
         self.state, self.draw = state, draw
-        self.times_ms: deque[float] = deque(maxlen=2000)
+        self.times_ms: deque[float] = deque(maxlen=2000)  # draw durations
+        self.latency_ms: deque[float] = deque(maxlen=2000)  # from the state change to the views pushed
         self.drawn_revision = -1
         self.done = threading.Condition()
         self._stop = False
@@ -104,14 +108,18 @@ class Refresher:
             if self._stop:
                 return
             self.state.wake.clear()
-            rev = self.state.revision
+            with self.state.lock:
+                rev, changed_at = self.state.revision, self.state.changed_at
+                self.state.changed_at = 0.0
             if rev == self.drawn_revision:
                 continue
             t0 = time.perf_counter()
             try:
                 self.draw(self.state)
             finally:
-                self.times_ms.append(1000.0 * (time.perf_counter() - t0))
+                t1 = time.perf_counter()
+                self.times_ms.append(1000.0 * (t1 - t0))
+                self.latency_ms.append(1000.0 * (t1 - (changed_at or t0)))
                 with self.done:
                     self.drawn_revision = rev
                     self.done.notify_all()

@@ -118,6 +118,27 @@ def test_compare_mode_shows_three_fakes(tab) -> None:  # noqa: ANN001
     wait_for(lambda: not page.state.probe.compare)
 
 
+def test_record_toggle_writes_an_rrd(tab, sessions_root) -> None:  # noqa: ANN001, F811
+    from navviz.log.readback import read_rrd
+
+    pg, page = tab
+    folder = sessions_root / "drive" / "recordings"
+    before = set(folder.glob("*.rrd")) if folder.is_dir() else set()
+    pg.get_by_label("Record to .rrd", exact=True).check(force=True)
+    wait_for(lambda: page.h.record.recorder is not None)
+    pg.get_by_role("button", name="step ▶").click()
+    wait_for(lambda: page.state.frame == 1)
+    wait_idle(page)
+    pg.get_by_label("Record to .rrd", exact=True).uncheck(force=True)
+    wait_for(lambda: page.h.record.recorder is None and page.h.record.last_path is not None)
+    new = set(folder.glob("*.rrd")) - before
+    assert len(new) == 1
+    summary = read_rrd(new.pop())
+    assert summary.recordings == 1 and len(summary.entities) > 3
+    pg.get_by_role("button", name="◀ step").click()
+    wait_for(lambda: page.state.frame == 0)
+
+
 def test_broken_session_shows_error_and_server_keeps_running(tab) -> None:  # noqa: ANN001
     pg, page = tab
     choose(pg, "Drive", "broken (broken)")
@@ -128,3 +149,58 @@ def test_broken_session_shows_error_and_server_keeps_running(tab) -> None:  # no
     wait_for(lambda: page.state.error is None and page.state.ctx is not None)
     wait_idle(page)
     assert page.last_result is not None
+
+
+def test_pin_workflow_writes_the_alignment_file(app, browser, sessions_root) -> None:  # noqa: F811
+    from navviz.route import read_alignment
+
+    pg, page = open_page(browser, app)
+    folder = sessions_root / "drive"
+    for k in range(1, 4):
+        pg.get_by_role("button", name="step ▶").click()
+        wait_for(lambda k=k: page.state.frame == k)
+    target = int(page.state.ctx.alignment.route_index[3]) + 3
+    box = pg.get_by_label("Route point", exact=True)
+    box.fill(str(target))
+    box.press("Enter")
+    wait_for(lambda: page.state.selected_route_index == target)
+    pg.get_by_role("button", name="Pin frame → route point").click()
+    wait_for(lambda: any(p.frame == 3 and p.route_index == target for p in page.state.edit.pins))
+    pg.get_by_text("frames moved", exact=False).first.wait_for()
+    pg.get_by_role("button", name="Save alignment").click()
+    wait_for(lambda: not page.state.edit.dirty)
+    saved, rev = read_alignment(folder)
+    assert rev == page.state.ctx.revision
+    assert any(p.frame == 3 and p.route_index == target for p in saved.pins)
+    assert saved.route_index[3] == target
+    pg.close()
+
+
+def test_two_tabs_consistent_state_and_save_conflict(app, browser, sessions_root) -> None:  # noqa: F811
+    from navviz.route import read_alignment
+
+    pg_a, a = open_page(browser, app)
+    pg_b, b = open_page(browser, app)
+    assert a.state.ctx.revision == b.state.ctx.revision, "both tabs start from the saved alignment"
+    assert a.state.ctx.alignment.pins == b.state.ctx.alignment.pins
+    for pg, page, target_shift in ((pg_a, a, 2), (pg_b, b, -2)):
+        box = pg.get_by_label("Route point", exact=True)
+        box.fill(str(int(page.state.ctx.alignment.route_index[0]) + 30 + target_shift))
+        box.press("Enter")
+        wait_for(lambda page=page: page.state.selected_route_index is not None)
+        pg.get_by_role("button", name="Pin frame → route point").click()
+        wait_for(lambda page=page: page.state.edit.dirty)
+    pg_a.get_by_role("button", name="Save alignment").click()
+    wait_for(lambda: not a.state.edit.dirty)
+    saved_a, rev_a = read_alignment(sessions_root / "drive")
+    pg_b.get_by_role("button", name="Save alignment").click()
+    pg_b.get_by_text("Not saved", exact=True).first.wait_for()
+    assert "conflict" in b.state.edit.message.lower()
+    saved, rev = read_alignment(sessions_root / "drive")
+    assert rev == rev_a and saved.pins == saved_a.pins, "tab A's save was not overwritten"
+    pg_b.get_by_role("button", name="Reload saved").click()
+    wait_for(lambda: b.state.ctx.revision == rev_a)
+    assert b.state.ctx.alignment.pins == a.state.ctx.alignment.pins
+    pg_b.screenshot(path=str(ARTIFACTS / "ui_conflict.png"))
+    pg_a.close()
+    pg_b.close()

@@ -57,20 +57,16 @@ def choose(pg: object, label: str, option: str) -> None:
     pg.get_by_role("option", name=option, exact=True).click()
 
 
-def open_page(browser: object, app: App, n_before: int = 0, width: int = 1280, height: int = 800) -> tuple:
-    """A new tab on the app: (playwright page, the server's Page for it, first drawn)."""
+def open_page(browser: object, app: App, width: int = 1280, height: int = 800) -> tuple:
+    """A new tab on the app: (playwright page, the server's Page made for it), first drawn."""
+    with app.lock:
+        before = set(app.pages)
     pg = browser.new_page(viewport={"width": width, "height": height})
-    pg.goto(f"http://127.0.0.1:{app.server.get_port()}")
-    pages = app.wait_for_pages(n_before + 1)
-    page = [p for p in pages if p not in app_pages_before(app, n_before)][-1] if n_before else pages[0]
     pg.set_default_timeout(120_000)  # software WebGL on a busy 2-core machine is slow
+    pg.goto(f"http://127.0.0.1:{app.server.get_port()}")
+    page = app.wait_for_new_page(before)
     assert page.refresher.wait_drawn(1, timeout_s=60)
     pg.get_by_text("Views", exact=True).first.wait_for()
     # the first frames compile the scene's shaders (seconds with software WebGL): wait for them
     pg.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     return pg, page
-
-
-def app_pages_before(app: App, n: int) -> list:
-    with app.lock:
-        return list(app.pages.values())[:n]

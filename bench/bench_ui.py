@@ -1,0 +1,113 @@
+"""Responsiveness of the web tool, driven through a real browser tab (Playwright + Chromium).
+
+    .venv/bin/python bench/bench_ui.py [--sessions sessions --session demo] [--changes 30] [--play-s 10]
+
+Starts the app in this process on a free port, opens a tab in /usr/bin/chromium and
+changes controls the way a user does (instruction dropdown, step buttons), then plays.
+Prints, server side:
+
+- control change -> views pushed (p50 / p90 ms): from the GUI callback's state change
+  to the end of the redraw (recompute through the core, inference included, + push);
+- the redraw alone, and beside it the baseline measured in the same run: the core
+  pipeline ``compute_frame`` on the same frames without the page (ratio = UI overhead);
+- playback: frames drawn per second at 8x speed (the player waits for each redraw).
+
+Targets (issue 6): p50 <= 50 ms per change, playback >= 20 frames/s.
+Without --session, a camera-sized synthetic drive is written to a temporary folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "ui")]
+
+from uihelpers import CHROMIUM, CHROMIUM_ARGS, choose, free_port, open_page  # noqa: E402
+
+from navviz.ui.app import build_app  # noqa: E402
+from navviz.ui.pipeline import compute_frame  # noqa: E402
+
+
+def pct(v: list[float], q: float) -> float:
+    return float(np.percentile(np.asarray(v), q)) if v else float("nan")
+
+
+def session_root(args: argparse.Namespace) -> tuple[Path, str]:
+    if args.session:
+        return args.sessions, args.session
+    from conftest import write_tiny_session
+
+    root = Path(tempfile.mkdtemp(prefix="bench_ui_"))
+    write_tiny_session(root / "drive", frames=200, h=314, w=648)
+    return root, "drive"
+
+
+def drive_controls(pg, page, n: int) -> list[float]:  # noqa: ANN001
+    """Alternate instruction changes and frame steps; latency of each change's redraw."""
+    out = []
+    for k in range(n):
+        before = len(page.refresher.latency_ms)
+        if k % 2 == 0:
+            choose(pg, "Instruction", "turn left" if k % 4 == 0 else "aligned route")
+        else:
+            pg.get_by_role("button", name="step ▶").click()
+        t0 = time.time()
+        while len(page.refresher.latency_ms) == before and time.time() - t0 < 60:
+            time.sleep(0.01)
+        assert page.refresher.wait_drawn(page.state.revision, 60)
+        out.extend(list(page.refresher.latency_ms)[before:])
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sessions", type=Path, default=ROOT / "sessions")
+    ap.add_argument("--session", default=None)
+    ap.add_argument("--changes", type=int, default=30)
+    ap.add_argument("--play-s", type=float, default=10.0)
+    args = ap.parse_args()
+    root, name = session_root(args)
+    app = build_app(root, name, port=free_port())
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        pg, page = open_page(browser, app)
+        print(f"session {name}: {page.state.ctx.session.num_frames} frames, variant {page.state.probe.variant}")
+        draws0 = len(page.refresher.times_ms)
+        lat = drive_controls(pg, page, args.changes)
+        draws = list(page.refresher.times_ms)[draws0:]
+        # baseline in the same run: the core pipeline alone on the frames just shown
+        ctx, probe = page.state.ctx, page.state.probe
+        base = []
+        for f in range(min(args.changes // 2 + 1, ctx.session.num_frames)):
+            t0 = time.perf_counter()
+            compute_frame(ctx, f, probe, page.predictors)
+            base.append(1000 * (time.perf_counter() - t0))
+        print(f"control change -> views pushed: p50 {pct(lat, 50):.1f} ms, p90 {pct(lat, 90):.1f} ms "
+              f"({len(lat)} redraws; target p50 <= 50 ms)")
+        print(f"redraw alone: p50 {pct(draws, 50):.1f} ms; core compute_frame baseline p50 {pct(base, 50):.1f} ms; "
+              f"ratio {pct(draws, 50) / max(pct(base, 50), 1e-9):.2f}x")
+        if page.last_result is not None:
+            print("last frame stages (ms): " + ", ".join(f"{k} {v:.1f}" for k, v in page.last_result.timings_ms.items()))
+        choose(pg, "Speed", "8x")
+        n0, t0 = page.player.frames_drawn, time.time()
+        pg.get_by_role("button", name="Play").click()
+        time.sleep(args.play_s)
+        pg.get_by_role("button", name="Pause").click()
+        fps = (page.player.frames_drawn - n0) / (time.time() - t0)
+        print(f"playback at 8x: {fps:.1f} frames/s drawn (target >= 20)")
+        browser.close()
+    app.stop()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
