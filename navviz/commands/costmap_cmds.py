@@ -171,7 +171,8 @@ def run_drive(session: Session, args: argparse.Namespace) -> int:
         print(f"  planner deviation     5 m median {summary['dev_5m_median']:.2f} m (mean {summary['dev_5m_mean']:.2f}), "
               f"10 m median {summary['dev_10m_median']:.2f} m (mean {summary['dev_10m_mean']:.2f})")
         print(f"  planner clearance     clear in {summary['clear_share']:.1%} of frames, "
-              f"closest {summary['min_clearance_m']:.2f} m to an obstacle cell")
+              f"closest {summary['min_clearance_m']:.2f} m to an obstacle cell; stops before an obstacle in "
+              f"{summary['stop_share']:.1%}")
     return 0
 
 
@@ -195,8 +196,9 @@ def run_costmap(args: argparse.Namespace) -> int:
         plan = plan_path(cm, direction)
         planned = plan.xy_vehicle_m
         dev = path_deviation(plan.xy_vehicle_m, fut)
+        stop = "" if plan.stop_m is None else f", stops at {plan.stop_m:.1f} m"
         print(f"planned ({direction or 'any'}): cost {plan.cost:.2f}, clearance {plan.min_clearance_m:.2f} m, "
-              f"{'clear' if plan.clear else 'NOT CLEAR'}, deviation from the human path "
+              f"{'clear' if plan.clear else 'NOT CLEAR'}{stop}, deviation from the human path "
               f"{dev[5.0]:.2f} m at 5 m, {dev[10.0]:.2f} m at 10 m")
     for d in (5.0, 10.0):
         part = future_trajectory_vehicle(session, args.frame, d, spacing_m=cm.grid.cell_m)

@@ -21,7 +21,9 @@ from navviz.session import Session
 class DriveReport:
     """Per-frame results, (n,) arrays over ``frames``: ``nll_5m``, ``nll_10m`` (NaN where
     the drive ends too soon), ``dev_5m``, ``dev_10m`` planner deviation from the human
-    path in metres, ``clearance_m`` planner distance to the nearest obstacle cell, ``clear``."""
+    path in metres (NaN where the plan or the drive is shorter), ``clearance_m`` planner
+    distance to the nearest obstacle cell, ``clear``, ``stop_m`` where the plan stops
+    before an obstacle (NaN: it runs its full length)."""
 
     frames: np.ndarray
     nll_5m: np.ndarray
@@ -30,6 +32,7 @@ class DriveReport:
     dev_10m: np.ndarray
     clearance_m: np.ndarray
     clear: np.ndarray
+    stop_m: np.ndarray
 
     def summary(self) -> dict[str, float]:
         """Means (NaN-aware), the paper's probabilities exp(-mean NLL), planner stats."""
@@ -44,6 +47,7 @@ class DriveReport:
             "dev_5m_median": float(np.nanmedian(self.dev_5m)) if np.isfinite(self.dev_5m).any() else float("nan"),
             "dev_10m_median": float(np.nanmedian(self.dev_10m)) if np.isfinite(self.dev_10m).any() else float("nan"),
             "clear_share": float(self.clear.mean()) if len(self.clear) else float("nan"),
+            "stop_share": float(np.isfinite(self.stop_m).mean()) if len(self.stop_m) else float("nan"),
             "min_clearance_m": float(fin.min()) if len(fin) else float("inf"),
         }
 
@@ -69,6 +73,7 @@ def evaluate_drive(
         plan = plan_path(cm, direction(int(i)) if direction else None, planner, lattice)
         dev = path_deviation(plan.xy_vehicle_m, fut)
         rows.append((trajectory_nll(cm, near) if len(fut) > 1 else np.nan, trajectory_nll(cm, fut) if full else np.nan,
-                     dev[5.0], dev[10.0], plan.min_clearance_m, plan.clear))
-    a = np.array(rows, dtype=np.float64).reshape(-1, 6)
-    return DriveReport(frames, a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5].astype(bool))
+                     dev[5.0], dev[10.0], plan.min_clearance_m, plan.clear,
+                     np.nan if plan.stop_m is None else plan.stop_m))
+    a = np.array(rows, dtype=np.float64).reshape(-1, 7)
+    return DriveReport(frames, a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5].astype(bool), a[:, 6])

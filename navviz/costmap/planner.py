@@ -3,12 +3,16 @@
 Candidates are kinematically feasible paths from the vehicle (origin, heading +x): a
 chain of ``segments`` arcs of equal length, each of constant curvature from
 ``curvatures_1pm`` (|k| <= 1 / min turning radius), so heading is continuous and the
-turning radius bounded. Each candidate is scored by its summed cost times the step,
-``sum(cost(cell)) * step_m``, plus ``curvature_weight * sum(k^2) * step_m``; points off the
-grid cost -log(p_unknown + eps). A candidate is *clear* when every point keeps
-``clearance_m`` (half the vehicle width) from the nearest obstacle cell centre. The
-direction ``straight`` / ``left`` / ``right`` keeps the candidates whose final heading
-is within ``straight_max_rad`` of ahead, or turned by more than ``turn_min_rad``.
+turning radius bounded. A point is *blocked* when it is nearer than ``clearance_m``
+(half the vehicle width) to an obstacle cell centre; a candidate is driven only up to
+its first blocked point (the vehicle stops there) and the rest of its length costs
+``stop_cost_per_m``. Score = ``(sum of cell costs over the driven points + stop points *
+stop_cost_per_m * step_m + curvature_weight * sum(k^2)) * step_m``; points off the grid
+cost -log(p_unknown + eps). So the planner follows the cheap path, swerves around an
+obstacle where the cost map leaves room, and otherwise stops before it rather than
+turn into ground the map says is not the way. The direction ``straight`` / ``left`` /
+``right`` keeps the candidates whose final heading is within ``straight_max_rad`` of
+ahead, or turned by more than ``turn_min_rad``.
 """
 
 from __future__ import annotations
@@ -41,14 +45,15 @@ class PlannerConfig:
     step_m: float = 0.2  # sampling step along a candidate
     clearance_m: float = 0.9  # required distance from obstacle cells (half the vehicle width)
     curvature_weight: float = 2.0  # cost per metre per (1/m)^2 of curvature: prefers gentle paths
+    stop_cost_per_m: float = 5.0  # cost of each metre not driven after a stop (cell cost e^-1 ground per point)
     straight_max_rad: float = np.radians(30.0)  # |final heading| for "straight"
     turn_min_rad: float = np.radians(45.0)  # final heading for "left" (+) / "right" (-)
 
     def __post_init__(self) -> None:
         if not (self.length_m > 0 and self.step_m > 0 and self.segments >= 1 and self.curvatures_1pm):
             raise NavvizError("PlannerConfig: length_m, step_m > 0, segments >= 1 and some curvatures are needed")
-        if self.clearance_m < 0 or self.curvature_weight < 0:
-            raise NavvizError("PlannerConfig: clearance_m and curvature_weight must be >= 0")
+        if self.clearance_m < 0 or self.curvature_weight < 0 or self.stop_cost_per_m < 0:
+            raise NavvizError("PlannerConfig: clearance_m, curvature_weight and stop_cost_per_m must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -68,10 +73,12 @@ class Lattice:
 
 @dataclass(frozen=True)
 class PlannedPath:
-    """The chosen path: ``xy_vehicle_m: (n, 2)`` metres from the vehicle origin,
-    ``heading_rad (n,)``, ``curvature_1pm (n,)``; ``cost`` its score, ``mean_cost`` per
-    point, ``min_clearance_m`` to obstacle cells, ``clear`` whether it keeps the required
-    clearance (False: no clear candidate existed, this one has the most clearance)."""
+    """The chosen path, up to where it stops: ``xy_vehicle_m: (n, 2)`` metres from the
+    vehicle origin, ``heading_rad (n,)``, ``curvature_1pm (n,)``; ``cost`` its score,
+    ``mean_cost`` per driven point, ``min_clearance_m`` of the driven points to obstacle
+    cells, ``clear`` whether they keep the required clearance (False only when the
+    vehicle is already too close), ``stop_m`` the arc length where it stops before an
+    obstacle (None: it runs its full length)."""
 
     xy_vehicle_m: np.ndarray
     heading_rad: np.ndarray
@@ -82,6 +89,7 @@ class PlannedPath:
     clear: bool
     direction: Direction | None
     candidates: int
+    stop_m: float | None = None
 
 
 def flat_cells(grid: GridConfig, xy_m: np.ndarray) -> np.ndarray:
@@ -144,20 +152,23 @@ def plan_path(cost_map: CostMap, direction: Direction | None = None, config: Pla
     cm_cfg = cost_map.config
     cost = np.append(cost_map.cost.ravel(), np.float32(-np.log(cm_cfg.p_unknown + cm_cfg.eps)))
     dist = np.append(cost_map.obstacle_distance_m.ravel(), np.float32(np.inf))
-    gated = np.where(dist < config.clearance_m, np.float32(np.inf), cost)  # a blocked point rules a candidate out
+    costs = np.take(cost, cells)
+    blocked = np.take(dist < config.clearance_m, cells)
+    n = costs.shape[1]
+    stop = np.where(blocked.any(axis=1), blocked.argmax(axis=1), n)  # (C,) points driven
+    driven = np.concatenate([np.zeros((len(costs), 1), np.float32), np.cumsum(costs, axis=1)], axis=1)
+    driven = driven[np.arange(len(costs)), stop]
     curv = config.curvature_weight * lat.curvature_sq_sum[cand]
-    score = (np.take(gated, cells).sum(axis=1) + curv) * lat.step_m
-    if np.isfinite(score).any():
-        best = int(np.argmin(score))
-    else:  # nothing is clear: the candidate with the most clearance, flagged
-        best = int(np.argmax(np.take(dist, cells).min(axis=1)))
-    i, path_cells = int(cand[best]), cells[best]
+    score = (driven + (n - stop) * np.float32(config.stop_cost_per_m * lat.step_m) + curv) * lat.step_m
+    best = int(np.argmin(score))
+    i, keep = int(cand[best]), max(int(stop[best]), 1)
+    path_cells = cells[best, :keep]
     return PlannedPath(
-        xy_vehicle_m=lat.xy_m[i].astype(np.float64), heading_rad=lat.heading_rad[i].astype(np.float64),
-        curvature_1pm=lat.curvature_1pm[i].astype(np.float64),
-        cost=float((cost[path_cells].sum() + curv[best]) * lat.step_m), mean_cost=float(cost[path_cells].mean()),
-        min_clearance_m=float(dist[path_cells].min()), clear=bool(np.isfinite(score[best])),
-        direction=direction, candidates=len(cand),
+        xy_vehicle_m=lat.xy_m[i, :keep].astype(np.float64), heading_rad=lat.heading_rad[i, :keep].astype(np.float64),
+        curvature_1pm=lat.curvature_1pm[i, :keep].astype(np.float64), cost=float(score[best]),
+        mean_cost=float(cost[path_cells].mean()), min_clearance_m=float(dist[path_cells].min()),
+        clear=bool(stop[best] > 0), direction=direction, candidates=len(cand),
+        stop_m=None if stop[best] == n else float(max(int(stop[best]) - 1, 0) * lat.step_m),
     )
 
 

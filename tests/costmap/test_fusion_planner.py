@@ -126,10 +126,16 @@ def test_exports_round_trip(tmp_path: Path) -> None:
     assert img.shape == (2 * X, 2 * Y, 3) and img.dtype == np.uint8
 
 
-def test_the_planner_says_when_nothing_is_clear(lattice) -> None:
+def test_the_planner_stops_before_a_dead_end(lattice) -> None:
     cal = camera()
     side = wall(0.0, -2.0, 8.0)[:, [1, 0, 2]]  # a wall along x from -2 to 8 m at y = 0
     box = np.vstack([wall(8.0, -3.0, 3.0), side + [0, 2.5, 0], side - [0, 2.5, 0]])  # a dead end
     cm = build_cost_map(path_image(straight(), cal), scan(box), cal)
     p = plan_path(cm, lattice=lattice)
-    assert not p.clear and p.min_clearance_m < 0.9
+    assert p.clear and p.min_clearance_m >= 0.9
+    assert p.stop_m is not None and 5.5 < p.stop_m < 8.0 - 0.9 + cm.grid.cell_m  # the wall sits in the 8.0-8.2 m cells
+    assert p.xy_vehicle_m[:, 0].max() < 8.0 - 0.9 + cm.grid.cell_m and np.abs(p.xy_vehicle_m[:, 1]).max() < 0.5
+    # boxed in: no step is clear
+    boxed = build_cost_map(path_image(straight(), cal), scan(wall(0.5, -3.0, 3.0)), cal)
+    q = plan_path(boxed, lattice=lattice)
+    assert not q.clear and len(q.xy_vehicle_m) == 1
