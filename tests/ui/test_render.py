@@ -1,0 +1,59 @@
+"""Pure drawing of the page: camera overlays, map views, the ground texture."""
+
+from __future__ import annotations
+
+import numpy as np
+from conftest import tiny_calibration
+
+from navviz.session import LaserScan
+from navviz.ui import render
+from navviz.ui.mapview import MapCanvas
+from navviz.ui.seams import arc_centreline, band_mask
+
+
+def test_camera_overlay_tints_the_path_and_draws_toggles() -> None:
+    calib = tiny_calibration(64, 96)
+    img = np.full((64, 96, 3), 100, np.uint8)
+    prob = np.zeros((64, 96), np.float32)
+    prob[40:, 30:60] = 1.0
+    off = render.Toggles(real_mask=False, laser=False, centre_line=False)
+    out = render.camera_overlay(img, prob, calib, off)
+    assert out[50, 45, 1] > out[50, 45, 0] + 30 and np.array_equal(out[10, 10], img[10, 10])
+    real = np.zeros((64, 96), bool)
+    real[30:50, 10:20] = True
+    with_real = render.camera_overlay(img, prob, calib, render.Toggles(True, False, False), real_mask=real)
+    assert (with_real != out).any(axis=2)[30:50, 10:20].any()
+    ahead = np.array([[10.0, 0.0, 0.5], [15.0, 1.0, 0.5]], np.float32)
+    scan = LaserScan(ahead, np.zeros(2, np.uint8), np.zeros(2, np.uint8))
+    with_laser = render.camera_overlay(img, np.zeros_like(prob), calib, render.Toggles(False, True, False), scan=scan)
+    assert 1 <= int((with_laser != img).any(axis=2).sum()) <= 2  # one pixel per point in view
+
+
+def test_geometric_paths_turn_the_way_they_are_told() -> None:
+    calib = tiny_calibration(64, 96)
+    cols = {}
+    for d in ("straight", "left", "right"):
+        m = band_mask(arc_centreline(d), 3.0, calib)
+        assert m.any()
+        top = np.nonzero(m.any(axis=1))[0][0]
+        cols[d] = np.nonzero(m[top])[0].mean()  # where the far end of the band is
+    assert cols["left"] < cols["straight"] < cols["right"]
+
+
+def test_map_view_centres_the_current_pose_and_ground_texture_faces_forward() -> None:
+    from navviz.session import Georef
+
+    georef = Georef(np.array([[0.5, 0, -50.0], [0, -0.5, 50.0]]), (30.0, 120.0))  # 0.5 m/px, 200x200 px map
+    map_rgb = np.full((200, 200, 3), 230, np.uint8)
+    map_rgb[:, 150:] = (0, 0, 255)  # east of x = 25 m is blue
+    traj = np.stack([np.linspace(-20, 20, 50), np.zeros(50)], 1)
+    canvas = MapCanvas(map_rgb, georef, traj, traj, traj)
+    view = canvas.view(np.array([0.0, 0.0]), 40.0, 80, [], [], (np.array([0.0, 0.0]), 0.0), traj[25], traj[25])
+    assert view.shape == (80, 80, 3)
+    assert view[40, 40].tolist() != [230, 230, 230]  # the current-pose marker sits in the middle
+    # vehicle at x = 10 m heading east: the blue block (x > 25 m) is 15+ m ahead = right side of the texture
+    tex = canvas.ground_texture(np.array([10.0, 0.0, 0.0]), 40.0, 80)
+    assert tex[40, 75, 2] == 255 and tex[40, 75, 0] == 0 and tex[40, 5, 2] != 255
+    # heading north: "ahead" is north, the blue block is now to the right (-y in the vehicle frame, lower rows)
+    tex_n = canvas.ground_texture(np.array([24.0, 0.0, np.pi / 2]), 40.0, 80)
+    assert tex_n[75, 40, 2] == 255 and tex_n[5, 40, 2] != 255
