@@ -37,19 +37,20 @@ def _naive_frame(world, look, boxes, camera, laser, T) -> None:
     """The same kernels with culling switched off: every box on every pixel and column."""
     Tc = T @ camera.T_vehicle_camera
     h, w = camera.image_hw
-    near = R._near(boxes, Tc[:2, 3], R.CAMERA_RANGE_M)
+    near, _ = R._near(boxes, Tc[:2, 3], R.CAMERA_RANGE_M)
+    none = np.zeros(len(near))  # no distance bound: every box is tested
     full = np.tile(np.array([[0, w - 1, 0, h - 1]], np.int32), (len(near), 1))
     arrs = R._box_arrays(near)
     out = (np.zeros((h, w, 3), np.uint8), np.zeros((h, w), np.uint8), np.zeros((h, w), np.int32), np.zeros((h, w), np.float32))
     R._camera_kernel(camera.rays_camera, Tc[:3, :3], Tc[:3, 3].copy(), world.ground_class, world.x0_y0[0], world.x0_y0[1],
                      world.res_m, look.ground_rgb, look.noise_fine, look.noise_coarse, look.shadow, look.light, look.noise_amp,
-                     look.sky_top, look.sky_horizon, look.haze, look.sun, *arrs, near.rgb.astype(np.float32), full, *out)
+                     look.sky_top, look.sky_horizon, look.haze, look.sun, *arrs, near.rgb.astype(np.float32), full, none, *out)
     Tl = T @ laser.T_vehicle_laser
-    near = R._near(boxes, Tl[:2, 3], laser.max_range_m)
+    near, _ = R._near(boxes, Tl[:2, 3], laser.max_range_m)
     A, Rn = laser.rays_laser.shape[:2]
     spans = np.tile(np.array([[0.0, -np.pi - 1, np.pi + 1]]), (len(near), 1))
     R._laser_kernel(laser.rays_laser, float(np.arctan2(Tl[1, 0], Tl[0, 0])), Tl[:3, 3].copy(), world.ground_class,
-                    world.x0_y0[0], world.x0_y0[1], world.res_m, *R._box_arrays(near), spans, laser.max_range_m,
+                    world.x0_y0[0], world.x0_y0[1], world.res_m, *R._box_arrays(near), spans, np.zeros(len(near)), laser.max_range_m,
                     np.zeros((A, Rn)), np.zeros((A, Rn), np.uint8), np.zeros((A, Rn), np.int32))
 
 

@@ -77,7 +77,7 @@ def _ground_class(x, y, ground, x0, y0, res):
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def _camera_kernel(rays, R, pos, ground, x0, y0, res, pal, fine, coarse, shadow, light, amp, sky_top, sky_hor, haze,
-                   sun, bx, bz, bhl, bcs, bcls, binst, brgb, bbox, out_rgb, out_cls, out_inst, out_depth):
+                   sun, bx, bz, bhl, bcs, bcls, binst, brgb, bbox, bnear, out_rgb, out_cls, out_inst, out_depth):
     H, W = rays.shape[0], rays.shape[1]
     nb = bx.shape[0]
     for v in prange(H):
@@ -92,16 +92,18 @@ def _camera_kernel(rays, R, pos, ground, x0, y0, res, pal, fine, coarse, shadow,
             dx = R[0, 0] * rx + R[0, 1] * ry + R[0, 2] * rz
             dy = R[1, 0] * rx + R[1, 1] * ry + R[1, 2] * rz
             dz = R[2, 0] * rx + R[2, 1] * ry + R[2, 2] * rz
-            best, hit, axis, sgn = np.inf, -1, 0, 0.0
+            tg = -pos[2] / dz if dz < -1e-9 else np.inf
+            best, hit, axis, sgn = tg, -1, 0, 0.0
             for kk in range(m):
                 k = rows[kk]
+                if bnear[k] >= best:
+                    break  # boxes come nearest first: none further on can be hit before ``best``
                 if bbox[k, 0] <= u <= bbox[k, 1]:
                     t, a, sg = _ray_box(pos[0], pos[1], pos[2], dx, dy, dz, bx[k, 0], bx[k, 1], bz[k, 0], bz[k, 1],
                                         bhl[k, 0], bhl[k, 1], bcs[k, 0], bcs[k, 1])
                     if t < best:
                         best, hit, axis, sgn = t, k, a, sg
-            tg = -pos[2] / dz if dz < -1e-9 else np.inf
-            if hit >= 0 and best < tg:
+            if hit >= 0:
                 c, s = bcs[hit, 0], bcs[hit, 1]
                 if axis == 0:
                     nx, ny, nz = sgn * c, sgn * s, 0.0
@@ -140,7 +142,7 @@ def _camera_kernel(rays, R, pos, ground, x0, y0, res, pal, fine, coarse, shadow,
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _laser_kernel(rays, yaw, pos, ground, x0, y0, res, bx, bz, bhl, bcs, bcls, binst, baz, max_range,
+def _laser_kernel(rays, yaw, pos, ground, x0, y0, res, bx, bz, bhl, bcs, bcls, binst, baz, bnear, max_range,
                   out_t, out_cls, out_inst):
     A, Rn = rays.shape[0], rays.shape[1]
     c0, s0 = np.cos(yaw), np.sin(yaw)
@@ -157,15 +159,17 @@ def _laser_kernel(rays, yaw, pos, ground, x0, y0, res, bx, bz, bhl, bcs, bcls, b
         for r in range(Rn):
             rx, ry, dz = rays[a, r, 0], rays[a, r, 1], rays[a, r, 2]
             dx, dy = c0 * rx - s0 * ry, s0 * rx + c0 * ry
-            best, hit = np.inf, -1
+            tg = -pos[2] / dz if dz < -1e-9 else np.inf
+            best, hit = tg, -1
             for kk in range(m):
                 k = cand[kk]
+                if bnear[k] >= best:
+                    break  # nearest first
                 t, _, _ = _ray_box(pos[0], pos[1], pos[2], dx, dy, dz, bx[k, 0], bx[k, 1], bz[k, 0], bz[k, 1],
                                    bhl[k, 0], bhl[k, 1], bcs[k, 0], bcs[k, 1])
                 if t < best:
                     best, hit = t, k
-            tg = -pos[2] / dz if dz < -1e-9 else np.inf
-            if hit >= 0 and best < tg:
+            if hit >= 0:
                 out_t[a, r], out_cls[a, r], out_inst[a, r] = best, bcls[hit], binst[hit]
             elif tg < max_range:
                 cls, _, _ = _ground_class(pos[0] + tg * dx, pos[1] + tg * dy, ground, x0, y0, res)
@@ -184,9 +188,13 @@ def _subset(boxes: Boxes, keep: np.ndarray) -> Boxes:
     return Boxes(*(getattr(boxes, f)[keep] for f in ("center_xy", "z_range", "half_lw", "yaw", "cls", "instance", "rgb")))
 
 
-def _near(boxes: Boxes, xy: np.ndarray, range_m: float) -> Boxes:
-    r = np.hypot(boxes.half_lw[:, 0], boxes.half_lw[:, 1])
-    return _subset(boxes, np.linalg.norm(boxes.center_xy - xy, axis=1) - r < range_m)
+def _near(boxes: Boxes, xy: np.ndarray, range_m: float) -> tuple[Boxes, np.ndarray]:
+    """Boxes whose footprint circle comes within ``range_m`` of ``xy``, nearest first, and that
+    distance (n,) (a lower bound on any ray's distance to the box)."""
+    d = np.linalg.norm(boxes.center_xy - xy, axis=1) - np.hypot(boxes.half_lw[:, 0], boxes.half_lw[:, 1])
+    order = np.argsort(d, kind="stable")
+    order = order[d[order] < range_m]
+    return _subset(boxes, order), np.maximum(d[order], 0.0)
 
 
 def _corners_3d(boxes: Boxes) -> np.ndarray:
@@ -230,18 +238,18 @@ def screen_bboxes(boxes: Boxes, T_world_camera: np.ndarray, K: np.ndarray, hw: t
 def render_camera(world: World, look: Appearance, boxes: Boxes, camera: CameraModel, T_world_vehicle: np.ndarray) -> CameraFrame:
     """Render the camera at vehicle pose ``T_world_vehicle (4, 4)`` seeing ``boxes`` (static + moving)."""
     T = T_world_vehicle @ camera.T_vehicle_camera
-    near = _near(boxes, T[:2, 3], CAMERA_RANGE_M)
+    near, dist = _near(boxes, T[:2, 3], CAMERA_RANGE_M)
     bb = screen_bboxes(near, T, camera.K, camera.image_hw)
     h, w = camera.image_hw
     seen = (bb[:, 0] <= bb[:, 1]) & (bb[:, 1] >= 0) & (bb[:, 0] < w) & (bb[:, 2] <= bb[:, 3]) & (bb[:, 3] >= 0) & (bb[:, 2] < h)
-    near, bb = _subset(near, seen), bb[seen]
+    near, bb, dist = _subset(near, seen), bb[seen], dist[seen]
     rgb, cls = np.zeros((h, w, 3), np.uint8), np.zeros((h, w), np.uint8)
     inst, depth = np.zeros((h, w), np.int32), np.zeros((h, w), np.float32)
     bx, bz, bhl, bcs, bcls, binst = _box_arrays(near)
     _camera_kernel(camera.rays_camera, T[:3, :3], T[:3, 3].copy(), world.ground_class, world.x0_y0[0], world.x0_y0[1],
                    world.res_m, look.ground_rgb, look.noise_fine, look.noise_coarse, look.shadow, look.light,
                    look.noise_amp, look.sky_top, look.sky_horizon, look.haze, look.sun, bx, bz, bhl, bcs, bcls, binst,
-                   near.rgb.astype(np.float32), bb, rgb, cls, inst, depth)
+                   near.rgb.astype(np.float32), bb, dist, rgb, cls, inst, depth)
     return CameraFrame(rgb, cls, inst, depth)
 
 
@@ -264,12 +272,12 @@ def cast_laser(world: World, boxes: Boxes, laser: LaserModel, T_world_vehicle: n
     """One laser scan at vehicle pose ``T_world_vehicle``; range noise from ``rng``."""
     T = T_world_vehicle @ laser.T_vehicle_laser
     yaw = float(np.arctan2(T[1, 0], T[0, 0]))
-    near = _near(boxes, T[:2, 3], laser.max_range_m)
+    near, dist = _near(boxes, T[:2, 3], laser.max_range_m)
     A, R = laser.rays_laser.shape[:2]
     t, cls, inst = np.zeros((A, R)), np.zeros((A, R), np.uint8), np.zeros((A, R), np.int32)
     bx, bz, bhl, bcs, bcls, binst = _box_arrays(near)
     _laser_kernel(laser.rays_laser, yaw, T[:3, 3].copy(), world.ground_class, world.x0_y0[0], world.x0_y0[1], world.res_m,
-                  bx, bz, bhl, bcs, bcls, binst, _azimuth_spans(near, T[:2, 3]), laser.max_range_m, t, cls, inst)
+                  bx, bz, bhl, bcs, bcls, binst, _azimuth_spans(near, T[:2, 3]), dist, laser.max_range_m, t, cls, inst)
     noise = rng.normal(0.0, laser.range_noise_m, t.shape)
     valid = t < laser.max_range_m
     r = (t + noise)[valid]
