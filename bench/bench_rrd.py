@@ -116,6 +116,10 @@ def main() -> None:
         print(f"{name}: baseline (first frame logged) {b:.1f} MB, last sample {samples[-1][k]:.1f} MB, "
               f"after close {end[k - 1]:.1f} MB; ratio last/baseline {samples[-1][k] / b:.3f}; "
               f"growth over the last 3/4 {slope:.1f} MB per 1000 frames = {slope / 1000:.4f} MB per frame")
+    off = np.asarray(session.laser_offsets)
+    mapped = (off[-1] - off[q[0]]) * (12 + 1 + 1) / 2**20 / max(1, samples[-1][0] - q[0]) * 1000
+    print(f"for reference: the laser arrays the reader memory-maps ({mapped:.1f} MB per 1000 frames here) "
+          f"count in RSS as file-backed pages, not in anon RSS")
     print(f".rrd {size_mb:.1f} MB = {size_mb / args.frames:.3f} MB per frame; export {dt:.1f} s = "
           f"{args.frames / dt:.0f} frames/s")
     if args.keep is None:
