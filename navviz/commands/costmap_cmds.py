@@ -55,7 +55,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fake", choices=("straight", "left", "right"), default=None, help="inject a fake instruction")
     p.add_argument("--real-path", action="store_true", help="use the weak label as the path (no model)")
     p.add_argument("--plan", choices=("auto", "none", *DIRECTIONS), default="auto",
-                   help="planner direction (auto: the --fake direction if given, else any)")
+                   help="planner direction (auto: the --fake direction if given, else the simulator's junction "
+                   "truth near a junction, else any; none: do not plan)")
     p.add_argument("--scale", type=int, default=3, help="PNG pixels per cell")
     p.add_argument("--out", help=f"output file ({', '.join(OUT_KINDS)}), with --frame")
     p.set_defaults(func=run_costmap)
@@ -154,13 +155,21 @@ def write_cost_map(cm: CostMap, out: Path, scale: int, trajectory: np.ndarray, p
         cost_map_mesh(cm).export(out)
 
 
+def planner_direction(session: Session, args: argparse.Namespace) -> Callable[[int], str | None]:
+    """``frame -> direction`` for the planner: ``--plan`` if it names one, else the ``--fake``
+    instruction, else the simulator's junction truth (the turn the human took), else any."""
+    if args.plan not in ("auto", "none"):
+        return lambda i: args.plan
+    if args.fake:
+        return lambda i: args.fake
+    return junction_directions(session)
+
+
 def run_drive(session: Session, args: argparse.Namespace) -> int:
     if args.every < 1:
         raise NavvizError(f"--every must be >= 1, got {args.every}")
     frames = range(0, session.num_frames, args.every)
-    fixed = args.plan not in ("auto", "none")
-    direction = (lambda i: args.plan) if fixed else (lambda i: args.fake) if args.fake else junction_directions(session)
-    rep = evaluate_drive(session, frames, path_source(session, args), direction)
+    rep = evaluate_drive(session, frames, path_source(session, args), planner_direction(session, args))
     summary = rep.summary()
     if args.json:
         print(json.dumps(summary, indent=1))
@@ -190,7 +199,7 @@ def run_costmap(args: argparse.Namespace) -> int:
     prob = path_source(session, args)(args.frame)
     cm = build_cost_map(prob, session.laser(args.frame), calib, CostMapConfig())
     fut = future_trajectory_vehicle(session, args.frame, 30.0, spacing_m=cm.grid.cell_m)
-    direction = args.fake if args.plan == "auto" else (None if args.plan in ("auto", "none") else args.plan)
+    direction = planner_direction(session, args)(args.frame)
     planned = None
     if args.plan != "none":
         plan = plan_path(cm, direction)
