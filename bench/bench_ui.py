@@ -66,12 +66,33 @@ def drive_controls(pg, page, n: int) -> list[float]:  # noqa: ANN001
     return out
 
 
+def screenshots(pg, page, folder: Path) -> None:  # noqa: ANN001
+    """The main view, then compare mode, once the labels and the page have settled."""
+    folder.mkdir(parents=True, exist_ok=True)
+    page.labels.compute_now(page.state.frame)
+    page.state.set()
+    assert page.refresher.wait_drawn(page.state.revision, 120)
+    time.sleep(2.0)
+    pg.screenshot(path=str(folder / "main.png"))
+    pg.get_by_label("Compare straight / left / right", exact=True).check()
+    t0 = time.time()
+    while not page.state.probe.compare and time.time() - t0 < 60:
+        time.sleep(0.05)
+    assert page.refresher.wait_drawn(page.state.revision, 120)
+    time.sleep(2.0)
+    pg.screenshot(path=str(folder / "compare.png"))
+    pg.get_by_label("Compare straight / left / right", exact=True).uncheck()
+    assert page.refresher.wait_drawn(page.state.revision, 120)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--sessions", type=Path, default=ROOT / "sessions")
     ap.add_argument("--session", default=None)
     ap.add_argument("--changes", type=int, default=30)
     ap.add_argument("--play-s", type=float, default=10.0)
+    ap.add_argument("--frame", type=int, default=0, help="frame to start at (and to take the screenshots at)")
+    ap.add_argument("--screenshots", type=Path, default=None, help="folder for main.png and compare.png")
     args = ap.parse_args()
     root, name = session_root(args)
     app = build_app(root, name, port=free_port())
@@ -81,6 +102,11 @@ def main() -> int:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         pg, page = open_page(browser, app)
         print(f"session {name}: {page.state.ctx.session.num_frames} frames, variant {page.state.probe.variant}")
+        if args.frame:
+            page.state.set(frame=args.frame)  # (the bench's own start position, not a user action)
+            assert page.refresher.wait_drawn(page.state.revision, 120)
+        if args.screenshots:
+            screenshots(pg, page, args.screenshots)
         draws0 = len(page.refresher.times_ms)
         lat = drive_controls(pg, page, args.changes)
         draws = list(page.refresher.times_ms)[draws0:]

@@ -40,10 +40,10 @@ def turbo(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
 def camera_overlay(image: np.ndarray, path_prob: np.ndarray, calibration: Calibration, toggles: Toggles,
                    real_mask: np.ndarray | None = None, scan: LaserScan | None = None) -> np.ndarray:
     """The camera image with the predicted path (green tint) and the chosen overlays."""
-    out = image.astype(np.float32)
-    a = np.clip(path_prob, 0, 1)[..., None] * 0.55
-    out = out * (1 - a) + np.array(PATH_RGB, np.float32) * a
-    out = out.astype(np.uint8)
+    out = image.copy()
+    on = path_prob > 0.02  # blend only where there is a path (a fifth of the image at most)
+    a = (np.clip(path_prob[on], 0, 1) * 0.55)[:, None]
+    out[on] = (image[on] * (1 - a) + np.array(PATH_RGB, np.float32) * a).astype(np.uint8)
     if toggles.real_mask and real_mask is not None and real_mask.any():
         contours, _ = cv2.findContours(real_mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         cv2.drawContours(out, contours, -1, REAL_RGB, 2)

@@ -312,8 +312,15 @@ def trajectory_nll(cm: Any, xy_vehicle_m: np.ndarray) -> float:
     return float(_costmap.trajectory_nll(cm, xy_vehicle_m))
 
 
-def cost_map_mesh(cm: Any) -> Any | None:
-    """The cost map as a trimesh height field with vertex colours, or None."""
-    if cm is None or _costmap is None or not hasattr(_costmap, "cost_map_mesh"):
+def cost_map_cells(cm: Any, height_m_per_cost: float = 0.15) -> tuple[np.ndarray, np.ndarray] | None:
+    """The cost map as a coloured height field of cells: ((n, 3) float32 vehicle-frame cell
+    centres at z = cost * scale, (n, 3) uint8 colours of the cost-map stage), or None."""
+    if cm is None or _costmap is None:
         return None
-    return _costmap.cost_map_mesh(cm)
+    from navviz.costmap.export import cell_colours
+
+    x, y = cm.grid.centres()
+    xx, yy = np.meshgrid(x, y, indexing="ij")
+    z = np.minimum(cm.cost, 8.0) * height_m_per_cost
+    pts = np.stack([xx, yy, z], -1).reshape(-1, 3).astype(np.float32)
+    return pts, cell_colours(cm).reshape(-1, 3)

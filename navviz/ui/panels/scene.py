@@ -1,4 +1,4 @@
-"""The 3D scene in the vehicle frame: the cost map as a coloured height field, the laser
+"""The 3D scene in the vehicle frame: the cost map as a coloured height field (one square point per cell), the laser
 points, the vehicle, the human's future trajectory, the planned path, the route nearby,
 and the map under it all as a clickable ground plane (select a frame / pin a route point).
 
@@ -33,7 +33,6 @@ class Handles:
     route: Any
     vehicle: Any
     costmap: Any | None = None
-    costmap_points: Any | None = None
 
 
 def _segments(xy: np.ndarray, z: float) -> np.ndarray:
@@ -90,8 +89,14 @@ def update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: M
 
 
 def _update_costmap(client: Any, h: Handles, res: FrameResult) -> None:
-    """The cost map as a trimesh height field with vertex colours (re-sent each frame)."""
-    mesh = seams.cost_map_mesh(res.cost_map)
-    if mesh is None:
+    """The cost map as a coloured height field: one square point per cell, updated in place."""
+    cells = seams.cost_map_cells(res.cost_map)
+    if cells is None:
         return
-    h.costmap = client.scene.add_mesh_trimesh("/costmap", mesh, cast_shadow=False, receive_shadow=False)
+    pts, cols = cells
+    if h.costmap is None:
+        cell = float(res.cost_map.grid.cell_m)
+        h.costmap = client.scene.add_point_cloud("/costmap", pts, cols, point_size=cell * 1.05, point_shape="square",
+                                                 point_shading="flat")
+    else:
+        h.costmap.points, h.costmap.colors = pts, cols
