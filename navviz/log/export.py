@@ -55,6 +55,10 @@ def log_drive(
     frames = config.frame_range(session.num_frames)
     epoch = S.time_is_epoch(float(session.frame_stamp_s[0]))
     S.set_frame_time(rec, frames[0], float(session.frame_stamp_s[frames[0]]), epoch)
+    rec.send_property("export", rr.AnyValues(
+        session=session.name, frames=f"{frames.start}:{frames.stop}", variant=stages.variant or "none",
+        fake=config.fake or "none", source=config.source, offset_m_rad=list(config.offset_m_rad),
+        missing_stages=",".join(stages.missing) or "none"))
     S.log_event(rec, "export_started", session=session.name, frames=f"{frames.start}:{frames.stop}",
                 variant=stages.variant or "none", fake=config.fake or "none",
                 offset=",".join(f"{v:g}" for v in config.offset_m_rad))

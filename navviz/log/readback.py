@@ -100,3 +100,15 @@ def entity_tree(summary: RrdSummary) -> str:
         arch = sorted({c.split(":")[0] for c in summary.components.get(ent, ())})
         lines.append("  " * (len(parts) - 1) + f"{parts[-1]}  [{counts}]  {' '.join(arch)}")
     return "\n".join(lines)
+
+
+def recording_properties(path: Path | str) -> dict[str, dict[str, Any]]:
+    """The recording's properties (``rec.send_property``): name -> {field: value (as logged)}."""
+    out: dict[str, dict[str, Any]] = {}
+    for chunk in _reader(path).stream():
+        if chunk.entity_path.startswith("/__properties/"):
+            batch = chunk.to_record_batch()
+            fields = {n.split(":")[-1]: batch.column(n).to_pylist()[-1] for n in batch.schema.names
+                      if not n.startswith("rerun.controls")}
+            out.setdefault(chunk.entity_path.removeprefix("/__properties/"), {}).update(fields)
+    return out

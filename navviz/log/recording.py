@@ -19,6 +19,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from navviz import __version__
 from navviz.errors import NavvizError
 from navviz.log import streams as S
 from navviz.log.blueprint import build_blueprint
@@ -56,6 +57,7 @@ def new_recording(
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or uuid.uuid4().hex)
     rec.set_sinks(*sinks, default_blueprint=blueprint or build_blueprint())
     rec.send_recording_name(name)
+    rec.send_property("navviz", rr.AnyValues(navviz_version=__version__, rerun_sdk_version=rr.__version__))
     rec.set_log_time_enabled(log_time)
     return rec
 

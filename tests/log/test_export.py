@@ -12,7 +12,7 @@ from navviz.cli import main
 from navviz.log import streams as S
 from navviz.log.export import export_session
 from navviz.log.live import rerun_binary
-from navviz.log.readback import STATIC, component_values, entity_tree, read_rrd
+from navviz.log.readback import STATIC, component_values, entity_tree, read_rrd, recording_properties
 from navviz.log.stages import ExportConfig
 from navviz.session import Session
 
@@ -40,6 +40,9 @@ def test_export_sensors_reads_back(tmp_path: Path, tiny_session: Path) -> None:
     (_, pts), = [tv for tv in component_values(out, S.LASER, "Points3D:positions") if tv[0] == 5]
     np.testing.assert_allclose(np.array(pts), s.laser(5).points_vehicle_m, atol=1e-6)
     assert "vehicle" in entity_tree(summary)
+    props = recording_properties(out)
+    assert props["navviz"]["rerun_sdk_version"] == ["0.41.0"]  # files load in this and the next version only
+    assert props["export"]["frames"] == ["0:20"] and props["export"]["variant"] == ["none"]
 
 
 def test_rerun_verify_accepts_the_export(tmp_path: Path, tiny_session: Path) -> None:
