@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +33,16 @@ def default_recording_path(session: Session) -> Path:
     while path.exists():
         path, k = folder / f"{stem}-{k}.rrd", k + 1
     return path
+
+
+def with_cost_mesh(products: FrameProducts) -> FrameProducts:
+    """``products`` with the 3D cost-map mesh filled in from its cost map (the page computes
+    the cost map, not the mesh)."""
+    if products.cost_map is None or products.cost_mesh is not None:
+        return products
+    from navviz.costmap import cost_map_mesh
+
+    return replace(products, cost_mesh=cost_map_mesh(products.cost_map))
 
 
 class SessionRecorder:
@@ -65,7 +76,8 @@ class SessionRecorder:
             if self._closed:
                 return
             self._frame = int(frame)
-            log_frame(self.rec, self.session, self._frame, products or FrameProducts(), epoch=self._epoch)
+            log_frame(self.rec, self.session, self._frame, with_cost_mesh(products or FrameProducts()),
+                      epoch=self._epoch)
 
     def event(self, kind: str, frame: int | None = None, **fields: Any) -> None:
         """Record a user action (see ``streams.log_event``) at ``frame`` (default: the last shown)."""

@@ -60,3 +60,17 @@ def test_parallel_frames_are_all_recorded(tiny_session: Path, tmp_path: Path) ->
     (_, t7), = [tv for tv in component_values(tmp_path / "ui.rrd", S.VEHICLE, "Transform3D:translation")
                 if tv[0] == 7]
     np.testing.assert_allclose(t7[0], want, atol=1e-5)
+
+
+def test_recorder_adds_the_cost_map_mesh(tiny_session: Path, tmp_path: Path) -> None:
+    from navviz.costmap import build_cost_map
+
+    s = Session.open(tiny_session)
+    prob = np.zeros((64, 96), np.float32)
+    prob[40:, 30:66] = 1.0
+    cm = build_cost_map(prob, s.laser(2), s.manifest.calibration)
+    recorder = SessionRecorder.start(s, tmp_path / "cm.rrd")
+    recorder.frame(2, FrameProducts(path_prob=prob, cost_map=cm))
+    recorder.close()
+    summary = read_rrd(tmp_path / "cm.rrd")
+    assert summary.rows[S.COST_MESH]["frame"] == 1 and summary.rows[S.COST_IMAGE]["frame"] == 1
