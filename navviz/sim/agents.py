@@ -40,12 +40,49 @@ class Pedestrian:
         d = (self.line_xy[k + 1] - self.line_xy[k]) * self.direction
         return float(np.arctan2(d[1], d[0]))
 
-    def step(self, dt: float) -> None:
+    def step(self, dt: float, vehicles_xy: np.ndarray | None = None) -> None:
         self.s_m += self.direction * self.speed_mps * dt
         end = 0.25 * (len(self.line_xy) - 1)
         if not 0.0 <= self.s_m <= end:
             self.direction = -self.direction
             self.s_m = float(np.clip(self.s_m, 0.0, end))
+
+
+@dataclass
+class Crosser:
+    """Crosses the road between sidewalk points ``a`` and ``b`` (2,) and back, waiting at the curb
+    until no vehicle is within CROSS_CLEAR_M of the crossing; vehicles then yield to it."""
+
+    ident: int
+    a: np.ndarray
+    b: np.ndarray
+    speed_mps: float
+    wait_s: float
+    t_s: float = 0.0  # progress 0..1 across the road, or waiting time at a curb
+    crossing: bool = False
+    along: float = 0.0  # 0..1 from a to b
+
+    def xy_m(self) -> np.ndarray:
+        return self.a + self.along * (self.b - self.a)
+
+    def heading(self) -> float:
+        d = self.b - self.a
+        return float(np.arctan2(d[1], d[0]))
+
+    def step(self, dt: float, vehicles_xy: np.ndarray | None = None) -> None:
+        if not self.crossing:
+            self.t_s += dt
+            mid = 0.5 * (self.a + self.b)
+            clear = vehicles_xy is None or len(vehicles_xy) == 0 or np.linalg.norm(vehicles_xy - mid, axis=1).min() > CROSS_CLEAR_M
+            if self.t_s >= self.wait_s and clear:
+                self.crossing, self.t_s = True, 0.0
+            return
+        self.along += self.speed_mps * dt / float(np.linalg.norm(self.b - self.a))
+        if self.along >= 1.0:
+            self.a, self.b, self.along, self.crossing = self.b, self.a, 0.0, False
+
+
+CROSS_CLEAR_M = 40.0
 
 
 def random_route(graph: RoadGraph, rng: np.random.Generator, prefix: list[Node], n_nodes: int) -> list[Node]:
@@ -110,7 +147,26 @@ def spawn_pedestrians(graph: RoadGraph, rng: np.random.Generator, n: int, first_
     return out
 
 
-def moving_boxes(vehicles: list[Vehicle], pedestrians: list[Pedestrian], first_instance: int, colours: np.ndarray) -> Boxes:
+def spawn_crossers(graph: RoadGraph, rng: np.random.Generator, n: int, first_ident: int) -> list[Crosser]:
+    """Pedestrians who cross the road mid-block (at least 30 m from any junction)."""
+    edges = list(graph.edges.values())
+    out = []
+    half = ROAD_HALF_M + CURB_M + 0.8
+    for k in range(n):
+        e = edges[int(rng.integers(len(edges)))]
+        i = int(rng.integers(30, max(len(e) - 30, 31)))
+        if i >= len(e) - 1:
+            continue
+        d = (e[i + 1] - e[i]) / np.linalg.norm(e[i + 1] - e[i])
+        left = np.array([-d[1], d[0]])
+        a, b = e[i] - half * left, e[i] + half * left
+        if rng.random() < 0.5:
+            a, b = b, a
+        out.append(Crosser(first_ident + k, a, b, float(rng.uniform(1.1, 1.5)), float(rng.uniform(2.0, 25.0))))
+    return out
+
+
+def moving_boxes(vehicles: list[Vehicle], pedestrians: list, first_instance: int, colours: np.ndarray) -> Boxes:
     """Boxes of every vehicle but the ego (index 0) and every pedestrian, instance ids stable per agent."""
     out = BoxList()
     for v in vehicles[1:]:

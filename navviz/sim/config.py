@@ -45,7 +45,8 @@ class SimConfig:
     route_spacing_m: tuple[float, float] = (5.0, 15.0)  # spacing range of drawn route points
     cars: int = 8  # moving cars (besides one slow car ahead of the ego on the demo/train/test start)
     cyclists: int = 3
-    pedestrians: int = 20
+    pedestrians: int = 20  # walking along the sidewalks
+    crossers: int = 6  # pedestrians who cross the road mid-block when no vehicle is close
     shadows: bool = True  # random shadow patches on the ground
     jpeg_quality: int = 90
     truth_classes: bool = True  # write truth/classes/*.png per frame
@@ -63,7 +64,7 @@ class SimConfig:
             if not getattr(self, name) > 0:
                 raise SimConfigError(f"{name}: must be positive, got {getattr(self, name)}")
         for name in ("laser_range_noise_m", "wander_sigma_m", "wander_max_m", "gps_bias_sigma_m", "gps_noise_sigma_m",
-                     "route_error_m", "cars", "cyclists", "pedestrians"):
+                     "route_error_m", "cars", "cyclists", "pedestrians", "crossers"):
             if getattr(self, name) < 0:
                 raise SimConfigError(f"{name}: must not be negative, got {getattr(self, name)}")
         lo, hi = self.route_spacing_m

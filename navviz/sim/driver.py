@@ -178,5 +178,6 @@ class Traffic:
                 for ident in gone & q.keys():
                     del q[ident]
         self.time_s += dt
+        centres = np.array([o.pose()[0] for o in self.vehicles])
         for p in self.pedestrians:
-            p.step(dt)
+            p.step(dt, centres)

@@ -17,7 +17,7 @@ from tqdm import tqdm
 from navviz.geometry import T_world_vehicle
 from navviz.session import LaserScan, Provenance, SessionWriter, atomic_write_bytes
 from navviz.session import layout as L
-from navviz.sim.agents import moving_boxes, spawn_pedestrians, spawn_vehicles
+from navviz.sim.agents import moving_boxes, spawn_crossers, spawn_pedestrians, spawn_vehicles
 from navviz.sim.appearance import make_appearance
 from navviz.sim.boxes import Boxes
 from navviz.sim.config import SimConfig
@@ -58,6 +58,7 @@ def drive(world: World, config: SimConfig, progress: bool = False) -> Drive:
     ego = Vehicle(0, path, spec.start_m, config.cruise_mps)
     vehicles = spawn_vehicles(world.graph, ego, rng, config.cars, config.cyclists)
     peds = spawn_pedestrians(world.graph, rng, config.pedestrians, len(vehicles))
+    peds += spawn_crossers(world.graph, rng, config.crossers, len(vehicles) + len(peds))
     junction_xy = np.array([world.graph.nodes[n] for n in world.graph.nodes if world.graph.degree(n) >= 3])
     traffic = Traffic(vehicles, junction_xy, peds, np.random.default_rng([config.drive_seed, 5]),
                       config.wander_sigma_m, config.wander_length_m, config.wander_max_m)

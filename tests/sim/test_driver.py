@@ -20,7 +20,7 @@ def _ego_corners(d, i):
 @pytest.fixture(scope="module", params=[("demo", 3, None), ("train", 4, 900)])
 def driven(world, request):
     route, seed, frames = request.param
-    cfg = SimConfig(route=route, drive_seed=seed, frames=frames, cars=12, cyclists=4, pedestrians=20)
+    cfg = SimConfig(route=route, drive_seed=seed, frames=frames, cars=12, cyclists=4, pedestrians=20, crossers=12)
     return drive(world, cfg)
 
 
