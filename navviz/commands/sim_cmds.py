@@ -16,8 +16,9 @@ def register(sub: argparse._SubParsersAction) -> None:
             "Simulate a drive on the procedural campus (roads, junctions, buildings, trees, parked and "
             "moving cars, cyclists, pedestrians) with a camera, a VLP-16-like laser, precise poses and a "
             "drifting low-cost GPS, plus a web-map-style plan view with the route drawn on it by hand. "
-            "The same seeds give the same session. Routes: demo (short: T-junctions and a crossroad, "
-            "< 1 minute to generate), train (a loop that only turns left; one lap per drive seed), "
+            "The same seeds give the same session (the world seed jitters the grid and places the objects; "
+            "the road topology, and so every route, is the same in every world). Routes: demo (55 s: "
+            "T-junctions and a crossroad; about 40 s of CPU to generate), train (a loop that only turns left; one lap per drive seed), "
             "test (a longer tour that also turns right and uses the curved road)."
         ),
     )

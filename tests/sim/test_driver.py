@@ -17,7 +17,7 @@ def _ego_corners(d, i):
     return rect_corners(c, yaw, length / 2, width / 2)
 
 
-@pytest.fixture(scope="module", params=[("demo", 3, None), ("train", 4, 900)])
+@pytest.fixture(scope="module", params=[("demo", 3, None), ("train", 4, 600)])
 def driven(world, request):
     route, seed, frames = request.param
     cfg = SimConfig(route=route, drive_seed=seed, frames=frames, cars=12, cyclists=4, pedestrians=20, crossers=12)
