@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from navviz.errors import SessionError
 from navviz.geometry import T_world_vehicle
 from navviz.session import LaserScan, Provenance, SessionWriter, atomic_write_bytes
 from navviz.session import layout as L
@@ -99,6 +100,8 @@ def junction_truth(path: LanePath, s_m: np.ndarray) -> list[dict]:
 def simulate(config: SimConfig, out_folder: Path | str, overwrite: bool = False, progress: bool = False) -> Path:
     """Simulate one drive and write it as a session in ``out_folder``; returns the folder."""
     out = Path(out_folder)
+    if (out / L.MANIFEST).exists() and not overwrite:
+        raise SessionError(out, "a session already exists here (use --overwrite to replace it)")
     world = build_world(config.world_seed)
     d = drive(world, config, progress)
     look = make_appearance(world, config.drive_seed, config.shadows)
