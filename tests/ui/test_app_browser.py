@@ -1,7 +1,7 @@
 """The web tool in a real browser (Debian's Chromium through Playwright).
 
-One tab is shared by the review tests (each opening costs a shader compile in software
-WebGL); the editor tests open their own tabs.
+One tab is shared by the tests, which run in file order (each new tab costs seconds of
+shader compiling in software WebGL); the two-tab test opens a second one.
 """
 
 from __future__ import annotations
@@ -151,10 +151,10 @@ def test_broken_session_shows_error_and_server_keeps_running(tab) -> None:  # no
     assert page.last_result is not None
 
 
-def test_pin_workflow_writes_the_alignment_file(app, browser, sessions_root) -> None:  # noqa: F811
+def test_pin_workflow_writes_the_alignment_file(tab, sessions_root) -> None:  # noqa: ANN001, F811
     from navviz.route import read_alignment
 
-    pg, page = open_page(browser, app)
+    pg, page = tab
     folder = sessions_root / "drive"
     for k in range(1, 4):
         pg.get_by_role("button", name="step ▶").click()
@@ -173,34 +173,34 @@ def test_pin_workflow_writes_the_alignment_file(app, browser, sessions_root) -> 
     assert rev == page.state.ctx.revision
     assert any(p.frame == 3 and p.route_index == target for p in saved.pins)
     assert saved.route_index[3] == target
-    pg.close()
 
 
-def test_two_tabs_consistent_state_and_save_conflict(app, browser, sessions_root) -> None:  # noqa: F811
+def test_two_tabs_consistent_state_and_save_conflict(tab, app, browser, sessions_root) -> None:  # noqa: ANN001, F811
+    """Tab A (the shared one, holding the pin saved above) removes it; tab B, opened now,
+    pins frame 0. A saves first; B's save must report the conflict, and after B reloads
+    both tabs hold the same alignment."""
     from navviz.route import read_alignment
 
-    pg_a, a = open_page(browser, app)
+    pg_a, a = tab
     pg_b, b = open_page(browser, app)
-    assert a.state.ctx.revision == b.state.ctx.revision, "both tabs start from the saved alignment"
-    assert a.state.ctx.alignment.pins == b.state.ctx.alignment.pins
-    for pg, page, target_shift in ((pg_a, a, 2), (pg_b, b, -2)):
-        box = pg.get_by_label("Route point", exact=True)
-        box.fill(str(int(page.state.ctx.alignment.route_index[0]) + 30 + target_shift))
-        box.press("Enter")
-        wait_for(lambda page=page: page.state.selected_route_index is not None)
-        pg.get_by_role("button", name="Pin frame → route point").click()
-        wait_for(lambda page=page: page.state.edit.dirty)
+    assert a.state.ctx.revision == b.state.ctx.revision, "both tabs hold the saved alignment"
+    assert a.state.ctx.alignment.pins == b.state.ctx.alignment.pins and a.state.ctx.alignment.pins
+    pg_a.get_by_role("button", name="Remove pin at frame").click()
+    wait_for(lambda: a.state.edit.dirty and not a.state.edit.pins)
+    pg_b.get_by_role("button", name="Pin frame → route point").click()
+    wait_for(lambda: b.state.edit.dirty and any(p.frame == 0 for p in b.state.edit.pins))
     pg_a.get_by_role("button", name="Save alignment").click()
     wait_for(lambda: not a.state.edit.dirty)
     saved_a, rev_a = read_alignment(sessions_root / "drive")
+    assert not saved_a.pins
     pg_b.get_by_role("button", name="Save alignment").click()
     pg_b.get_by_text("Not saved", exact=True).first.wait_for()
-    assert "conflict" in b.state.edit.message.lower()
+    assert "conflict" in b.state.edit.message.lower() and b.state.edit.dirty
     saved, rev = read_alignment(sessions_root / "drive")
     assert rev == rev_a and saved.pins == saved_a.pins, "tab A's save was not overwritten"
+    pg_b.screenshot(path=str(ARTIFACTS / "ui_conflict.png"))
     pg_b.get_by_role("button", name="Reload saved").click()
     wait_for(lambda: b.state.ctx.revision == rev_a)
-    assert b.state.ctx.alignment.pins == a.state.ctx.alignment.pins
-    pg_b.screenshot(path=str(ARTIFACTS / "ui_conflict.png"))
-    pg_a.close()
+    assert b.state.ctx.alignment.pins == a.state.ctx.alignment.pins == saved.pins
+    assert np.array_equal(b.state.ctx.alignment.route_index, a.state.ctx.alignment.route_index)
     pg_b.close()

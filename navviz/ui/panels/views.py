@@ -48,7 +48,7 @@ def build(client: Any, state: AppState) -> Handles:
         mapimg = gui.add_image(BLANK, label="Map: route (red), trajectory (blue), GPS (orange), DTW links (grey)")
         metrics = gui.add_markdown("")
     panel.dock_left()
-    panel.set_width(700)
+    panel.set_width(560)
     real.on_update(from_user(lambda _: state.set_toggles(real_mask=bool(real.value))))
     laser.on_update(from_user(lambda _: state.set_toggles(laser=bool(laser.value))))
     centre.on_update(from_user(lambda _: state.set_toggles(centre_line=bool(centre.value))))
