@@ -121,6 +121,14 @@ def write_long_session(folder: Path, frames: int) -> Path:
     return folder
 
 
+def _anon_rss() -> int:
+    """Anonymous (heap) resident bytes; file-backed pages of the memory-mapped arrays are not counted."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("RssAnon:"):
+            return int(line.split()[1]) * 1024
+    return 0
+
+
 def bench_open(tmp: Path, frames: int) -> None:
     t0 = time.perf_counter()
     folder = write_long_session(tmp / "long", frames)
@@ -131,15 +139,16 @@ def bench_open(tmp: Path, frames: int) -> None:
         t = time.perf_counter()
         s = Session.open(folder)
         times.append(time.perf_counter() - t)
-    rss0 = proc.memory_info().rss
+    rss0, anon0 = proc.memory_info().rss, _anon_rss()
     s = Session.open(folder)
     rng = np.random.default_rng(0)
     for i in rng.integers(0, frames, 1000):
         s.image(int(i)), s.laser(int(i))
     s.pose_at_frames(np.arange(0, frames, 100))
-    rss1 = proc.memory_info().rss
+    rss1, anon1 = proc.memory_info().rss, _anon_rss()
     print(f"Session.open of {frames} frames: median {statistics.median(times) * 1000:.1f} ms "
-          f"(max {max(times) * 1000:.1f} ms); RSS +{(rss1 - rss0) / 2**20:.1f} MiB after 1,000 random frames")
+          f"(max {max(times) * 1000:.1f} ms); after 1,000 random frames RSS +{(rss1 - rss0) / 2**20:.1f} MiB "
+          f"(anonymous +{(anon1 - anon0) / 2**20:.1f} MiB; the rest is page cache of the mapped files)")
     small = write_long_session(tmp / "short", 100)
     t = time.perf_counter()
     Session.open(small)

@@ -75,6 +75,28 @@ def _ground_class(x, y, ground, x0, y0, res):
     return np.uint8(5), row, col
 
 
+@njit(cache=True, inline="always")
+def _cls_rc(ground, row, col):
+    if 0 <= row < ground.shape[0] and 0 <= col < ground.shape[1]:
+        return ground[row, col]
+    return np.uint8(5)
+
+
+@njit(cache=True, inline="always")
+def _ground_rgb(x, y, ground, x0, y0, res, pal):
+    """Bilinear blend of the class colours of the four raster cells around (x, y): smooth edges up close."""
+    fx, fy = (x - x0) / res - 0.5, (y - y0) / res - 0.5
+    j, i = int(np.floor(fx)), int(np.floor(fy))
+    wx, wy = fx - j, fy - i
+    c00, c01 = _cls_rc(ground, i, j), _cls_rc(ground, i, j + 1)
+    c10, c11 = _cls_rc(ground, i + 1, j), _cls_rc(ground, i + 1, j + 1)
+    w00, w01, w10, w11 = (1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy
+    r = w00 * pal[c00, 0] + w01 * pal[c01, 0] + w10 * pal[c10, 0] + w11 * pal[c11, 0]
+    g = w00 * pal[c00, 1] + w01 * pal[c01, 1] + w10 * pal[c10, 1] + w11 * pal[c11, 1]
+    b = w00 * pal[c00, 2] + w01 * pal[c01, 2] + w10 * pal[c10, 2] + w11 * pal[c11, 2]
+    return r, g, b
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _camera_kernel(rays, R, pos, ground, x0, y0, res, pal, fine, coarse, shadow, light, amp, sky_top, sky_hor, haze,
                    sun, bx, bz, bhl, bcs, bcls, binst, brgb, bbox, bnear, out_rgb, out_cls, out_inst, out_depth):
@@ -123,7 +145,11 @@ def _camera_kernel(rays, R, pos, ground, x0, y0, res, pal, fine, coarse, shadow,
                 sj = int((x - x0) / 1.0)
                 sh = shadow[si, sj] if 0 <= si < shadow.shape[0] and 0 <= sj < shadow.shape[1] else 1.0
                 f = (1.0 + amp * n) * sh
-                r, g, b = pal[cls, 0] * f, pal[cls, 1] * f, pal[cls, 2] * f
+                if tg < 25.0:
+                    r, g, b = _ground_rgb(x, y, ground, x0, y0, res, pal)
+                    r, g, b = r * f, g * f, b * f
+                else:
+                    r, g, b = pal[cls, 0] * f, pal[cls, 1] * f, pal[cls, 2] * f
                 inst, t = 0, tg
             else:
                 e = min(max(dz * 3.0, 0.0), 1.0)

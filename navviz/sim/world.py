@@ -18,7 +18,7 @@ from navviz.sim.objects import place_static_objects
 from navviz.sim.paths import offset_right, trim
 from navviz.sim.roads import CURB_M, EDGE_LINE_M, ROAD_HALF_M, SIDEWALK_M, RoadGraph, build_road_graph
 
-RASTER_RES_M = 0.1
+RASTER_RES_M = 0.05
 MARGIN_M = 45.0
 
 
