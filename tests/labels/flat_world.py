@@ -13,7 +13,7 @@ from navviz.session import Calibration, DrawnRoute, Georef, HeadingLabel, LaserS
 def flat_calibration(h: int = 120, w: int = 240, pitch_down_rad: float = 0.08) -> Calibration:
     """A forward camera 1.5 m up, 1.0 m ahead of the rear axle, pitched slightly down."""
     f = 0.9 * w
-    K = np.array([[f, 0, (w - 1) / 2], [0, f, (h - 1) / 2], [0, 0, 1.0]])
+    K = np.array([[f, 0, w / 2], [0, f, h / 2], [0, 0, 1.0]])
     c, s = np.cos(pitch_down_rad), np.sin(pitch_down_rad)
     R_pitch = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])  # about vehicle y: tilts forward axis down
     T_cam = make_T(R_pitch @ R_VEHICLE_CAMERA_NOMINAL, np.array([1.0, 0.0, 1.5]))

@@ -54,7 +54,7 @@ def test_pixel_ground_round_trips_through_cv2_with_distortion(k1: float, k2: flo
     if not hit[v, u]:
         return
     g = np.array([[xy[v, u, 0], xy[v, u, 1], 0.0]])
-    np.testing.assert_allclose(_cv2_project(g, cal)[0], [u, v], atol=0.05)
+    np.testing.assert_allclose(_cv2_project(g, cal)[0], [u + 0.5, v + 0.5], atol=0.05)
 
 
 def test_cut_and_resample_polyline() -> None:
@@ -83,7 +83,7 @@ def test_footprint_is_the_swept_band(calibration: Calibration) -> None:
     assert mask.sum() > 500
     assert np.array_equal(mask[~edge], inside[~edge])
     # a ground point on the centre line at 10 m lands on a path pixel, one 1.5 m aside does not
-    uv = np.round(_cv2_project(np.array([[10.0, 0.0, 0.0], [10.0, 1.5, 0.0]]), calibration)).astype(int)
+    uv = np.floor(_cv2_project(np.array([[10.0, 0.0, 0.0], [10.0, 1.5, 0.0]]), calibration)).astype(int)
     assert mask[uv[0, 1], uv[0, 0]] and not mask[uv[1, 1], uv[1, 0]]
 
 
