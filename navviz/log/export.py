@@ -3,12 +3,14 @@
 The recording gets its sink before the first log call, so every chunk goes to the file (or
 the live server) as the batcher flushes it, and every ``flush_every`` frames the export waits
 for the sink to catch up (without that, logging outruns the writer and its queue grows with
-the drive: +80 MB over the 500-frame demo). Memory then stays flat over long drives
+the drive: +80 MB over the 500-frame demo) and collects garbage (the cost-map meshes hold
+reference cycles: +0.2 MB a frame until the cyclic GC runs). Memory then stays flat
 (``bench/bench_rrd.py`` measures it).
 """
 
 from __future__ import annotations
 
+import gc
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -70,6 +72,7 @@ def log_drive(
                       mesh_stride=config.mesh_stride)
             if (k + 1) % config.flush_every == 0:
                 rec.flush()  # back-pressure: logging can outrun the file writer, whose queue then grows
+                gc.collect()  # the stages' trimesh meshes hold reference cycles: free them as we go
             if bar is not None:
                 bar.update(1)
             elif callable(progress):
