@@ -19,6 +19,7 @@ Without --session, a camera-sized synthetic drive is written to a temporary fold
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
@@ -69,6 +70,9 @@ def drive_controls(pg, page, n: int) -> list[float]:  # noqa: ANN001
 def screenshots(pg, page, folder: Path) -> None:  # noqa: ANN001
     """The main view, then compare mode, once the labels and the page have settled."""
     folder.mkdir(parents=True, exist_ok=True)
+    close = pg.locator("button.mantine-Notification-closeButton")
+    if close.count():
+        close.first.click()  # the "software WebGL" notice of a GPU-less browser
     page.labels.compute_now(page.state.frame)
     page.state.set()
     assert page.refresher.wait_drawn(page.state.revision, 120)
@@ -100,7 +104,7 @@ def main() -> int:
 
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        pg, page = open_page(browser, app)
+        pg, page = open_page(browser, app, width=1600, height=1000)
         print(f"session {name}: {page.state.ctx.session.num_frames} frames, variant {page.state.probe.variant}")
         if args.frame:
             page.state.set(frame=args.frame)  # (the bench's own start position, not a user action)
@@ -108,8 +112,10 @@ def main() -> int:
         if args.screenshots:
             screenshots(pg, page, args.screenshots)
         draws0 = len(page.refresher.times_ms)
+        cpu0 = len(page.refresher.cpu_ms)
         lat = drive_controls(pg, page, args.changes)
         draws = list(page.refresher.times_ms)[draws0:]
+        cpu = list(page.refresher.cpu_ms)[cpu0:]
         # baseline in the same run: the core pipeline alone on the frames just shown
         ctx, probe = page.state.ctx, page.state.probe
         base = []
@@ -121,15 +127,21 @@ def main() -> int:
               f"({len(lat)} redraws; target p50 <= 50 ms)")
         print(f"redraw alone: p50 {pct(draws, 50):.1f} ms; core compute_frame baseline p50 {pct(base, 50):.1f} ms; "
               f"ratio {pct(draws, 50) / max(pct(base, 50), 1e-9):.2f}x")
+        print(f"redraw CPU time (refresher thread): p50 {pct(cpu, 50):.1f} ms, p90 {pct(cpu, 90):.1f} ms; "
+              f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+        push = list(page.push_ms)
+        print(f"drawing + sending the views (part of each redraw): p50 {pct(push, 50):.1f} ms")
         if page.last_result is not None:
             print("last frame stages (ms): " + ", ".join(f"{k} {v:.1f}" for k, v in page.last_result.timings_ms.items()))
         choose(pg, "Speed", "8x")
-        n0, t0 = page.player.frames_drawn, time.time()
+        n0, t0, c0 = page.player.frames_drawn, time.time(), len(page.refresher.cpu_ms)
         pg.get_by_role("button", name="Play").click()
         time.sleep(args.play_s)
         pg.get_by_role("button", name="Pause").click()
         fps = (page.player.frames_drawn - n0) / (time.time() - t0)
-        print(f"playback at 8x: {fps:.1f} frames/s drawn (target >= 20)")
+        play_cpu = list(page.refresher.cpu_ms)[c0:]
+        print(f"playback at 8x: {fps:.1f} frames/s drawn (target >= 20); redraw CPU p50 {pct(play_cpu, 50):.1f} ms "
+              f"= at most {1000 / max(pct(play_cpu, 50), 1e-9):.0f} frames/s on a free core")
         browser.close()
     app.stop()
     return 0

@@ -38,6 +38,12 @@ class LabelCache:
             self._cond.notify()
             return None
 
+    def peek(self, frame: int) -> np.ndarray | None:
+        """The mask if computed, without queueing (during playback the worker would only
+        compete with the redraws for the CPU)."""
+        with self._cond:
+            return self._masks.get(frame)
+
     def has(self, frame: int) -> bool:
         with self._cond:
             return frame in self._masks

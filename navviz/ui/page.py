@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import copy
 import threading
+import time
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -52,6 +54,7 @@ class Page:
         self.labels: LabelCache | None = None
         self._cache: tuple[tuple, FrameResult] | None = None
         self.last_result: FrameResult | None = None
+        self.push_ms: deque[float] = deque(maxlen=2000)  # drawing + sending the views, per redraw
         self._draw_lock = threading.Lock()
         if session_name:
             self.open_session(self.state, session_name, notify=False)
@@ -112,7 +115,9 @@ class Page:
         ctx = state.ctx
         if ctx is None:
             return None
-        real = self.labels.get(state.frame) if self.labels is not None else None
+        real = None
+        if self.labels is not None:
+            real = self.labels.peek(state.frame) if state.playing else self.labels.get(state.frame)
         key = (id(ctx.session), ctx.version, state.frame, state.probe, real is not None)
         if self._cache is not None and self._cache[0] == key:
             return self._cache[1]
@@ -130,6 +135,7 @@ class Page:
                 res = self.result(state)
             except NavvizError as exc:
                 state.error, res = str(exc), None
+            t_push = time.perf_counter()
             with self.client.atomic():
                 sessions.update(self.h.sessions, state)
                 timeline.update(self.h.timeline, state)
@@ -140,6 +146,7 @@ class Page:
                     scene.update(self.client, self.h.scene, state, res, self.canvas)
                 record.update(self.h.record, state, res, self.live)
             self.last_result = res
+            self.push_ms.append(1000.0 * (time.perf_counter() - t_push))
 
     def close(self) -> None:
         self.player.stop()

@@ -160,10 +160,9 @@ def compute_frame(ctx: DriveContext, frame: int, probe: Probe, predictors: seams
         insts.append(img)
         centre = c if centre is None else centre
     t["instruction"] = time.perf_counter()
-    predictor = predictors.get(probe.variant)
     directions = [_direction(ctx, frame, src) for src in sources]
-    probs = seams.predict_paths(predictor, [image] * len(sources), insts, directions, s.manifest.calibration,
-                                ctx.pixel_ground)
+    probs = seams.predict_paths(predictors, probe.variant, [image] * len(sources), insts, directions,
+                                s.manifest.calibration, ctx.pixel_ground)
     t["predict"] = time.perf_counter()
     cm = seams.cost_map(probs[0], s, frame, ctx.costmap_tools)
     planned = seams.plan(cm, None if probe.source == "route" else probe.source, ctx.costmap_tools)

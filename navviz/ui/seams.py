@@ -192,6 +192,7 @@ class Predictors:
 
     def __init__(self) -> None:
         self._loaded: dict[str, Any] = {}
+        self._geometric: dict[tuple, np.ndarray] = {}  # the stand-in's band per (camera, direction)
 
     def variants(self) -> list[str]:
         if _model is not None and hasattr(_model, "shipped_weights"):
@@ -264,15 +265,22 @@ def band_mask(centre_vehicle_xy_m: np.ndarray, width_m: float, calibration: Cali
     return mask.astype(bool)
 
 
-def predict_paths(predictor: Any | None, images: list[np.ndarray], instructions: list[np.ndarray],
+def predict_paths(predictors: Predictors, variant: str, images: list[np.ndarray], instructions: list[np.ndarray],
                   directions: list[str], calibration: Calibration, ground: Any | None = None) -> list[np.ndarray]:
     """(H, W) float32 path probabilities, one per (image, instruction); the geometric
-    stand-in draws a 3 m band along the instructed direction."""
+    stand-in is a 3 m band along the instructed direction (the same for every frame)."""
+    predictor = predictors.get(variant)
     if predictor is not None:
         if len(images) == 1:
             return [predictor.predict(images[0], instructions[0])]
         return list(predictor.predict_batch(np.stack(images), np.stack(instructions)))
-    return [band_mask(arc_centreline(d), 3.0, calibration, ground=ground).astype(np.float32) for d in directions]
+    out = []
+    for d in directions:
+        key = (id(calibration), d)
+        if key not in predictors._geometric:
+            predictors._geometric[key] = band_mask(arc_centreline(d), 3.0, calibration, ground=ground).astype(np.float32)
+        out.append(predictors._geometric[key])
+    return out
 
 
 # -- weak label, cost map --------------------------------------------------------------

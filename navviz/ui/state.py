@@ -96,6 +96,7 @@ class Refresher:
         self.state, self.draw = state, draw
         self.times_ms: deque[float] = deque(maxlen=2000)  # draw durations
         self.latency_ms: deque[float] = deque(maxlen=2000)  # from the state change to the views pushed
+        self.cpu_ms: deque[float] = deque(maxlen=2000)  # CPU time of this thread per draw (shared machines)
         self.drawn_revision = -1
         self.done = threading.Condition()
         self._stop = False
@@ -113,11 +114,12 @@ class Refresher:
                 self.state.changed_at = 0.0
             if rev == self.drawn_revision:
                 continue
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             try:
                 self.draw(self.state)
             finally:
                 t1 = time.perf_counter()
+                self.cpu_ms.append(1000.0 * (time.thread_time() - c0))
                 self.times_ms.append(1000.0 * (t1 - t0))
                 self.latency_ms.append(1000.0 * (t1 - (changed_at or t0)))
                 with self.done:
