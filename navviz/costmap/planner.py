@@ -48,6 +48,7 @@ class PlannerConfig:
     stop_cost_per_m: float = 5.0  # cost of each metre not driven after a stop (cell cost e^-1 ground per point)
     straight_max_rad: float = np.radians(30.0)  # |final heading| for "straight"
     turn_min_rad: float = np.radians(45.0)  # final heading for "left" (+) / "right" (-)
+    max_heading_rad: float = np.radians(120.0)  # no candidate turns further (no U-turns or circles)
 
     def __post_init__(self) -> None:
         if not (self.length_m > 0 and self.step_m > 0 and self.segments >= 1 and self.curvatures_1pm):
@@ -115,8 +116,11 @@ def build_lattice(config: PlannerConfig = PlannerConfig(), grid: GridConfig | No
     curv = np.concatenate([k[:, :1], k], axis=1)
     xy32 = xy.astype(np.float32)
     cells = None if grid is None else flat_cells(grid, xy32)
-    curv32 = curv.astype(np.float32)
-    return Lattice(xy32, heading.astype(np.float32), curv32, (curv32**2).sum(axis=1), config.step_m, grid, cells)
+    keep = np.abs(heading).max(axis=1) <= config.max_heading_rad + 1e-9
+    xy32, curv32 = xy32[keep], curv.astype(np.float32)[keep]
+    cells = None if cells is None else cells[keep]
+    return Lattice(xy32, heading[keep].astype(np.float32), curv32, (curv32**2).sum(axis=1), config.step_m, grid,
+                   cells)
 
 
 def direction_mask(final_heading_rad: np.ndarray, direction: Direction | None, config: PlannerConfig) -> np.ndarray:

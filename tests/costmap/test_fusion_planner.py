@@ -139,3 +139,8 @@ def test_the_planner_stops_before_a_dead_end(lattice) -> None:
     boxed = build_cost_map(path_image(straight(), cal), scan(wall(0.5, -3.0, 3.0)), cal)
     q = plan_path(boxed, lattice=lattice)
     assert not q.clear and len(q.xy_vehicle_m) == 1
+
+
+def test_the_lattice_has_no_u_turns(lattice) -> None:
+    assert np.abs(lattice.heading_rad).max() <= np.radians(120.0) + 1e-6
+    assert len(lattice.xy_m) > 1000 and lattice.cells.shape == lattice.heading_rad.shape
