@@ -29,6 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--lr", type=float, default=2e-4)
     p.add_argument("--lambda-l1", type=float, default=100.0)
     p.add_argument("--gan-weight", type=float, default=1.0, help="0 trains the L1-only baseline")
+    p.add_argument("--recon-loss", choices=("l1", "bce"), default="l1",
+                   help="reconstruction term: pix2pix's L1, or BCE on (G+1)/2 (does not collapse on binary masks)")
     p.add_argument("--l1-only", action="store_true", help="same as --gan-weight 0")
     p.add_argument("--max-offset-rate", type=float, default=0.15, help="largest random offset / input width")
     p.add_argument("--flip-prob", type=float, default=0.5, help="probability of mirroring a sample left-right")
@@ -82,7 +84,7 @@ def run_train(args: argparse.Namespace) -> int:
     cfg = TrainConfig(variant=args.variant, max_offset_rate=args.max_offset_rate,
                       flip_prob=args.flip_prob, epochs=args.epochs,
                       epochs_decay=args.epochs_decay, batch_size=args.batch_size, lr=args.lr,
-                      lambda_l1=args.lambda_l1, gan_weight=0.0 if args.l1_only else args.gan_weight,
+                      lambda_l1=args.lambda_l1, recon_loss=args.recon_loss, gan_weight=0.0 if args.l1_only else args.gan_weight,
                       seed=args.seed, max_steps=args.max_steps)
     rank, _ = dist_env()
     samples = _samples(args, not args.quiet and rank == 0)

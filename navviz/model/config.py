@@ -108,7 +108,8 @@ class TrainConfig:
     lr: float = 2e-4
     beta1: float = 0.5
     beta2: float = 0.999
-    lambda_l1: float = 100.0  # weight of the L1 term
+    lambda_l1: float = 100.0  # weight of the reconstruction term (pix2pix's L1 lambda)
+    recon_loss: str = "l1"  # "l1": pix2pix's |G(x) - y|; "bce": BCE of (G(x)+1)/2 = sigmoid(2 z) vs the mask
     gan_weight: float = 1.0  # weight of the adversarial term; 0 = the L1-only baseline (no D is trained)
     seed: int = 0  # seeds torch, numpy and the data order
     max_steps: int = 0  # stop after this many optimizer steps in total (0 = run all epochs)
@@ -126,6 +127,8 @@ class TrainConfig:
             raise ModelConfigError("TrainConfig: batch_size >= 1, lr > 0 and max_steps >= 0 are required")
         if not (0 <= self.beta1 < 1 and 0 <= self.beta2 < 1):
             raise ModelConfigError("TrainConfig: Adam betas must be in [0, 1)")
+        if self.recon_loss not in ("l1", "bce"):
+            raise ModelConfigError(f"TrainConfig.recon_loss must be 'l1' or 'bce', got {self.recon_loss!r}")
         if self.lambda_l1 < 0 or self.gan_weight < 0 or self.lambda_l1 + self.gan_weight == 0:
             raise ModelConfigError("TrainConfig: lambda_l1 and gan_weight must be >= 0 and not both 0")
 

@@ -64,7 +64,10 @@ class UnetGenerator(nn.Module):
             block = UnetBlock(nc[level - 1], nc[level], submodule=block, use_dropout=dropout)
         self.model = UnetBlock(cfg.out_channels, nc[0], input_nc=cfg.in_channels, submodule=block, outermost=True)
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, pre_tanh: bool = False) -> torch.Tensor:
+        """The output in [-1, 1], or with ``pre_tanh`` the value z before the final Tanh."""
+        if pre_tanh:
+            return self.model.model[:-1](x)
         return self.model(x)
 
 

@@ -51,14 +51,24 @@ TRAIN_DRIVES = (Drive("train_0", 0, 1), Drive("train_1", 0, 2))
 GENERATOR = GeneratorConfig((64, 128), ngf=16, depth=6, dropout_blocks=3)
 DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=16, n_layers=3)  # ndf = ngf, as pix2pix (64 and 64)
 FRAME_STEP = 2  # neighbouring frames at 10 Hz are near duplicates
-EPOCHS, EPOCHS_DECAY = 5, 5
+EPOCHS, EPOCHS_DECAY = 2, 2
+
+
+# Deviations from pix2pix forced by training on a shared 2-core CPU in minutes, both measured
+# on these drives: with L1 on binary masks the Tanh output collapses to all-background (the
+# pixel-wise median; saturated Tanh then gives path pixels no gradient) and stayed there for
+# 528 steps (IOU 0); the logistic loss on the same output, (tanh(z) + 1) / 2 = sigmoid(2 z),
+# at lr 1e-3 reached IOU 0.66 on training frames after 120 steps.
+LR = 1e-3
+RECON_LOSS = "bce"
 
 
 def model_config(name: str) -> TrainConfig:
     """The training settings of shipped model ``name``."""
-    if name == "l1_only":
-        return TrainConfig(variant="rand_per", gan_weight=0.0, epochs=EPOCHS, epochs_decay=EPOCHS_DECAY)
-    return TrainConfig(variant=name, epochs=EPOCHS, epochs_decay=EPOCHS_DECAY)
+    if name == "l1_only":  # the paper's L1-only baseline: pix2pix's L1, no GAN, rand_per data
+        return TrainConfig(variant="rand_per", gan_weight=0.0, recon_loss="l1", lr=LR, epochs=EPOCHS,
+                           epochs_decay=EPOCHS_DECAY)
+    return TrainConfig(variant=name, recon_loss=RECON_LOSS, lr=LR, epochs=EPOCHS, epochs_decay=EPOCHS_DECAY)
 
 
 def simulate_missing(sessions_dir: Path) -> list[Path]:

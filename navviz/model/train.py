@@ -100,7 +100,8 @@ def _build(gen_cfg: GeneratorConfig, disc_cfg: DiscriminatorConfig, cfg: TrainCo
 def _step(nets: _Nets, x: torch.Tensor, y: torch.Tensor, cfg: TrainConfig) -> dict[str, float]:
     """One D step then one G step on the batch; returns the losses."""
     bce = nn.functional.binary_cross_entropy_with_logits
-    fake = nets.G(x)
+    z = nets.G(x, pre_tanh=True)
+    fake = torch.tanh(z)
     losses: dict[str, float] = {}
     if nets.D is not None:
         nets.opt_D.zero_grad(set_to_none=True)
@@ -115,7 +116,12 @@ def _step(nets: _Nets, x: torch.Tensor, y: torch.Tensor, cfg: TrainConfig) -> di
         losses["D"] = 0.5 * float(loss_fake.detach() + loss_real.detach())
     nets.opt_G.zero_grad(set_to_none=True)
     loss_l1 = nn.functional.l1_loss(fake, y)
-    loss_G = cfg.lambda_l1 * loss_l1
+    if cfg.recon_loss == "bce":  # (tanh(z) + 1) / 2 == sigmoid(2 z): a logistic loss on the same output
+        loss_bce = bce(2.0 * z, (y + 1.0) * 0.5)
+        loss_G = cfg.lambda_l1 * loss_bce
+        losses["G_BCE"] = float(loss_bce.detach())
+    else:
+        loss_G = cfg.lambda_l1 * loss_l1
     if nets.D is not None:
         D_raw = nets.raw(nets.D)  # no DDP sync for D in the G step; G's DDP reduces G's grads
         for p in D_raw.parameters():

@@ -68,3 +68,11 @@ def test_mismatched_sizes_are_refused(samples, tmp_path):
         train(samples, GeneratorConfig((64, 64), ngf=4, depth=5), TrainConfig(), tmp_path, progress=False)
     with pytest.raises(ModelConfigError):
         TrainConfig(variant="fancy")
+
+
+def test_bce_reconstruction_trains_and_is_logged(samples, tmp_path):
+    cfg = TrainConfig(recon_loss="bce", epochs=3, epochs_decay=0, batch_size=6, lr=1e-3)
+    res = train(samples, GEN, cfg, tmp_path, disc_cfg=DISC, progress=False)
+    first, last = res.epoch_losses[0], res.epoch_losses[-1]
+    assert {"G_BCE", "G_L1", "D", "G_GAN"} <= set(last) and last["G_BCE"] < first["G_BCE"]
+    assert read_info(res.checkpoint).train.recon_loss == "bce"
