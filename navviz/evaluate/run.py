@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from navviz.costmap import CostMapConfig, build_cost_map, trajectory_nll
+from navviz.costmap import CostMapBuilder, CostMapConfig, trajectory_nll
 from navviz.errors import NavvizError
 from navviz.evaluate.metrics import cover_rate, dyaw, iou, turn_direction
 from navviz.labels import LabelConfig, future_trajectory_vehicle, geometric_path_mask, weak_label
@@ -108,7 +108,7 @@ def _metrics(pred: np.ndarray, real: np.ndarray, cost_map, fut5: np.ndarray, fut
 
 def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str, Predictor], cfg: EvalConfig,
                    rng: np.random.Generator, label_cfg: LabelConfig, renderer: InstructionRenderer,
-                   cm_cfg: CostMapConfig) -> list[dict]:
+                   costmaps: CostMapBuilder) -> list[dict]:
     """All rows of one frame: every model and the geometric baseline under every condition."""
     label = weak_label(session, frame, label_cfg)
     real = label.path_mask
@@ -116,8 +116,10 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
         return []
     calib = session.manifest.calibration
     image, scan = session.image(frame), session.laser(frame)
-    fut5 = future_trajectory_vehicle(session, frame, 5.0)
-    fut10 = future_trajectory_vehicle(session, frame, 10.0)
+    # evenly spaced at the grid's cell size, so a stop does not weigh one cell many times
+    cell_m = costmaps.config.grid.cell_m
+    fut5 = future_trajectory_vehicle(session, frame, 5.0, spacing_m=cell_m)
+    fut10 = future_trajectory_vehicle(session, frame, 10.0, spacing_m=cell_m)
     conds = conditions_for_frame(cfg, rng)
     insts = [frame_instruction(session, alignment, frame, renderer.config, source="pose", offset=c.offset,
                                renderer=renderer).image for c in conds]
@@ -125,13 +127,13 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
     for name, model in models.items():
         probs = model.predict_batch(np.repeat(image[None], len(conds), 0), np.stack(insts))
         for c, prob in zip(conds, probs):
-            cm = build_cost_map(prob, scan, calib, cm_cfg)
+            cm = costmaps.build(prob, scan)
             rows.append({"session": session.name, "model": name, "condition": c.name, "group": c.group, "frame": frame,
                          **_metrics(prob > cfg.threshold, real, cm, fut5, fut10, calib)})
     s_m = float(alignment.s_m[frame])
     for c in conds:
         geo = geometric_path(session, frame, rp.xy_m, s_m, c.offset, label_cfg)
-        cm = build_cost_map(geo.astype(np.float32), scan, calib, cm_cfg)
+        cm = costmaps.build(geo.astype(np.float32), scan)
         rows.append({"session": session.name, "model": GEOMETRIC, "condition": c.name, "group": c.group, "frame": frame,
                      **_metrics(geo, real, cm, fut5, fut10, calib)})
     return rows
@@ -169,11 +171,12 @@ def evaluate_sessions(folders: list[Path], models: dict[str, Predictor], cfg: Ev
         alignment, _ = load_alignment(folder)
         rp = session_route_points(session, alignment.settings)
         renderer = InstructionRenderer.for_session(session, alignment.settings, inst_cfg)
+        costmaps = CostMapBuilder(session.manifest.calibration, cm_cfg)
         frames = list(range(0, session.num_frames, cfg.stride))
         if cfg.max_frames is not None:
             frames = frames[: cfg.max_frames]
         for f in tqdm(frames, desc=f"evaluate {session.name}", unit="frame"):
-            rec.rows += evaluate_frame(session, alignment, rp, f, models, cfg, rng, label_cfg, renderer, cm_cfg)
+            rec.rows += evaluate_frame(session, alignment, rp, f, models, cfg, rng, label_cfg, renderer, costmaps)
         if cfg.compliance:
             rec.compliance += compliance_rows(session, alignment, models, renderer)
     if not rec.rows:
