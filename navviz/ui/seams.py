@@ -203,8 +203,7 @@ class Predictors:
                         out.append(v)
                 except Exception:  # noqa: BLE001 - a variant without weights is just not offered
                     continue
-            if out:
-                return out
+            return out + ["geometric"]  # the geometric baseline stays available beside the models
         return ["geometric"]
 
     def default(self) -> str:

@@ -51,6 +51,11 @@ def settle(pg, page) -> None:  # noqa: ANN001
 @pytest.fixture(scope="module")
 def tab(app, browser):  # noqa: ANN001, ANN201, F811
     pg, page = open_page(browser, app)
+    # the tests check the page's mechanics with the geometric baseline, whose path follows
+    # the instruction by construction (a trained model on these random test images need not)
+    choose(pg, "Model variant", "geometric")
+    wait_for(lambda: page.state.probe.variant == "geometric")
+    wait_idle(page)
     yield pg, page
     pg.close()
 

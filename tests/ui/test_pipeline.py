@@ -16,7 +16,10 @@ from navviz.ui.seams import Predictors
 def test_frame_result_follows_the_probe(tmp_path: Path) -> None:
     ctx = DriveContext.open(Session.open(write_tiny_session(tmp_path / "d", frames=30, h=64, w=96)))
     pr = Predictors()
-    probe = Probe(variant=pr.default())
+    assert "geometric" in pr.variants()
+    model = compute_frame(ctx, 5, Probe(variant=pr.default()), pr)  # the default (shipped model when present)
+    assert model.path_probs[0].shape == (64, 96) and 0 <= model.path_probs[0].min() <= model.path_probs[0].max() <= 1
+    probe = Probe(variant="geometric")  # follows the instruction by construction
     real = LabelCache(ctx.session, lambda f: None).compute_now(5)
     base = compute_frame(ctx, 5, probe, pr, real)
     assert base.frame == 5 and base.image.shape == (64, 96, 3) and base.sources == ("route",)
