@@ -69,6 +69,7 @@ def save_checkpoint(path: Path | str, generator: UnetGenerator, *, discriminator
         meta["train_config"] = json.dumps(train.to_dict())
     tmp = path.with_name(path.name + ".tmp")
     save_file(tensors, str(tmp), metadata=meta)
+    tmp.chmod(0o644)  # safetensors writes 0600; a model file is meant to be shared
     tmp.replace(path)
     if train_state is not None:
         tmp_state = path.with_name(path.name + ".state.tmp")

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import torch
 
+from navviz.errors import NavvizError
 from navviz.model import (
     DEFAULT_VARIANT,
     SHIPPED,
@@ -108,13 +109,15 @@ def test_bad_inputs_and_files_raise_clear_errors(tmp_path):
         load_networks(junk)
 
 
-def test_shipped_weights_load_when_present():
+def test_shipped_weights_load_and_are_small():
     assert DEFAULT_VARIANT in SHIPPED
     for variant in SHIPPED:
-        try:
-            path = shipped_weights(variant)
-        except CheckpointError:
-            continue  # not trained yet on this checkout
+        path = shipped_weights(variant)
+        assert path.stat().st_size < 8_000_000
+        info = read_info(path)
+        assert info.train is not None and info.extra["model"] == variant
         pred = Predictor.load(path)
         out = pred.predict(np.zeros((60, 120, 3), np.uint8), np.zeros((40, 40, 3), np.uint8))
         assert out.shape == (60, 120)
+    with pytest.raises(NavvizError, match="no shipped model"):
+        shipped_weights("fancy")
