@@ -63,12 +63,12 @@ LR = 1e-3
 RECON_LOSS = "bce"
 
 
-def model_config(name: str) -> TrainConfig:
+def model_config(name: str, epochs: int = EPOCHS, epochs_decay: int = EPOCHS_DECAY) -> TrainConfig:
     """The training settings of shipped model ``name``."""
     if name == "l1_only":  # the paper's L1-only baseline: pix2pix's L1, no GAN, rand_per data
-        return TrainConfig(variant="rand_per", gan_weight=0.0, recon_loss="l1", lr=LR, epochs=EPOCHS,
-                           epochs_decay=EPOCHS_DECAY)
-    return TrainConfig(variant=name, recon_loss=RECON_LOSS, lr=LR, epochs=EPOCHS, epochs_decay=EPOCHS_DECAY)
+        return TrainConfig(variant="rand_per", gan_weight=0.0, recon_loss="l1", lr=LR, epochs=epochs,
+                           epochs_decay=epochs_decay)
+    return TrainConfig(variant=name, recon_loss=RECON_LOSS, lr=LR, epochs=epochs, epochs_decay=epochs_decay)
 
 
 def simulate_missing(sessions_dir: Path) -> list[Path]:
@@ -83,9 +83,10 @@ def simulate_missing(sessions_dir: Path) -> list[Path]:
     return folders
 
 
-def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path) -> Path:
+def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int = EPOCHS,
+             epochs_decay: int = EPOCHS_DECAY) -> Path:
     """Train shipped model ``name``, then export it."""
-    cfg = model_config(name)
+    cfg = model_config(name, epochs, epochs_decay)
     samples = sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples)}
     res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR, extra=extra)
@@ -104,7 +105,7 @@ def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | No
             "steps": info.step, "train_wall_s": round(float(info.extra.get("wall_s", 0.0)), 1),
             "epoch_losses": epoch_losses or info.extra.get("epoch_losses"),
             "torch": torch.__version__, "threads": torch.get_num_threads(),
-            "machine": f"{platform.machine()} x{os.cpu_count()}", "command": "python -m navviz.model.ship"}
+            "machine": f"{platform.machine()} x{os.cpu_count()}", "command": f"python -m navviz.model.ship --epochs {cfg.epochs} --epochs-decay {cfg.epochs_decay}"}
     path = save_checkpoint(out_dir / f"{name}.safetensors", gen, train=cfg, epoch=info.epoch, step=info.step,
                            extra=prov, half=True)
     (out_dir / f"{name}.json").write_text(json.dumps(prov, indent=1) + "\n")
@@ -120,6 +121,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", nargs="+", choices=SHIPPED, default=list(SHIPPED))
     ap.add_argument("--jobs", type=int, default=1, help="train this many models at once (one process each)")
     ap.add_argument("--threads", type=int, default=0, help="torch threads per training (0: torch's default)")
+    ap.add_argument("--epochs", type=int, default=EPOCHS, help="epochs at the initial rate")
+    ap.add_argument("--epochs-decay", type=int, default=EPOCHS_DECAY, help="epochs of linear decay")
     ap.add_argument("--export-only", action="store_true",
                     help="no training: export the checkpoints already in --work-dir")
     args = ap.parse_args(argv)
@@ -135,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.jobs > 1 and len(args.only) > 1:
         return _parallel(args)
     for name in args.only:
-        ship_one(name, folders, Path(args.work_dir), Path(args.out))
+        ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay)
     return 0
 
 
@@ -146,7 +149,8 @@ def _parallel(args: argparse.Namespace) -> int:
         while pending and len(running) < args.jobs:
             name = pending.pop(0)
             cmd = [sys.executable, "-m", "navviz.model.ship", "--only", name, "--sessions-dir", args.sessions_dir,
-                   "--work-dir", args.work_dir, "--out", args.out, "--threads", str(args.threads or 1)]
+                   "--work-dir", args.work_dir, "--out", args.out, "--threads", str(args.threads or 1),
+                   "--epochs", str(args.epochs), "--epochs-decay", str(args.epochs_decay)]
             running.append((name, subprocess.Popen(cmd)))
         time.sleep(2.0)
         for name, proc in list(running):
