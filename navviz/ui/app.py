@@ -71,9 +71,21 @@ def default_session(root: Path, wanted: str | None) -> str | None:
     return "demo" if "demo" in names else (names[0] if names else None)
 
 
+def _one_inference_thread() -> None:
+    """Run the model with one intra-op thread: the page's own threads (labels, encoding)
+    and the browser share a 2-core machine, and OpenMP workers spin-waiting on a busy core
+    made each inference ~25x slower in bench/bench_ui.py (470 ms vs 54 ms p50 per change)."""
+    try:
+        import torch
+    except ImportError:  # pragma: no cover - no model stage, nothing to tune
+        return
+    torch.set_num_threads(1)
+
+
 def build_app(sessions_root: Path, session_name: str | None = None, host: str = "127.0.0.1",
               port: int = 8080, verbose: bool = False) -> App:
     """Start the server; pages are built as tabs connect."""
+    _one_inference_thread()
     server = viser.ViserServer(host=host, port=port, label="navviz", verbose=verbose)
     server.gui.configure_theme(control_width="large", show_share_button=False, dark_mode=False)
     app = App(server, Path(sessions_root), default_session(Path(sessions_root), session_name), Predictors())

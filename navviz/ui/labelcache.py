@@ -8,6 +8,7 @@ the worker asks for one more redraw when the mask is ready.
 
 from __future__ import annotations
 
+import os
 import threading
 from collections import OrderedDict
 from collections.abc import Callable
@@ -64,6 +65,10 @@ class LabelCache:
                 self._masks.popitem(last=False)
 
     def _run(self) -> None:
+        try:  # lowest CPU priority: the labels must never slow the redraws down (Linux: per thread)
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
+        except (AttributeError, OSError):
+            pass
         while True:
             with self._cond:
                 while self._wanted is None and not self._stop:
