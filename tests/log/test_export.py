@@ -6,7 +6,7 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
-from conftest import require_tool
+from factories import require_tool
 
 from navviz.cli import main
 from navviz.log import streams as S

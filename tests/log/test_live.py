@@ -9,7 +9,7 @@ from pathlib import Path
 
 import psutil
 import pytest
-from conftest import require_tool
+from factories import require_tool
 
 from navviz.log import streams as S
 from navviz.log.export import export_session, log_drive

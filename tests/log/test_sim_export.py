@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import require_tool
+from factories import require_tool
 
 from navviz.log import streams as S
 from navviz.log.export import export_session

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from conftest import write_tiny_session
+from factories import write_tiny_session
 
 from navviz.session import Session
 from navviz.ui.labelcache import LabelCache

@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 import pytest
-from conftest import write_tiny_session
+from factories import write_tiny_session
 
 from navviz.ui.sessions import SessionPathError, list_sessions, resolve_session
 

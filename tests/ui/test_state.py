@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import write_tiny_session
+from factories import write_tiny_session
 
 from navviz.session import Session
 from navviz.ui.pipeline import DriveContext, Probe

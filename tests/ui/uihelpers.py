@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from conftest import require_tool, write_tiny_session
+from factories import require_tool, write_tiny_session
 
 from navviz.ui.app import App, build_app
 

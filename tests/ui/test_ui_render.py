@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from conftest import tiny_calibration
+from factories import tiny_calibration
 
 from navviz.session import LaserScan
 from navviz.ui import render
