@@ -51,7 +51,7 @@ TRAIN_DRIVES = (Drive("train_0", 0, 1), Drive("train_1", 0, 2))
 GENERATOR = GeneratorConfig((64, 128), ngf=16, depth=6, dropout_blocks=3)
 DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=16, n_layers=3)  # ndf = ngf, as pix2pix (64 and 64)
 FRAME_STEP = 2  # neighbouring frames at 10 Hz are near duplicates
-EPOCHS, EPOCHS_DECAY = 2, 2
+EPOCHS, EPOCHS_DECAY = 5, 5
 
 
 # Deviations from pix2pix forced by training on a shared 2-core CPU in minutes, both measured
