@@ -18,7 +18,15 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
-from navviz.model import SHIPPED, CheckpointError, GeneratorConfig, Predictor, build_generator, shipped_weights, unet_256
+from navviz.model import (
+    SHIPPED,
+    CheckpointError,
+    GeneratorConfig,
+    Predictor,
+    build_generator,
+    shipped_weights,
+    unet_256,
+)
 
 CANDIDATES = [((128, 256), 32, 7), ((128, 256), 24, 7), ((128, 256), 16, 7), ((128, 256), 16, 6),
               ((64, 128), 32, 6), ((64, 128), 16, 6)]
