@@ -8,14 +8,17 @@ space; obstacle cells are red.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
-import trimesh
 
 from navviz.costmap.fusion import CostMap
 from navviz.costmap.grid import top_view
 from navviz.session import atomic_write_bytes
+
+if TYPE_CHECKING:
+    import trimesh
 
 UNKNOWN_GREY = np.array([128, 128, 128], np.float32)
 OBSTACLE_RGB = np.array([230, 40, 40], np.uint8)
@@ -70,6 +73,8 @@ def cost_map_mesh(cost_map: CostMap, height_m_per_cost: float = 0.15) -> trimesh
     a, b, c, d = i[:-1, :-1].ravel(), i[1:, :-1].ravel(), i[1:, 1:].ravel(), i[:-1, 1:].ravel()
     faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])  # counter-clockwise from above
     rgba = np.concatenate([cell_colours(cost_map).reshape(-1, 3), np.full((X * Y, 1), 255, np.uint8)], 1)
+    import trimesh  # imported here: 1 s of start-up for every navviz command otherwise
+
     return trimesh.Trimesh(vertices=verts, faces=faces, vertex_colors=rgba, process=False)
 
 

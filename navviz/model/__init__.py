@@ -7,10 +7,11 @@ the ``Predictor``, and the weights shipped in ``navviz/weights``.
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
+from typing import Any
 
 from navviz.errors import NavvizError
-from navviz.model.checkpoint import CheckpointError, CheckpointInfo, load_networks, read_info, save_checkpoint
 from navviz.model.config import (
     VARIANTS,
     DiscriminatorConfig,
@@ -20,11 +21,25 @@ from navviz.model.config import (
     Variant,
     unet_256,
 )
-from navviz.model.dataset import VARIANT_OFFSETS, PathDataset, Sample, SampleArrays
-from navviz.model.networks import build_discriminator, build_generator, count_parameters
-from navviz.model.predictor import Predictor
-from navviz.model.preprocess import InputError
-from navviz.model.train import TrainResult, train
+
+# Everything that needs torch is imported on first use (PEP 562), so ``import navviz.cli``
+# and the configs stay light: every ``navviz`` command would otherwise pay torch's import.
+_LAZY = {
+    "CheckpointError": "checkpoint", "CheckpointInfo": "checkpoint", "load_networks": "checkpoint",
+    "read_info": "checkpoint", "save_checkpoint": "checkpoint",
+    "VARIANT_OFFSETS": "dataset", "PathDataset": "dataset", "Sample": "dataset", "SampleArrays": "dataset",
+    "build_discriminator": "networks", "build_generator": "networks", "count_parameters": "networks",
+    "Predictor": "predictor", "InputError": "preprocess", "TrainResult": "train", "train": "train",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f"navviz.model.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'navviz.model' has no attribute {name!r}")
+
 
 WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
 # The shipped models: the three variants and the L1-only baseline (rand_per data, no GAN term).
@@ -39,6 +54,8 @@ def shipped_weights(variant: str = DEFAULT_VARIANT) -> Path:
         raise NavvizError(f"no shipped model {variant!r}; choose one of {SHIPPED}")
     path = WEIGHTS_DIR / f"{variant}.safetensors"
     if not path.is_file():
+        from navviz.model.checkpoint import CheckpointError
+
         raise CheckpointError(path, "shipped weights missing (run `python -m navviz.model.ship` to make them)")
     return path
 
