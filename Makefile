@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench demo clean-demo
+.PHONY: run test lint bench demo weights evaluate clean-demo
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -28,6 +28,17 @@ test: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
+
+# Reproduce the shipped models (simulates sessions/train_0, train_1 if missing).
+weights: $(STAMP)
+	$(BIN)/python -m navviz.model.ship --jobs 4 --threads 1 --epochs 5 --epochs-decay 5
+
+sessions/test_0/manifest.json: | $(STAMP)
+	$(BIN)/navviz simulate --route test --world-seed 0 --drive-seed 100 --out sessions/test_0
+
+# The paper's tables on the held-out test drive (reports/test_0.md, .csv, .json).
+evaluate: $(STAMP) sessions/test_0/manifest.json
+	$(BIN)/navviz evaluate --sessions sessions/test_0 --stride 10 --out reports/test_0.md
 
 bench: $(STAMP)
 	$(BIN)/python -m bench
