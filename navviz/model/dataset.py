@@ -153,3 +153,33 @@ class PathDataset(Dataset):
         x = network_input(s.image, s.instruction)
         y = s.mask[None].astype(np.float32) * 2.0 - 1.0
         return torch.from_numpy(x), torch.from_numpy(y)
+
+
+def turning_samples(samples: SampleArrays, min_shift_rate: float = 0.1) -> np.ndarray:
+    """(N,) bool: samples whose path mask bends, i.e. whose centre column in the upper half
+    of the path (rows 44-56 % of the height) lies more than ``min_shift_rate`` of the width
+    away from the centre column at the bottom (the last 12 % of the rows)."""
+    m = np.asarray(samples.masks).astype(bool)
+    h, w = m.shape[1:]
+    cols = np.arange(w, dtype=np.float64)
+
+    def centre(rows: slice) -> np.ndarray:
+        band = m[:, rows]
+        return (band * cols).sum((1, 2)) / np.maximum(band.sum((1, 2)), 1)
+
+    top, bottom = centre(slice(int(0.44 * h), int(0.56 * h))), centre(slice(int(0.88 * h), h))
+    return np.abs(top - bottom) > min_shift_rate * w
+
+
+def oversample_turns(samples: SampleArrays, factor: int) -> SampleArrays:
+    """The samples with every turning sample repeated ``factor`` times in all.
+
+    Most frames of a drive go straight, where the image alone predicts the path; repeating
+    the frames that turn makes the instruction worth reading (measured: without it the
+    shipped models' paths did not change with the instruction at junctions)."""
+    if factor < 1:
+        raise ModelConfigError(f"oversample factor must be >= 1, got {factor}")
+    turn = np.nonzero(turning_samples(samples))[0]
+    idx = np.concatenate([np.arange(len(samples))] + [turn] * (factor - 1))
+    return SampleArrays(np.asarray(samples.images)[idx], np.asarray(samples.instructions)[idx],
+                        np.asarray(samples.masks)[idx])

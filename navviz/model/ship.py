@@ -28,6 +28,7 @@ from navviz.model import SHIPPED, WEIGHTS_DIR
 from navviz.model.cache import sessions_samples
 from navviz.model.checkpoint import load_networks, save_checkpoint
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig, TrainConfig
+from navviz.model.dataset import oversample_turns
 from navviz.model.train import CHECKPOINT_NAME, train
 
 
@@ -52,6 +53,7 @@ GENERATOR = GeneratorConfig((64, 128), ngf=16, depth=6, dropout_blocks=3)
 DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=16, n_layers=3)  # ndf = ngf, as pix2pix (64 and 64)
 FRAME_STEP = 2  # neighbouring frames at 10 Hz are near duplicates
 EPOCHS, EPOCHS_DECAY = 5, 5
+TURN_OVERSAMPLE = 6  # turning samples count this many times (see dataset.oversample_turns)
 
 
 # Deviations from pix2pix forced by training on a shared 2-core CPU in minutes, both measured
@@ -87,8 +89,9 @@ def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epoc
              epochs_decay: int = EPOCHS_DECAY) -> Path:
     """Train shipped model ``name``, then export it."""
     cfg = model_config(name, epochs, epochs_decay)
-    samples = sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP)
-    extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples)}
+    samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP), TURN_OVERSAMPLE)
+    extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
+             "turn_oversample": TURN_OVERSAMPLE}
     res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR, extra=extra)
     print(f"{name}: {res.steps} steps in {res.wall_s:.0f} s", flush=True)
     return export_one(name, work_dir, out_dir, res.epoch_losses)
@@ -101,6 +104,7 @@ def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | No
     prov = {"model": name, "train_config": cfg.to_dict(), "generator_config": info.generator.to_dict(),
             "discriminator_config": info.discriminator.to_dict() if info.discriminator else None,
             "drives": [d.__dict__ for d in TRAIN_DRIVES], "frame_step": FRAME_STEP,
+            "turn_oversample": info.extra.get("turn_oversample", 1),
             "samples": info.extra.get("samples"), "epochs_done": info.epoch, "epochs_planned": cfg.total_epochs,
             "steps": info.step, "train_wall_s": round(float(info.extra.get("wall_s", 0.0)), 1),
             "epoch_losses": epoch_losses or info.extra.get("epoch_losses"),

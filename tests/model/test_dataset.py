@@ -97,3 +97,20 @@ def test_flip_mirrors_all_three_together(samples):
     assert np.array_equal(s.image, samples.images[i][:, ::-1])
     assert np.array_equal(s.instruction, samples.instructions[i][:, ::-1])
     assert np.array_equal(s.mask, samples.masks[i][:, ::-1])
+
+
+def test_oversample_turns_repeats_only_bending_paths() -> None:
+    from navviz.model.dataset import SampleArrays, oversample_turns, turning_samples
+
+    h, w = 32, 64
+    masks = np.zeros((3, h, w), np.uint8)
+    masks[0, 10:, 28:36] = 1  # straight ahead
+    masks[1, 24:, 28:36] = 1  # bends left: bottom at the centre, upper part far left
+    masks[1, 10:24, 4:12] = 1
+    masks[2, 10:, 30:38] = 1  # straight, slightly off centre
+    images = np.zeros((3, h, w, 3), np.uint8)
+    samples = SampleArrays(images, images.copy(), masks)
+    assert turning_samples(samples).tolist() == [False, True, False]
+    out = oversample_turns(samples, 4)
+    assert len(out) == 3 + 3 and (np.asarray(out.masks)[3:] == masks[1]).all()
+    assert len(oversample_turns(samples, 1)) == 3
