@@ -45,9 +45,9 @@ WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
 # The shipped models: the three variants and the L1-only baseline (rand_per data, no GAN term).
 SHIPPED = ("basic", "rand_navi", "rand_per", "l1_only")
 # The variant the UI opens with: the one that holds up best under localization error.
-# Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 80.0 % at the hard
-# level (0.2 points below minor) and 78.2 % at 8 m of GPS error, where basic falls to 75.0 %
-# and rand_per stays near 68 %.
+# Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 76.7 % at the hard
+# level (0.7 points below minor) and 74.7 % at 8 m of GPS error, where basic falls to 68.9 %
+# (-12 points) and rand_per stays near 66-68 %.
 DEFAULT_VARIANT = "rand_navi"
 
 
