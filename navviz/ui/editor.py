@@ -20,10 +20,6 @@ from navviz.ui.pipeline import DriveContext
 from navviz.ui.state import AppState, EditState
 
 
-class EditorUnavailable(NavvizError):
-    """The alignment editor needs the route stage (navviz.route)."""
-
-
 def fresh_edit(ctx: DriveContext) -> EditState:
     """A clean edit state for a freshly opened (or reloaded) alignment."""
     return EditState(pins=tuple(getattr(ctx.alignment, "pins", ())))
@@ -31,8 +27,6 @@ def fresh_edit(ctx: DriveContext) -> EditState:
 
 def _aligner(ctx: DriveContext) -> Any:
     """The page's incremental aligner (made on the first edit, kept in the context)."""
-    if not seams.can_edit_alignment():
-        raise EditorUnavailable("the alignment editor needs navviz.route (not installed yet)")
     if ctx.aligner is None:
         ctx.aligner = seams.make_aligner(ctx.session, ctx.alignment)
     return ctx.aligner
@@ -114,8 +108,6 @@ def save(state: AppState) -> tuple[bool, str]:
         ctx = state.ctx
         if ctx is None:
             return False, "no session open"
-        if not seams.can_save_alignment():
-            raise EditorUnavailable("saving alignments needs navviz.route's store (not installed yet)")
         try:
             rev = seams.save_alignment(ctx.session.folder, ctx.alignment, ctx.revision)
         except seams.conflict_type() as exc:

@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from navviz.ui import seams
 from navviz.ui.panels.common import from_user
 from navviz.ui.sessions import SessionInfo, list_sessions
 from navviz.ui.state import AppState
@@ -55,5 +54,3 @@ def update(h: Handles, state: AppState, infos: list[SessionInfo] | None = None) 
                           f"{p.kind}: {p.generator}")
     else:
         h.info.content = "No session open."
-    missing = seams.standins()
-    h.status.content = ("Stand-ins in use (stage not installed): " + ", ".join(missing)) if missing else ""
