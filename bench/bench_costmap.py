@@ -19,35 +19,17 @@ Targets (issue 5): cost map <= 5 ms, planner <= 20 ms on this machine.
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Callable
 
 import cv2
 import numpy as np
 from scipy import ndimage
+from timing import median_ms, timing_ms  # noqa: E402 - bench/ is on sys.path when run as a script
 
 from navviz.costmap import CostMap, CostMapBuilder, CostMapConfig, PlannerConfig, build_lattice, plan_path
 from navviz.costmap.planner import Lattice
 from navviz.geometry import R_VEHICLE_CAMERA_NOMINAL, invert_T, make_T
 from navviz.labels import footprint_mask
 from navviz.session import Calibration, LaserScan
-
-
-def median_ms(fn: Callable[[], object], repeats: int) -> float:
-    """Median milliseconds of ``fn`` (after 3 warm-up calls)."""
-    return timing_ms(fn, repeats)[0]
-
-
-def timing_ms(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
-    """(median, best) milliseconds of ``fn``; the best is what an unshared core gives."""
-    for _ in range(3):
-        fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * float(np.median(times)), 1e3 * float(np.min(times))
 
 
 def scene(seed: int = 0) -> tuple[Calibration, np.ndarray, LaserScan]:

@@ -12,11 +12,10 @@ the same process, so the numbers compare across machines.
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Callable
 
 import numpy as np
 import torch
+from timing import median_ms  # noqa: E402 - bench/ is on sys.path when run as a script
 
 from navviz.model import (
     SHIPPED,
@@ -31,16 +30,6 @@ from navviz.model import (
 CANDIDATES = [((128, 256), 32, 7), ((128, 256), 24, 7), ((128, 256), 16, 7), ((128, 256), 16, 6),
               ((64, 128), 32, 6), ((64, 128), 16, 6)]
 
-
-def median_ms(fn: Callable[[], object], repeats: int) -> float:
-    for _ in range(3):
-        fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * float(np.median(times))
 
 
 def reference_ms(repeats: int) -> float:
