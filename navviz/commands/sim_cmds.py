@@ -19,7 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
             "The same seeds give the same session (the world seed jitters the grid and places the objects; "
             "the road topology, and so every route, is the same in every world). Routes: demo (55 s: "
             "T-junctions and a crossroad; about 40 s of CPU to generate), train (a loop that only turns left; one lap per drive seed), "
-            "test (a longer tour that also turns right and uses the curved road)."
+            "train_cw / train_fig / train_zig (training tours that turn right, go straight through junctions that "
+            "offer turns, and mix both), test (a longer tour that also turns right and uses the curved road)."
         ),
     )
     p.add_argument("--world-seed", type=int, default=0, help="the campus layout (default 0)")

@@ -112,6 +112,7 @@ class TrainConfig:
     recon_loss: str = "l1"  # "l1": pix2pix's |G(x) - y|; "bce": BCE of (G(x)+1)/2 = sigmoid(2 z) vs the mask
     gan_weight: float = 1.0  # weight of the adversarial term; 0 = the L1-only baseline (no D is trained)
     seed: int = 0  # seeds torch, numpy and the data order
+    row_weight: tuple[float, ...] = ()  # per input row weight of the reconstruction loss; () = uniform (pix2pix)
     max_steps: int = 0  # stop after this many optimizer steps in total (0 = run all epochs)
 
     def __post_init__(self) -> None:
@@ -129,6 +130,8 @@ class TrainConfig:
             raise ModelConfigError("TrainConfig: Adam betas must be in [0, 1)")
         if self.recon_loss not in ("l1", "bce"):
             raise ModelConfigError(f"TrainConfig.recon_loss must be 'l1' or 'bce', got {self.recon_loss!r}")
+        if any(not (w > 0) for w in self.row_weight):
+            raise ModelConfigError("TrainConfig.row_weight: every row weight must be > 0")
         if self.lambda_l1 < 0 or self.gan_weight < 0 or self.lambda_l1 + self.gan_weight == 0:
             raise ModelConfigError("TrainConfig: lambda_l1 and gan_weight must be >= 0 and not both 0")
 

@@ -183,3 +183,23 @@ def oversample_turns(samples: SampleArrays, factor: int) -> SampleArrays:
     idx = np.concatenate([np.arange(len(samples))] + [turn] * (factor - 1))
     return SampleArrays(np.asarray(samples.images)[idx], np.asarray(samples.instructions)[idx],
                         np.asarray(samples.masks)[idx])
+
+
+def ground_row_weight(calibration, input_hw: tuple[int, int], ref_m: float = 5.0,
+                      max_weight: float = 6.0) -> tuple[float, ...]:
+    """Per network-input row: the flat-ground distance of the row's centre pixel over
+    ``ref_m``, clipped to [1, ``max_weight``] (rows at or above the horizon, where no path
+can be: 1).
+
+    A pixel's ground width grows with its distance, so a turn 12-15 m ahead is a sliver of
+    a few rows; weighting the reconstruction loss by distance makes a metre of lateral
+    error count about the same near and far (measured: see ``navviz.model.ship``)."""
+    from navviz.labels.projection import pixel_ground_xy
+
+    ground_xy, _, hit = pixel_ground_xy(calibration)
+    h_img, w_img = hit.shape
+    col = w_img // 2
+    dist = np.hypot(ground_xy[:, col, 0], ground_xy[:, col, 1])
+    w_full = np.where(hit[:, col], np.clip(dist / ref_m, 1.0, max_weight), 1.0)
+    edges = np.linspace(0, h_img, input_hw[0] + 1).round().astype(int)
+    return tuple(float(w_full[a:b].mean()) for a, b in zip(edges[:-1], edges[1:]))

@@ -28,7 +28,7 @@ from navviz.model import SHIPPED, WEIGHTS_DIR
 from navviz.model.cache import sessions_samples
 from navviz.model.checkpoint import load_networks, save_checkpoint
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig, TrainConfig
-from navviz.model.dataset import oversample_turns
+from navviz.model.dataset import ground_row_weight, oversample_turns
 from navviz.model.train import CHECKPOINT_NAME, train
 
 
@@ -39,16 +39,23 @@ class Drive:
     name: str
     world_seed: int
     drive_seed: int
-    frames: int | None = None  # None: one full lap of the train loop
+    frames: int | None = None  # None: the whole route
+    route: str = "train"
 
     def command(self, sessions_dir: Path) -> list[str]:
         cmd = [sys.executable, "-m", "navviz.cli", "simulate", "--world-seed", str(self.world_seed),
-               "--route", "train", "--drive-seed", str(self.drive_seed), "--out", str(sessions_dir / self.name)]
+               "--route", self.route, "--drive-seed", str(self.drive_seed), "--out", str(sessions_dir / self.name)]
         return cmd + (["--frames", str(self.frames)] if self.frames else [])
 
 
-# the test drives use world 0 with drive seeds 0 and 100: train on the same campus, other drives
-TRAIN_DRIVES = (Drive("train_0", 0, 1), Drive("train_1", 0, 2))
+# The test drive is world 0, drive seed 100 (the demo: world 0, seed 0). train_0/1 drive the
+# left-turn loop in world 0; train_2..7 drive tours with right turns and straight crossings
+# in worlds 1-3, which the test never sees (10 junction passes in train_0/1 were too few:
+# the models learnt to follow the road, not the instruction).
+TRAIN_DRIVES = (Drive("train_0", 0, 1), Drive("train_1", 0, 2),
+                Drive("train_2", 1, 3, route="train_cw"), Drive("train_3", 1, 4, route="train_fig"),
+                Drive("train_4", 2, 5, route="train_zig"), Drive("train_5", 2, 6, route="train_cw"),
+                Drive("train_6", 3, 7, route="train_fig"), Drive("train_7", 3, 8, route="train_zig"))
 GENERATOR = GeneratorConfig((64, 128), ngf=16, depth=6, dropout_blocks=3)
 DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=16, n_layers=3)  # ndf = ngf, as pix2pix (64 and 64)
 FRAME_STEP = 2  # neighbouring frames at 10 Hz are near duplicates
@@ -63,14 +70,27 @@ TURN_OVERSAMPLE = 6  # turning samples count this many times (see dataset.oversa
 # at lr 1e-3 reached IOU 0.66 on training frames after 120 steps.
 LR = 1e-3
 RECON_LOSS = "bce"
+# Reconstruction loss rows weighted by ground distance (dataset.ground_row_weight): 1 near,
+# up to 6 at 30 m, where a turn 12-15 m ahead is only a few rows of the 64.
+ROW_WEIGHT_REF_M, ROW_WEIGHT_MAX = 5.0, 6.0
 
 
-def model_config(name: str, epochs: int = EPOCHS, epochs_decay: int = EPOCHS_DECAY) -> TrainConfig:
-    """The training settings of shipped model ``name``."""
+def row_weight(folders: list[Path]) -> tuple[float, ...]:
+    """The row weights for the training drives' camera (all drives share one camera)."""
+    from navviz.session import Session
+
+    calib = Session.open(folders[0]).manifest.calibration
+    return ground_row_weight(calib, GENERATOR.input_hw, ROW_WEIGHT_REF_M, ROW_WEIGHT_MAX)
+
+
+def model_config(name: str, epochs: int = EPOCHS, epochs_decay: int = EPOCHS_DECAY,
+                 weights: tuple[float, ...] = ()) -> TrainConfig:
+    """The training settings of shipped model ``name`` (``weights``: the loss's row weights)."""
     if name == "l1_only":  # the paper's L1-only baseline: pix2pix's L1, no GAN, rand_per data
         return TrainConfig(variant="rand_per", gan_weight=0.0, recon_loss="l1", lr=LR, epochs=epochs,
-                           epochs_decay=epochs_decay)
-    return TrainConfig(variant=name, recon_loss=RECON_LOSS, lr=LR, epochs=epochs, epochs_decay=epochs_decay)
+                           epochs_decay=epochs_decay, row_weight=weights)
+    return TrainConfig(variant=name, recon_loss=RECON_LOSS, lr=LR, epochs=epochs, epochs_decay=epochs_decay,
+                       row_weight=weights)
 
 
 def simulate_missing(sessions_dir: Path) -> list[Path]:
@@ -88,7 +108,7 @@ def simulate_missing(sessions_dir: Path) -> list[Path]:
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int = EPOCHS,
              epochs_decay: int = EPOCHS_DECAY) -> Path:
     """Train shipped model ``name``, then export it."""
-    cfg = model_config(name, epochs, epochs_decay)
+    cfg = model_config(name, epochs, epochs_decay, row_weight(folders))
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
              "turn_oversample": TURN_OVERSAMPLE}

@@ -1,7 +1,9 @@
 """Training the cGAN: pix2pix's loop, seeded, resumable, and DDP-ready.
 
 Per batch: one D step on (x, real path) vs (x, G(x).detach()) with BCE-with-logits, then
-one G step on BCE(D(x, G(x)), real) * gan_weight + lambda_l1 * L1(G(x), path). Adam with
+one G step on BCE(D(x, G(x)), real) * gan_weight + lambda_l1 * L1(G(x), path). The
+reconstruction term may weight rows (``TrainConfig.row_weight``, mean 1): the shipped
+models weight far rows up, where a pixel covers more ground and a turn shows. Adam with
 the paper's rate and betas, constant for ``epochs`` then linearly to 0 over
 ``epochs_decay``. ``gan_weight == 0`` trains the L1-only baseline (no D at all).
 
@@ -97,6 +99,27 @@ def _build(gen_cfg: GeneratorConfig, disc_cfg: DiscriminatorConfig, cfg: TrainCo
     return _Nets(G, D, torch.optim.Adam(G.parameters(), lr=cfg.lr, betas=betas), opt_D)
 
 
+def _recon_weight(cfg: TrainConfig, height: int, device: torch.device) -> torch.Tensor | None:
+    """(1, 1, H, 1) row weights with mean 1 (so ``lambda_l1`` keeps its meaning), or None."""
+    if not cfg.row_weight:
+        return None
+    if len(cfg.row_weight) != height:
+        raise ModelConfigError(f"TrainConfig.row_weight has {len(cfg.row_weight)} rows, the input has {height}")
+    w = torch.tensor(cfg.row_weight, dtype=torch.float32, device=device)
+    return (w / w.mean()).view(1, 1, -1, 1)
+
+
+def reconstruction_loss(z: torch.Tensor, y: torch.Tensor, cfg: TrainConfig) -> torch.Tensor:
+    """The reconstruction term of the pre-Tanh output ``z`` against ``y`` in {-1, 1}:
+    mean |tanh(z) - y| ("l1", pix2pix) or the logistic loss of (tanh(z) + 1) / 2 =
+    sigmoid(2 z) against (y + 1) / 2 ("bce"), each pixel times its row's weight."""
+    w = _recon_weight(cfg, y.shape[-2], y.device)
+    if cfg.recon_loss == "bce":
+        return nn.functional.binary_cross_entropy_with_logits(2.0 * z, (y + 1.0) * 0.5, weight=w)
+    err = (torch.tanh(z) - y).abs()
+    return err.mean() if w is None else (err * w).mean()
+
+
 def _step(nets: _Nets, x: torch.Tensor, y: torch.Tensor, cfg: TrainConfig) -> dict[str, float]:
     """One D step then one G step on the batch; returns the losses."""
     bce = nn.functional.binary_cross_entropy_with_logits
@@ -116,12 +139,10 @@ def _step(nets: _Nets, x: torch.Tensor, y: torch.Tensor, cfg: TrainConfig) -> di
         losses["D"] = 0.5 * float(loss_fake.detach() + loss_real.detach())
     nets.opt_G.zero_grad(set_to_none=True)
     loss_l1 = nn.functional.l1_loss(fake, y)
-    if cfg.recon_loss == "bce":  # (tanh(z) + 1) / 2 == sigmoid(2 z): a logistic loss on the same output
-        loss_bce = bce(2.0 * z, (y + 1.0) * 0.5)
-        loss_G = cfg.lambda_l1 * loss_bce
-        losses["G_BCE"] = float(loss_bce.detach())
-    else:
-        loss_G = cfg.lambda_l1 * loss_l1
+    loss_recon = reconstruction_loss(z, y, cfg)
+    loss_G = cfg.lambda_l1 * loss_recon
+    if cfg.recon_loss == "bce":
+        losses["G_BCE"] = float(loss_recon.detach())
     if nets.D is not None:
         D_raw = nets.raw(nets.D)  # no DDP sync for D in the G step; G's DDP reduces G's grads
         for p in D_raw.parameters():

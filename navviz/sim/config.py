@@ -7,7 +7,7 @@ from typing import Any
 
 from navviz.errors import NavvizError
 
-ROUTE_NAMES = ("demo", "train", "test")
+ROUTE_NAMES = ("demo", "train", "train_cw", "train_fig", "train_zig", "test")
 
 
 class SimConfigError(NavvizError):

@@ -76,3 +76,51 @@ def test_bce_reconstruction_trains_and_is_logged(samples, tmp_path):
     first, last = res.epoch_losses[0], res.epoch_losses[-1]
     assert {"G_BCE", "G_L1", "D", "G_GAN"} <= set(last) and last["G_BCE"] < first["G_BCE"]
     assert read_info(res.checkpoint).train.recon_loss == "bce"
+
+
+def test_reconstruction_loss_weights_rows_by_hand():
+    from navviz.model.train import reconstruction_loss
+
+    z = torch.tensor([[[[0.0, 1.0], [-2.0, 0.5]]]])  # (1, 1, 2, 2): two rows
+    y = torch.tensor([[[[1.0, -1.0], [-1.0, 1.0]]]])
+    err = np.abs(np.tanh(z.numpy()) - y.numpy())[0, 0]
+    w = np.array([1.0, 3.0]) / 2.0  # normalised to mean 1
+    l1 = reconstruction_loss(z, y, TrainConfig(row_weight=(1.0, 3.0)))
+    assert float(l1) == pytest.approx(float((err * w[:, None]).mean()), rel=1e-6)
+    assert float(reconstruction_loss(z, y, TrainConfig())) == pytest.approx(float(err.mean()), rel=1e-6)
+    t, p = (y.numpy()[0, 0] + 1) / 2, 1 / (1 + np.exp(-2 * z.numpy()[0, 0]))
+    bce = -(t * np.log(p) + (1 - t) * np.log(1 - p))
+    got = reconstruction_loss(z, y, TrainConfig(recon_loss="bce", row_weight=(1.0, 3.0)))
+    assert float(got) == pytest.approx(float((bce * w[:, None]).mean()), rel=1e-5)
+
+
+def test_row_weights_of_wrong_length_are_refused(samples, tmp_path):
+    cfg = TrainConfig(epochs=1, epochs_decay=0, batch_size=6, row_weight=(1.0, 2.0))
+    with pytest.raises(ModelConfigError, match="row_weight has 2 rows"):
+        train(samples, GEN, cfg, tmp_path, disc_cfg=DISC, progress=False)
+    with pytest.raises(ModelConfigError, match="must be > 0"):
+        TrainConfig(row_weight=(1.0, 0.0))
+
+
+def test_weighted_run_stores_its_row_weights(samples, tmp_path):
+    weights = tuple(float(1 + r) for r in range(GEN.input_hw[0]))
+    cfg = TrainConfig(recon_loss="bce", epochs=2, epochs_decay=0, batch_size=6, lr=1e-3, row_weight=weights)
+    res = train(samples, GEN, cfg, tmp_path, disc_cfg=DISC, progress=False)
+    assert res.epoch_losses[-1]["G_BCE"] < res.epoch_losses[0]["G_BCE"]
+    assert read_info(res.checkpoint).train.row_weight == weights
+
+
+def test_ground_row_weight_grows_towards_the_horizon():
+    from factories import tiny_calibration
+
+    from navviz.labels.projection import pixel_ground_xy
+    from navviz.model.dataset import ground_row_weight
+
+    calib = tiny_calibration(64, 96)
+    w = np.array(ground_row_weight(calib, (32, 64), ref_m=2.0, max_weight=5.0))
+    hit = pixel_ground_xy(calib)[2][:, 48]
+    first_ground = int(np.argmax(hit)) // 2 + 1  # first network row wholly on the ground
+    assert len(w) == 32 and np.all(w >= 1.0) and np.all(w <= 5.0)
+    assert np.all(w[: max(int(np.argmax(hit)) // 2, 0)] == 1.0)  # sky rows: no path can be there
+    ground = w[first_ground:]
+    assert np.all(np.diff(ground) <= 1e-9) and ground[0] > ground[-1]  # farther rows weigh more
