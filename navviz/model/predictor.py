@@ -6,10 +6,18 @@ pix2pix keeps dropout on at test time ("we ran the generator net exactly as in
 training"), which makes every call a different sample; the UI needs the same answer for the
 same input, so navviz's default is deterministic. A lock serialises the forward, so one
 ``Predictor`` can be shared by UI callback threads.
+
+For speed the forward runs on an inference copy of the generator made once at
+construction: every BatchNorm (eval mode: a fixed per-channel affine map) is folded into the
+convolution before it, and the weights are in channels-last layout (oneDNN's fast path for
+the transposed convolutions). The result equals the plain eval forward up to float rounding
+(~1e-6); the generator passed in is left as it was, apart from ``eval()``. Change its
+weights afterwards and the predictor does not see it: build a new ``Predictor``.
 """
 
 from __future__ import annotations
 
+import copy
 import threading
 from collections.abc import Sequence
 from pathlib import Path
@@ -24,6 +32,38 @@ from navviz.model.networks import UnetGenerator
 from navviz.model.preprocess import InputError, check_rgb, network_input, resize_rgb
 
 
+def fold_batchnorm(generator: nn.Module) -> nn.Module:
+    """An eval-only copy of ``generator`` with each ``Conv2d``/``ConvTranspose2d`` that is
+    directly followed by a ``BatchNorm2d`` (in an ``nn.Sequential``) merged with it, the
+    BatchNorm replaced by ``nn.Identity`` (the layer indices stay the same).
+
+    Eval BatchNorm is y = (x - mean) * g + b with g = weight / sqrt(var + eps), per output
+    channel, so conv-then-BN equals one conv with weights scaled by g and bias
+    (bias - mean) * g + b. A Conv2d's output channels are weight dim 0, a
+    ConvTranspose2d's dim 1."""
+    net = copy.deepcopy(generator).eval()
+    for seq in net.modules():
+        if not isinstance(seq, nn.Sequential):
+            continue
+        names = list(seq._modules)
+        for a, b in zip(names[:-1], names[1:]):
+            conv, bn = seq._modules[a], seq._modules[b]
+            if not (isinstance(conv, nn.Conv2d | nn.ConvTranspose2d) and isinstance(bn, nn.BatchNorm2d)):
+                continue
+            if conv.groups != 1 or not bn.track_running_stats:
+                continue
+            with torch.no_grad():
+                g = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+                shape = (-1, 1, 1, 1) if isinstance(conv, nn.Conv2d) else (1, -1, 1, 1)
+                bias = conv.bias if conv.bias is not None else torch.zeros_like(bn.running_mean)
+                conv.weight = nn.Parameter(conv.weight * g.reshape(shape), requires_grad=False)
+                conv.bias = nn.Parameter((bias - bn.running_mean) * g + bn.bias, requires_grad=False)
+            seq._modules[b] = nn.Identity()
+    for p in net.parameters():
+        p.requires_grad_(False)
+    return net
+
+
 class Predictor:
     """A loaded generator. Build with ``Predictor.load(path)`` or ``Predictor(generator)``."""
 
@@ -34,6 +74,11 @@ class Predictor:
         self.cfg = generator.cfg
         use_dropout = self.cfg.dropout_at_inference if dropout is None else dropout
         for m in generator.modules():
+            if isinstance(m, nn.Dropout):
+                m.train(use_dropout)
+        # the inference copy (BatchNorm folded, channels-last); dropout keeps its mode
+        self._net = fold_batchnorm(generator).to(memory_format=torch.channels_last)
+        for m in self._net.modules():
             if isinstance(m, nn.Dropout):
                 m.train(use_dropout)
         self._lock = threading.Lock()
@@ -64,16 +109,23 @@ class Predictor:
         hw = images[0].shape[:2]
         if any(im.shape[:2] != hw for im in images):
             raise InputError("predict_batch: all images must have the same size")
-        x = np.stack([network_input(resize_rgb(im, self.input_hw), resize_rgb(ins, self.input_hw))
-                      for im, ins in zip(images, instructions)])
+        resized: dict[int, np.ndarray] = {}  # one resize per distinct array (compare mode repeats the image)
+
+        def small(a: np.ndarray) -> np.ndarray:
+            if id(a) not in resized:
+                resized[id(a)] = resize_rgb(a, self.input_hw)
+            return resized[id(a)]
+
+        x = np.stack([network_input(small(im), small(ins)) for im, ins in zip(images, instructions)])
         out = self.forward(x)
         prob = (out[:, 0] + 1.0) * 0.5
         return np.stack([self._to_image_size(p, hw) for p in prob])
 
     def forward(self, x: np.ndarray) -> np.ndarray:
         """Raw generator: (B, 6, h, w) float32 in [-1, 1] -> (B, 1, h, w) float32 in [-1, 1]."""
+        t = torch.from_numpy(np.ascontiguousarray(x, np.float32)).contiguous(memory_format=torch.channels_last)
         with self._lock, torch.inference_mode():
-            return self.generator(torch.from_numpy(np.ascontiguousarray(x, np.float32))).numpy()
+            return self._net(t).contiguous().numpy()
 
     @staticmethod
     def _to_image_size(prob: np.ndarray, hw: tuple[int, int]) -> np.ndarray:
