@@ -65,9 +65,9 @@ class MapCanvas:
         def to_out(xy: np.ndarray) -> np.ndarray:
             return np.round(_affine_world_to_px(self.georef, xy) @ A[:, :2].T + A[:, 2]).astype(np.int32)
 
-        for a, b in links:
-            pa, pb = to_out(a)[0], to_out(b)[0]
-            cv2.line(out, tuple(int(v) for v in pa), tuple(int(v) for v in pb), LINK_RGB, 1, cv2.LINE_AA)
+        if links:  # one transform and one polylines call for all links
+            ends = to_out(np.asarray([[a, b] for a, b in links], np.float64).reshape(-1, 2)).reshape(-1, 2, 2)
+            cv2.polylines(out, list(ends), False, LINK_RGB, 1, cv2.LINE_AA)
         for a, b, kind in pins:
             pa, pb = to_out(a)[0], to_out(b)[0]
             col = PIN_RGB if kind == "pin" else BREAK_RGB

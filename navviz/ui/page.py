@@ -3,6 +3,16 @@
 ``Page`` is built in viser's ``on_client_connect``; the page state is per tab, so two tabs
 can review different frames and edit the same session's alignment independently (a save
 from one makes the other's next save report a conflict).
+
+Speed (issue 6: <= 50 ms from a control change to the views, >= 20 frames/s playback):
+
+- a frame's probe-independent inputs (camera image, laser scan, human future, route nearby)
+  are read once and kept for a few frames, and results are kept per (session, alignment
+  version, frame, probe, label known), so a probe change or going back re-reads nothing;
+- a redraw re-encodes and resends only the views whose inputs changed (``Shown``);
+- during playback the next frame is computed on a worker thread while the current one is
+  drawn and sent (``_prefetch``), so compute and push overlap on the two cores. The weak
+  label is not computed during playback (``LabelCache.peek``) and is when playback stops.
 """
 
 from __future__ import annotations
@@ -10,7 +20,8 @@ from __future__ import annotations
 import copy
 import threading
 import time
-from collections import deque
+from collections import OrderedDict, deque
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,7 +35,16 @@ from navviz.ui.labelcache import LabelCache
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels import editor as editor_panel
 from navviz.ui.panels import probing, record, scene, sessions, timeline, views
-from navviz.ui.pipeline import DriveContext, FrameResult, Probe, compute_frame
+from navviz.ui.panels.common import Shown
+from navviz.ui.pipeline import (
+    DriveContext,
+    FrameInputs,
+    FrameResult,
+    Probe,
+    compute_frame,
+    frame_inputs,
+    with_real_mask,
+)
 from navviz.ui.seams import Predictors
 from navviz.ui.sessions import resolve_session
 from navviz.ui.state import AppState, Player, Refresher
@@ -52,9 +72,18 @@ class Page:
         self.state = AppState(Path(sessions_root), probe=Probe(variant=predictors.default()))
         self.canvas: MapCanvas | None = None
         self.labels: LabelCache | None = None
-        self._cache: tuple[tuple, FrameResult] | None = None
+        self._inputs: OrderedDict[tuple, FrameInputs] = OrderedDict()  # per (session, frame)
+        self._results: OrderedDict[tuple, FrameResult] = OrderedDict()  # per result_key
+        self._pending: dict[tuple, Future] = {}  # results being computed ahead (playback)
+        self._cache_lock = threading.Lock()
+        self._compute_lock = threading.Lock()  # one compute at a time (the stages keep state)
+        self._prefetcher = ThreadPoolExecutor(1, thread_name_prefix="navviz-prefetch")
+        self.shown = Shown()
         self.last_result: FrameResult | None = None
         self.push_ms: deque[float] = deque(maxlen=2000)  # drawing + sending the views, per redraw
+        self.push_cpu_ms: deque[dict[str, float]] = deque(maxlen=2000)  # its CPU time per part, per redraw
+        self.compute_cpu_ms: deque[dict[str, float]] = deque(maxlen=2000)  # stage CPU times per computed result
+        self.prefetch_hits = 0
         self._draw_lock = threading.Lock()
         if session_name:
             self.open_session(self.state, session_name, notify=False)
@@ -93,7 +122,10 @@ class Page:
             if self.labels is not None:
                 self.labels.stop()
             self.canvas, self.labels = canvas, labels
-            self._cache = None
+            with self._cache_lock:
+                self._inputs.clear()
+                self._results.clear()
+                self._pending.clear()
             state.set(session_name=name, ctx=ctx, error=None, frame=0, playing=False, edit=editor.fresh_edit(ctx))
 
     def _label_ready(self, frame: int) -> None:
@@ -110,6 +142,50 @@ class Page:
         return float(ctx.session.manifest.rates_hz.get("camera", 10.0)) if ctx else 10.0
 
     # -- the one redraw ---------------------------------------------------------------
+    KEEP_FRAMES = 8  # frame inputs and results kept (a few frames back and forth, a few probes)
+
+    @staticmethod
+    def result_key(ctx: DriveContext, frame: int, probe: Probe, real_known: bool) -> tuple:
+        return (ctx.serial, ctx.version, frame, probe, real_known)
+
+    def _frame_inputs(self, ctx: DriveContext, frame: int) -> FrameInputs:
+        key = (ctx.serial, frame)
+        with self._cache_lock:
+            hit = self._inputs.get(key)
+            if hit is not None:
+                self._inputs.move_to_end(key)
+                return hit
+        inputs = frame_inputs(ctx, frame)
+        with self._cache_lock:
+            self._inputs[key] = inputs
+            while len(self._inputs) > self.KEEP_FRAMES:
+                self._inputs.popitem(last=False)
+        return inputs
+
+    def _compute(self, ctx: DriveContext, frame: int, probe: Probe, real: np.ndarray | None, key: tuple) -> FrameResult:
+        with self._compute_lock:
+            with self._cache_lock:
+                hit = self._results.get(key)
+                unlabelled = self._results.get(key[:-1] + (False,)) if real is not None else None
+            if hit is not None:
+                return hit
+            if unlabelled is not None:  # the weak label arrived after the result: redo the metrics only
+                res = with_real_mask(ctx, unlabelled, real)
+                self.compute_cpu_ms.append(dict(res.cpu_ms))
+            else:
+                c0 = time.thread_time()
+                inputs = self._frame_inputs(ctx, frame)
+                read_cpu = 1000.0 * (time.thread_time() - c0)
+                res = compute_frame(ctx, frame, probe, self.predictors, real, inputs)
+                cpu = dict(res.cpu_ms)
+                cpu["read"] = cpu.get("read", 0.0) + read_cpu
+                self.compute_cpu_ms.append(cpu)
+            with self._cache_lock:
+                self._results[key] = res
+                while len(self._results) > self.KEEP_FRAMES:
+                    self._results.popitem(last=False)
+            return res
+
     def result(self, state: AppState) -> FrameResult | None:
         """The current frame's result (cached on frame, probe and alignment version)."""
         ctx = state.ctx
@@ -118,15 +194,46 @@ class Page:
         real = None
         if self.labels is not None:
             real = self.labels.peek(state.frame) if state.playing else self.labels.get(state.frame)
-        key = (id(ctx.session), ctx.version, state.frame, state.probe, real is not None)
-        if self._cache is not None and self._cache[0] == key:
-            return self._cache[1]
-        res = compute_frame(ctx, state.frame, state.probe, self.predictors, real)
-        self._cache = (key, res)
-        return res
+        key = self.result_key(ctx, state.frame, state.probe, real is not None)
+        with self._cache_lock:
+            hit = self._results.get(key)
+            if hit is not None:
+                self._results.move_to_end(key)
+                return hit
+            pending = self._pending.get(key)
+        if pending is not None:
+            try:
+                res = pending.result()
+                self.prefetch_hits += 1
+                return res
+            except NavvizError:
+                pass  # computed again below, where the error reaches the page
+        return self._compute(ctx, state.frame, state.probe, real, key)
+
+    def _prefetch(self, state: AppState) -> None:
+        """While playing: compute the next frame on the worker while this one is pushed."""
+        ctx, nxt = state.ctx, state.frame + 1
+        if ctx is None or nxt >= ctx.session.num_frames:
+            return
+        real = self.labels.peek(nxt) if self.labels is not None else None
+        key = self.result_key(ctx, nxt, state.probe, real is not None)
+        with self._cache_lock:
+            if key in self._results or key in self._pending:
+                return
+            for k in [k for k, f in self._pending.items() if f.done()]:
+                del self._pending[k]
+
+            def job() -> FrameResult:
+                try:
+                    return self._compute(ctx, nxt, state.probe, real, key)
+                finally:
+                    with self._cache_lock:
+                        self._pending.pop(key, None)
+
+            self._pending[key] = self._prefetcher.submit(job)
 
     def draw(self, state: AppState) -> None:
-        """Recompute through the core and push every view (runs on the refresher thread)."""
+        """Recompute through the core and push the views that changed (runs on the refresher thread)."""
         with state.lock:
             state = copy.copy(state)  # a snapshot: callbacks may change the live state meanwhile
             state.edit = copy.copy(state.edit)
@@ -135,22 +242,44 @@ class Page:
                 res = self.result(state)
             except NavvizError as exc:
                 state.error, res = str(exc), None
+            if res is not None and state.playing:
+                self._prefetch(state)
             t_push = time.perf_counter()
-            with self.client.atomic():
-                sessions.update(self.h.sessions, state)
-                timeline.update(self.h.timeline, state)
-                probing.update(self.h.probing, state)
-                editor_panel.update(self.h.editor, state)
-                if res is not None and self.canvas is not None:
-                    views.update(self.h.views, state, res, self.canvas)
-                    scene.update(self.client, self.h.scene, state, res, self.canvas)
-                record.update(self.h.record, state, res, self.live)
+            cpu: dict[str, float] = {}
+            c = time.thread_time()
+
+            def lap(part: str) -> None:
+                nonlocal c
+                now = time.thread_time()
+                cpu[part] = 1000.0 * (now - c)
+                c = now
+
+            try:
+                with self.client.atomic():
+                    sessions.update(self.h.sessions, state)
+                    timeline.update(self.h.timeline, state)
+                    probing.update(self.h.probing, state)
+                    editor_panel.update(self.h.editor, state)
+                    lap("panels")
+                    if res is not None and self.canvas is not None:
+                        views.update(self.h.views, state, res, self.canvas, self.shown)
+                        lap("views")
+                        scene.update(self.client, self.h.scene, state, res, self.canvas, self.shown)
+                        lap("scene")
+                    record.update(self.h.record, state, res, self.live)
+                    lap("record")
+            except BaseException:
+                self.shown.forget()  # a view may not have been sent: push them all next time
+                raise
+            lap("send")  # leaving atomic(): the messages are handed to the websocket thread
             self.last_result = res
             self.push_ms.append(1000.0 * (time.perf_counter() - t_push))
+            self.push_cpu_ms.append(cpu)
 
     def close(self) -> None:
         self.player.stop()
         self.refresher.stop()
+        self._prefetcher.shutdown(wait=False, cancel_futures=True)
         if self.labels is not None:
             self.labels.stop()
         if self.h.record.recorder is not None:

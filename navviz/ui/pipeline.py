@@ -3,11 +3,14 @@
 ``DriveContext`` holds what is computed once per opened session (route points, the
 alignment, poses and GPS at frame times: a few numbers per frame, never images).
 ``compute_frame(ctx, frame, probe)`` is pure given its inputs and returns a frozen
-``FrameResult``; the page only draws it.
+``FrameResult``; the page only draws it. What a frame needs whatever the probe (the
+camera image, the laser scan, the human's future, the route nearby) is read by
+``frame_inputs``, so the page can keep it across probe changes.
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
@@ -22,6 +25,7 @@ from navviz.ui import seams
 Source = Literal["route", "straight", "left", "right"]
 SOURCES: tuple[str, ...] = ("route", "straight", "left", "right")
 FAKES: tuple[str, ...] = ("straight", "left", "right")
+_SERIALS = itertools.count(1)
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,7 @@ class DriveContext:
     renderer: Any = None  # the route stage's InstructionRenderer (keeps the map's road mask)
     costmap_tools: Any = None  # (CostMapBuilder, planner Lattice), made once per camera
     pixel_ground: Any = None  # each pixel's flat-ground point, made once per camera
+    serial: int = 0  # unique per opened session (cache keys; ids of freed objects are reused)
 
     @classmethod
     def open(cls, session: Session) -> DriveContext:
@@ -66,7 +71,7 @@ class DriveContext:
         return cls(session, rp, alignment, revision, session.pose_at_frames(), session.gps_at_frames(),
                    renderer=seams.make_renderer(session, alignment),
                    costmap_tools=seams.costmap_tools(session.manifest.calibration),
-                   pixel_ground=seams.pixel_ground(session.manifest.calibration))
+                   pixel_ground=seams.pixel_ground(session.manifest.calibration), serial=next(_SERIALS))
 
     def with_alignment(self, alignment: Any, revision: int | None) -> DriveContext:
         return replace(self, alignment=alignment, revision=revision, version=self.version + 1)
@@ -90,7 +95,25 @@ class FrameResult:
     cost_map: Any | None
     planned_vehicle_xy_m: np.ndarray | None
     metrics: dict[str, float]
-    timings_ms: dict[str, float] = field(default_factory=dict)
+    timings_ms: dict[str, float] = field(default_factory=dict)  # wall time per stage
+    cpu_ms: dict[str, float] = field(default_factory=dict)  # CPU time of the computing thread per stage
+
+
+@dataclass(frozen=True)
+class FrameInputs:
+    """What a frame shows whatever the probe: read once per frame, kept across probe changes."""
+
+    frame: int
+    image: np.ndarray  # (H, W, 3) uint8 RGB
+    scan: LaserScan
+    future_vehicle_xy_m: np.ndarray
+    route_vehicle_xy_m: np.ndarray
+
+
+def frame_inputs(ctx: DriveContext, frame: int) -> FrameInputs:
+    """The camera image, laser scan, human future and route nearby of ``frame``."""
+    s = ctx.session
+    return FrameInputs(frame, s.image(frame), s.laser(frame), future_trajectory(ctx, frame), route_nearby(ctx, frame))
 
 
 def future_trajectory(ctx: DriveContext, frame: int, length_m: float = 15.0) -> np.ndarray:
@@ -144,13 +167,21 @@ def _metrics(ctx: DriveContext, frame: int, prob: np.ndarray, real: np.ndarray |
 
 
 def compute_frame(ctx: DriveContext, frame: int, probe: Probe, predictors: seams.Predictors,
-                  real_mask: np.ndarray | None = None) -> FrameResult:
+                  real_mask: np.ndarray | None = None, inputs: FrameInputs | None = None) -> FrameResult:
     """Run one frame through instruction -> path -> cost map -> metrics; ``real_mask`` is
-    the frame's weak label (H, W) bool when known (see ``LabelCache``), for IOU & co."""
+    the frame's weak label (H, W) bool when known (see ``LabelCache``), for IOU & co.;
+    ``inputs`` the frame's ``frame_inputs`` if already read (else they are read here)."""
     t = {"start": time.perf_counter()}
+    tc = {"start": time.thread_time()}
+
+    def mark(stage: str) -> None:
+        t[stage], tc[stage] = time.perf_counter(), time.thread_time()
+
     s = ctx.session
-    image = s.image(frame)
-    t["image"] = time.perf_counter()
+    if inputs is None or inputs.frame != frame:
+        inputs = frame_inputs(ctx, frame)
+    mark("read")  # ~0 when the page kept the frame's inputs
+    image = inputs.image
     sources = [probe.source] + ([f for f in FAKES if f != probe.source] if probe.compare else [])
     offset = (probe.lateral_m, probe.longitudinal_m, float(np.radians(probe.heading_deg)))
     insts, centre = [], None
@@ -159,24 +190,37 @@ def compute_frame(ctx: DriveContext, frame: int, probe: Probe, predictors: seams
                                             None if src == "route" else src, ctx.renderer)
         insts.append(img)
         centre = c if centre is None else centre
-    t["instruction"] = time.perf_counter()
+    mark("instruction")
     directions = [_direction(ctx, frame, src) for src in sources]
     probs = seams.predict_paths(predictors, probe.variant, [image] * len(sources), insts, directions,
                                 s.manifest.calibration, ctx.pixel_ground)
-    t["predict"] = time.perf_counter()
-    cm = seams.cost_map(probs[0], s, frame, ctx.costmap_tools)
+    mark("predict")
+    cm = seams.cost_map(probs[0], s, frame, ctx.costmap_tools, inputs.scan)
     planned = seams.plan(cm, None if probe.source == "route" else probe.source, ctx.costmap_tools)
-    t["costmap"] = time.perf_counter()
+    mark("costmap")
     real = real_mask
-    future = future_trajectory(ctx, frame)
+    future = inputs.future_vehicle_xy_m
     metrics = _metrics(ctx, frame, probs[0], real, cm, future, centre)
-    t["metrics"] = time.perf_counter()
+    mark("metrics")
     keys = list(t)
     timings = {k: 1000.0 * (t[k] - t[p]) for p, k in zip(keys[:-1], keys[1:], strict=True)}
+    cpu = {k: 1000.0 * (tc[k] - tc[p]) for p, k in zip(keys[:-1], keys[1:], strict=True)}
     return FrameResult(
         frame, float(s.frame_stamp_s[frame]), image, tuple(sources), tuple(insts), tuple(probs), centre, real,
-        s.laser(frame), future, route_nearby(ctx, frame), cm, planned, metrics, timings,
+        inputs.scan, future, inputs.route_vehicle_xy_m, cm, planned, metrics, timings, cpu,
     )
+
+
+def with_real_mask(ctx: DriveContext, res: FrameResult, real_mask: np.ndarray | None) -> FrameResult:
+    """``res`` with the frame's weak label arriving late: only the metrics that compare with
+    the label change (the instruction, paths and cost map do not depend on it), so this
+    equals ``compute_frame(..., real_mask)`` without running the stages again."""
+    t0, c0 = time.perf_counter(), time.thread_time()
+    metrics = _metrics(ctx, res.frame, res.path_probs[0], real_mask, res.cost_map, res.future_vehicle_xy_m,
+                       res.instruction_center_xy_m)
+    wall = {k: 0.0 for k in res.timings_ms} | {"metrics": 1000.0 * (time.perf_counter() - t0)}
+    cpu = {k: 0.0 for k in res.cpu_ms} | {"metrics": 1000.0 * (time.thread_time() - c0)}
+    return replace(res, real_mask=real_mask, metrics=metrics, timings_ms=wall, cpu_ms=cpu)
 
 
 def _direction(ctx: DriveContext, frame: int, source: str) -> str:

@@ -18,6 +18,7 @@ from navviz.session import Calibration, LaserScan
 PATH_RGB = (40, 220, 80)
 REAL_RGB = (40, 120, 255)
 CENTRE_RGB = (255, 230, 0)
+_TURBO = cv2.applyColorMap(np.arange(256, dtype=np.uint8)[:, None], cv2.COLORMAP_TURBO)[:, 0, ::-1].copy()
 
 
 @dataclass(frozen=True)
@@ -32,18 +33,14 @@ class Toggles:
 
 def turbo(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
     """(N,) values to (N, 3) uint8 RGB with OpenCV's turbo colour map over [lo, hi]."""
-    v = np.clip((np.asarray(values, np.float64) - lo) / max(hi - lo, 1e-9), 0, 1)
-    lut = cv2.applyColorMap(np.arange(256, dtype=np.uint8)[:, None], cv2.COLORMAP_TURBO)[:, 0, ::-1]
-    return lut[np.round(v * 255).astype(np.int64)]
+    v = np.clip((np.asarray(values, np.float32) - np.float32(lo)) * np.float32(255.0 / max(hi - lo, 1e-9)), 0, 255)
+    return _TURBO[np.rint(v).astype(np.intp)]
 
 
 def camera_overlay(image: np.ndarray, path_prob: np.ndarray, calibration: Calibration, toggles: Toggles,
                    real_mask: np.ndarray | None = None, scan: LaserScan | None = None) -> np.ndarray:
     """The camera image with the predicted path (green tint) and the chosen overlays."""
-    out = image.copy()
-    on = path_prob > 0.02  # blend only where there is a path (a fifth of the image at most)
-    a = (np.clip(path_prob[on], 0, 1) * 0.55)[:, None]
-    out[on] = (image[on] * (1 - a) + np.array(PATH_RGB, np.float32) * a).astype(np.uint8)
+    out = tint(image, path_prob, PATH_RGB)
     if toggles.real_mask and real_mask is not None and real_mask.any():
         contours, _ = cv2.findContours(real_mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         cv2.drawContours(out, contours, -1, REAL_RGB, 2)
@@ -54,6 +51,34 @@ def camera_overlay(image: np.ndarray, path_prob: np.ndarray, calibration: Calibr
         if len(line) > 1:
             cv2.polylines(out, [np.round(line).astype(np.int32)], False, CENTRE_RGB, 2)
     return out
+
+
+def tint(image: np.ndarray, prob: np.ndarray, rgb: tuple[int, int, int], strength: float = 0.55,
+         floor: float = 0.02) -> np.ndarray:
+    """A new image: ``image`` blended towards ``rgb`` by ``strength * prob`` where ``prob``
+    exceeds ``floor``: one pass of OpenCV's per-pixel ``blendLinear`` (~3x faster than
+    blending the masked pixels through NumPy fancy indexing)."""
+    _, a = cv2.threshold(np.ascontiguousarray(prob, np.float32), floor, 0.0, cv2.THRESH_TOZERO)  # 0 where <= floor
+    a = cv2.min(a, 1.0)
+    a *= np.float32(strength)
+    return cv2.blendLinear(_plane(image.shape, rgb), np.ascontiguousarray(image), a, np.float32(1.0) - a)
+
+
+_PLANES: dict[tuple, np.ndarray] = {}
+
+
+def _plane(shape: tuple[int, ...], rgb: tuple[int, int, int]) -> np.ndarray:
+    """A read-only image of one colour (kept: filling it costs as much as the blend)."""
+    key = (tuple(shape), tuple(int(v) for v in rgb))
+    plane = _PLANES.get(key)
+    if plane is None:
+        if len(_PLANES) > 16:
+            _PLANES.clear()
+        plane = np.empty(shape, np.uint8)
+        plane[:] = rgb
+        plane.flags.writeable = False
+        _PLANES[key] = plane
+    return plane
 
 
 def _draw_laser(out: np.ndarray, scan: LaserScan, calibration: Calibration) -> None:

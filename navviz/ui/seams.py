@@ -128,7 +128,7 @@ def predict_paths(predictors: Predictors, variant: str, images: list[np.ndarray]
     if predictor is not None:
         if len(images) == 1:
             return [predictor.predict(images[0], instructions[0])]
-        return list(predictor.predict_batch(np.stack(images), np.stack(instructions)))
+        return list(predictor.predict_batch(images, instructions))  # lists: a repeated image is resized once
     out = []
     for d in directions:
         key = (id(calibration), d)
@@ -150,11 +150,13 @@ def costmap_tools(calibration: Calibration) -> tuple[Any, Any]:
     return builder, _costmap.build_lattice(_costmap.PlannerConfig(), builder.config.grid)
 
 
-def cost_map(path_prob: np.ndarray, session: Session, frame: int, tools: tuple[Any, Any] | None) -> Any | None:
-    """The frame's cost map (navviz.costmap.CostMap), or None without tools."""
+def cost_map(path_prob: np.ndarray, session: Session, frame: int, tools: tuple[Any, Any] | None,
+             scan: Any | None = None) -> Any | None:
+    """The frame's cost map (navviz.costmap.CostMap), or None without tools; ``scan`` is the
+    frame's laser scan if already read."""
     if tools is None:
         return None
-    return tools[0].build(path_prob, session.laser(frame))
+    return tools[0].build(path_prob, session.laser(frame) if scan is None else scan)
 
 
 def plan(cm: Any, direction: str | None, tools: tuple[Any, Any] | None) -> np.ndarray | None:
@@ -171,15 +173,20 @@ def trajectory_nll(cm: Any, xy_vehicle_m: np.ndarray) -> float:
     return float(_costmap.trajectory_nll(cm, xy_vehicle_m))
 
 
-def cost_map_cells(cm: Any, height_m_per_cost: float = 0.15) -> tuple[np.ndarray, np.ndarray] | None:
+def cost_map_cells(cm: Any, height_m_per_cost: float = 0.15,
+                   xy: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
     """The cost map as a coloured height field of cells: ((n, 3) float32 vehicle-frame cell
-    centres at z = cost * scale, (n, 3) uint8 colours of the cost-map stage), or None."""
+    centres at z = cost * scale, (n, 3) uint8 colours of the cost-map stage), or None.
+    ``xy``: the grid's (n, 2) cell centres in this order, if the caller keeps them."""
     if cm is None:
         return None
     from navviz.costmap.export import cell_colours
 
-    x, y = cm.grid.centres()
-    xx, yy = np.meshgrid(x, y, indexing="ij")
-    z = np.minimum(cm.cost, 8.0) * height_m_per_cost
-    pts = np.stack([xx, yy, z], -1).reshape(-1, 3).astype(np.float32)
+    if xy is None:
+        x, y = cm.grid.centres()
+        xx, yy = np.meshgrid(x, y, indexing="ij")
+        xy = np.stack([xx.ravel(), yy.ravel()], 1)
+    pts = np.empty((len(xy), 3), np.float32)
+    pts[:, :2] = xy
+    pts[:, 2] = (np.minimum(cm.cost, 8.0) * height_m_per_cost).ravel()
     return pts, cell_colours(cm).reshape(-1, 3)

@@ -123,6 +123,40 @@ def test_compare_mode_shows_three_fakes(tab) -> None:  # noqa: ANN001
     wait_for(lambda: not page.state.probe.compare)
 
 
+def test_playback_then_pause_shows_the_current_frame(tab) -> None:  # noqa: ANN001
+    """Playback computes the next frame ahead and resends only what changed; once paused,
+    every view is the paused frame's (and its weak label comes back)."""
+    pg, page = tab
+    choose(pg, "Speed", "8x")
+    wait_for(lambda: page.state.speed == 8.0)
+    pg.get_by_role("button", name="Play").click()
+    wait_for(lambda: page.state.frame >= 6)
+    pg.get_by_role("button", name="Pause").click()
+    wait_for(lambda: not page.state.playing)
+    page.labels.compute_now(page.state.frame)
+    page.state.set()
+    settle(pg, page)
+    res, frame = page.last_result, page.state.frame
+    assert res.frame == frame and res.real_mask is not None
+    s = page.state.ctx.session
+    assert np.array_equal(res.image, s.image(frame))
+    assert np.array_equal(res.scan.points_vehicle_m, s.laser(frame).points_vehicle_m)
+    pg.get_by_text(f"frame {frame}", exact=False).first.wait_for()
+    from navviz.ui import render
+    from navviz.ui.panels.scene import thin_laser
+
+    want = render.camera_overlay(res.image, res.path_probs[0], s.manifest.calibration, page.state.toggles,
+                                 res.real_mask, res.scan)
+    assert np.array_equal(page.h.views.camera.image, want), "the camera view is the paused frame's"
+    keep, _ = thin_laser(len(res.scan.points_vehicle_m))
+    assert np.array_equal(page.h.scene.laser.points, res.scan.points_vehicle_m[keep].astype(np.float16))
+    choose(pg, "Speed", "1x")
+    for _ in range(frame):  # back to frame 0 for the tests below
+        page.state.step(-1)
+    wait_for(lambda: page.state.frame == 0)
+    wait_idle(page)
+
+
 def test_record_toggle_writes_an_rrd(tab, sessions_root) -> None:  # noqa: ANN001, F811
     from navviz.log.readback import read_rrd
 

@@ -39,3 +39,42 @@ def test_frame_result_follows_the_probe(tmp_path: Path) -> None:
     # the human's future trajectory starts at the vehicle and runs forward (drive goes +x)
     fut = base.future_vehicle_xy_m
     assert np.allclose(fut[0], 0.0, atol=1e-6) and fut[-1, 0] > 5.0
+
+
+def test_kept_inputs_and_a_late_label_give_the_same_result(tmp_path: Path) -> None:
+    """What the page keeps between redraws (the frame's inputs, the result before its weak
+    label arrived) gives what a fresh compute gives."""
+    from navviz.ui.pipeline import frame_inputs, with_real_mask
+
+    ctx = DriveContext.open(Session.open(write_tiny_session(tmp_path / "d", frames=30, h=64, w=96)))
+    pr = Predictors()
+    probe = Probe(source="left", variant="geometric")
+    real = LabelCache(ctx.session, lambda f: None).compute_now(7)
+    assert real is not None
+    fresh = compute_frame(ctx, 7, probe, pr, real)
+    kept = compute_frame(ctx, 7, probe, pr, real, frame_inputs(ctx, 7))
+    late = with_real_mask(ctx, compute_frame(ctx, 7, probe, pr, None, frame_inputs(ctx, 7)), real)
+    for res in (kept, late):
+        assert res.frame == 7 and res.sources == fresh.sources
+        assert np.array_equal(res.image, fresh.image) and np.array_equal(res.path_probs[0], fresh.path_probs[0])
+        assert np.array_equal(res.scan.points_vehicle_m, fresh.scan.points_vehicle_m)
+        assert np.array_equal(res.real_mask, fresh.real_mask)
+        assert res.metrics.keys() == fresh.metrics.keys()
+        assert all(np.isclose(res.metrics[k], fresh.metrics[k], equal_nan=True) for k in fresh.metrics)
+    other = frame_inputs(ctx, 8)  # inputs of another frame are not used for this one
+    assert np.array_equal(compute_frame(ctx, 7, probe, pr, real, other).image, fresh.image)
+    assert set(fresh.cpu_ms) == {"read", "instruction", "predict", "costmap", "metrics"}
+
+
+def test_shown_resends_only_changed_views() -> None:
+    from navviz.ui.panels.common import Shown
+
+    shown = Shown()
+    assert shown.changed("camera", (1, 5, Probe()))
+    assert not shown.changed("camera", (1, 5, Probe()))
+    assert shown.changed("camera", (1, 5, Probe(source="left")))
+    assert shown.changed("map", (1, 5))
+    shown.forget("camera")
+    assert shown.changed("camera", (1, 5, Probe(source="left"))) and not shown.changed("map", (1, 5))
+    shown.forget()
+    assert shown.changed("map", (1, 5))

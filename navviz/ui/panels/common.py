@@ -23,3 +23,29 @@ def fmt(v: float, unit: str = "", digits: int = 3) -> str:
     if v is None or v != v:
         return "–"
     return f"{v:.{digits}f}{unit}"
+
+
+class Shown:
+    """What a page last pushed for each view, by a key of everything the view depends on,
+    so a redraw re-encodes and resends only the views whose inputs changed (a probe change
+    leaves the laser points and the ground map alone; a frame step leaves the map's pins)."""
+
+    def __init__(self) -> None:
+        self._keys: dict[str, object] = {}
+
+    def changed(self, view: str, key: object) -> bool:
+        """True (and ``key`` remembered) when ``view`` last showed something else."""
+        if self._keys.get(view, _NONE) == key:
+            return False
+        self._keys[view] = key
+        return True
+
+    def forget(self, view: str | None = None) -> None:
+        """Make ``view`` (every view if None) push again on the next redraw."""
+        if view is None:
+            self._keys.clear()
+        else:
+            self._keys.pop(view, None)
+
+
+_NONE = object()

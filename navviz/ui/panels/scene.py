@@ -2,26 +2,41 @@
 points, the vehicle, the human's future trajectory, the planned path, the route nearby,
 and the map under it all as a clickable ground plane (select a frame / pin a route point).
 
-Nodes are added once and then updated through their handles.
+Nodes are added once and then updated through their handles, and only when what they
+show changed (``Shown``): the laser points, the ground map and the human's future follow
+the frame, the cost map and the planned path the frame and the probe. The laser scan is
+thinned to at most ``MAX_LASER_POINTS`` (every k-th return, so the scan pattern stays
+even) with slightly larger points: the browser draws the scene in software on
+GPU-less machines, and every point is bytes on the wire each frame.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from navviz.ui import render, seams
 from navviz.ui.mapview import MapCanvas
+from navviz.ui.panels.common import Shown
 from navviz.ui.pipeline import FrameResult
 from navviz.ui.state import AppState
 
 GROUND_EXTENT_M = 80.0
-GROUND_PX = 512
+GROUND_PX = (256, 512)  # texture side: the map's own resolution within these (simulated maps: 0.5 m/px -> 256)
 GROUND_Z = -0.05
 EMPTY3 = np.zeros((1, 3), np.float32)
+MAX_LASER_POINTS = 12_000
+LASER_POINT_M = 0.06
+
+
+def thin_laser(n: int, limit: int = MAX_LASER_POINTS) -> tuple[slice, float]:
+    """(which returns to show, point size) for a scan of ``n`` returns: every k-th return,
+    k the smallest keeping at most ``limit``; points grow by sqrt(k) to keep the coverage."""
+    k = max(1, -(-n // limit))
+    return slice(None, None, k), LASER_POINT_M * float(np.sqrt(k))
 
 
 @dataclass
@@ -33,6 +48,7 @@ class Handles:
     route: Any
     vehicle: Any
     costmap: Any | None = None
+    cells_xy: Any = None  # (grid, (n, 2) float32 cell centres) of the cost-map grid, made once per grid
 
 
 def _segments(xy: np.ndarray, z: float) -> np.ndarray:
@@ -55,7 +71,7 @@ def build(client: Any, state: AppState, on_ground_click: Callable[[float, float]
     sc.set_up_direction("+z")
     ground = sc.add_image("/ground_map", np.full((8, 8, 3), 240, np.uint8), GROUND_EXTENT_M, GROUND_EXTENT_M,
                           position=(0.0, 0.0, GROUND_Z), receive_shadow=False, cast_shadow=False)
-    laser = sc.add_point_cloud("/laser", EMPTY3, (200, 200, 200), point_size=0.06)
+    laser = sc.add_point_cloud("/laser", EMPTY3, (200, 200, 200), point_size=LASER_POINT_M)
     future = sc.add_line_segments("/future", _segments(None, 0), (40, 200, 40), thickness=0.25)
     planned = sc.add_line_segments("/planned", _segments(None, 0), (255, 140, 0), thickness=0.25)
     route = sc.add_line_segments("/route", _segments(None, 0), (220, 40, 40), thickness=0.2)
@@ -73,29 +89,45 @@ def build(client: Any, state: AppState, on_ground_click: Callable[[float, float]
     return h
 
 
-def update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas) -> None:
+def update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, shown: Shown) -> None:
     ctx = state.ctx
     pose = ctx.pose_xyzyaw[res.frame]
-    h.ground.image = canvas.ground_texture(pose[[0, 1, 3]], GROUND_EXTENT_M, GROUND_PX)
+    frame_key = (ctx.serial, res.frame)
+    result_key = (ctx.serial, ctx.version, res.frame, replace(state.probe, compare=False))
+    if shown.changed("ground", frame_key):
+        side = int(np.clip(round(GROUND_EXTENT_M / canvas.mpp), *GROUND_PX))
+        h.ground.image = canvas.ground_texture(pose[[0, 1, 3]], GROUND_EXTENT_M, side)
     pts = res.scan.points_vehicle_m
-    if len(pts):
-        cols = (render.intensity_colours(res.scan.intensity) if state.toggles.laser_colour == "intensity"
+    if len(pts) and shown.changed("laser", (frame_key, state.toggles.laser_colour)):
+        keep, size = thin_laser(len(pts))
+        pts = pts[keep]
+        cols = (render.intensity_colours(res.scan.intensity[keep]) if state.toggles.laser_colour == "intensity"
                 else render.height_colours(pts))
         h.laser.points, h.laser.colors = pts.astype(np.float32), cols
-    _set_segments(h.future, _segments(res.future_vehicle_xy_m, 0.05), (40, 200, 40))
-    _set_segments(h.planned, _segments(res.planned_vehicle_xy_m, 0.1), (255, 140, 0))
-    _set_segments(h.route, _segments(res.route_vehicle_xy_m, 0.03), (220, 40, 40))
-    _update_costmap(client, h, res)
+        h.laser.point_size = size
+    if shown.changed("future", frame_key):
+        _set_segments(h.future, _segments(res.future_vehicle_xy_m, 0.05), (40, 200, 40))
+    if shown.changed("route", (frame_key, ctx.version)):
+        _set_segments(h.route, _segments(res.route_vehicle_xy_m, 0.03), (220, 40, 40))
+    if shown.changed("planned", result_key):
+        _set_segments(h.planned, _segments(res.planned_vehicle_xy_m, 0.1), (255, 140, 0))
+    if shown.changed("costmap", result_key):
+        _update_costmap(client, h, res)
 
 
 def _update_costmap(client: Any, h: Handles, res: FrameResult) -> None:
-    """The cost map as a coloured height field: one square point per cell, updated in place."""
-    cells = seams.cost_map_cells(res.cost_map)
-    if cells is None:
+    """The cost map as a coloured height field: one square point per cell, updated in place
+    (the cell centres are made once per grid; only the heights and colours change)."""
+    cm = res.cost_map
+    if cm is None:
         return
-    pts, cols = cells
+    if h.cells_xy is None or h.cells_xy[0] != cm.grid:
+        x, y = cm.grid.centres()
+        xx, yy = np.meshgrid(np.asarray(x, np.float32), np.asarray(y, np.float32), indexing="ij")
+        h.cells_xy = (cm.grid, np.stack([xx.ravel(), yy.ravel()], 1))
+    pts, cols = seams.cost_map_cells(cm, xy=h.cells_xy[1])
     if h.costmap is None:
-        cell = float(res.cost_map.grid.cell_m)
+        cell = float(cm.grid.cell_m)
         h.costmap = client.scene.add_point_cloud("/costmap", pts, cols, point_size=cell * 1.05, point_shape="square",
                                                  point_shading="flat")
     else:

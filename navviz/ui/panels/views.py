@@ -4,14 +4,14 @@ compare view (three fake instructions side by side)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from navviz.ui import render
 from navviz.ui.mapview import MapCanvas
-from navviz.ui.panels.common import fmt, from_user
+from navviz.ui.panels.common import Shown, fmt, from_user
 from navviz.ui.pipeline import FrameResult
 from navviz.ui.state import AppState
 
@@ -44,7 +44,8 @@ def build(client: Any, state: AppState) -> Handles:
             laser = gui.add_checkbox("Laser points projected", state.toggles.laser)
             centre = gui.add_checkbox("Path centre line", state.toggles.centre_line)
         compare = gui.add_image(BLANK, label="Compare: go straight | turn left | turn right (instruction top right)", visible=False)
-        instruction = gui.add_image(BLANK, label="Instruction (as the model sees it)", format="png")
+        # JPEG at a high quality: 8x cheaper to encode than PNG (0.25 vs 2 ms), a quarter the bytes
+        instruction = gui.add_image(BLANK, label="Instruction (as the model sees it)", format="jpeg", jpeg_quality=95)
         mapimg = gui.add_image(BLANK, label="Map: route (red), trajectory (blue), GPS (orange), DTW links (grey)")
         metrics = gui.add_markdown("")
     panel.dock_left()
@@ -64,25 +65,36 @@ def dtw_links(state: AppState, frame: int, count: int = 40) -> list[tuple[np.nda
     return [(ctx.pose_xyzyaw[i, :2], np.asarray(ctx.alignment.xy_m[i])) for i in idx]
 
 
-def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas) -> None:
+def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, shown: Shown) -> None:
+    """Push the views of ``res`` (computed for ``state``'s frame and probe); a view whose
+    inputs are the same as last pushed is left as it is in the page (``shown``)."""
     ctx, t = state.ctx, state.toggles
     calib = ctx.session.manifest.calibration
     h.real_mask.value, h.laser.value, h.centre.value = t.real_mask, t.laser, t.centre_line
-    h.camera.image = render.camera_overlay(res.image, res.path_probs[0], calib, t, res.real_mask, res.scan)
+    frame_key = (ctx.serial, ctx.version, res.frame)  # the instruction follows the alignment
+    probe = replace(state.probe, compare=False)
+    overlays = (t.real_mask, t.laser, t.centre_line, res.real_mask is not None)
+    if shown.changed("camera", (frame_key, probe, overlays)):
+        h.camera.image = render.camera_overlay(res.image, res.path_probs[0], calib, t, res.real_mask, res.scan)
     if len(res.sources) > 1:
-        order = [res.sources.index(s) for s in ("straight", "left", "right")]
-        tiles = [render.label(render.inset(render.camera_overlay(res.image, res.path_probs[k], calib, t),
-                                           res.instructions[k]), res.sources[k]) for k in order]
-        h.compare.image = render.side_by_side(tiles)
+        if shown.changed("compare", (frame_key, replace(probe, source="route"), overlays)):
+            order = [res.sources.index(s) for s in ("straight", "left", "right")]
+            tiles = [render.label(render.inset(render.camera_overlay(res.image, res.path_probs[k], calib, t),
+                                               res.instructions[k]), res.sources[k]) for k in order]
+            h.compare.image = render.side_by_side(tiles)
         h.compare.visible = True
     else:
+        shown.forget("compare")
         h.compare.visible = False
-    h.instruction.image = render.label(render.upscale(res.instructions[0], 192), res.sources[0])
+    if shown.changed("instruction", (frame_key, replace(probe, variant=""))):
+        h.instruction.image = render.label(render.upscale(res.instructions[0], 192), res.sources[0])
     pose = ctx.pose_xyzyaw[res.frame]
     pins = [(ctx.pose_xyzyaw[p.frame, :2], ctx.rp.xy_m[p.route_index], p.kind) for p in state.edit.pins]
-    h.map.image = canvas.view(pose[:2], MAP_WINDOW_M, MAP_PX, dtw_links(state, res.frame), pins,
-                              (pose[:2], float(pose[3])), res.instruction_center_xy_m,
-                              np.asarray(ctx.alignment.xy_m[res.frame]))
+    centre = tuple(float(v) for v in res.instruction_center_xy_m)
+    if shown.changed("map", (frame_key, tuple(state.edit.pins), centre)):
+        h.map.image = canvas.view(pose[:2], MAP_WINDOW_M, MAP_PX, dtw_links(state, res.frame), pins,
+                                  (pose[:2], float(pose[3])), res.instruction_center_xy_m,
+                                  np.asarray(ctx.alignment.xy_m[res.frame]))
     h.metrics.content = metrics_markdown(res)
 
 
@@ -90,12 +102,12 @@ def metrics_markdown(res: FrameResult) -> str:
     m = res.metrics
     p5 = float(np.exp(-m["nll_5m"])) if m["nll_5m"] == m["nll_5m"] else float("nan")
     p10 = float(np.exp(-m["nll_10m"])) if m["nll_10m"] == m["nll_10m"] else float("nan")
-    timing = " · ".join(f"{k} {v:.1f}" for k, v in res.timings_ms.items())
+    timing = " · ".join(f"{k} {v:.1f}" for k, v in (res.cpu_ms or res.timings_ms).items())
     return (
         "| IOU | cover_rate | dyaw | NLL 5 m (p) | NLL 10 m (p) | GPS error | instr. error |\n"
         "|---|---|---|---|---|---|---|\n"
         f"| {fmt(m['iou'])} | {fmt(m['cover_rate'])} | {fmt(m['dyaw_deg'], '°', 1)} | "
         f"{fmt(m['nll_5m'])} ({fmt(p5, '', 2)}) | {fmt(m['nll_10m'])} ({fmt(p10, '', 2)}) | "
         f"{fmt(m['gps_error_m'], ' m', 2)} | {fmt(m['instruction_error_m'], ' m', 2)} |\n\n"
-        f"<small>compute ms: {timing}</small>"
+        f"<small>compute CPU ms: {timing}</small>"
     )
