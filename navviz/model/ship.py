@@ -28,7 +28,7 @@ from navviz.model import SHIPPED, WEIGHTS_DIR
 from navviz.model.cache import sessions_samples
 from navviz.model.checkpoint import load_networks, save_checkpoint
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig, TrainConfig
-from navviz.model.dataset import ground_row_weight, oversample_turns
+from navviz.model.dataset import oversample_turns
 from navviz.model.train import CHECKPOINT_NAME, train
 
 
@@ -59,7 +59,7 @@ TRAIN_DRIVES = (Drive("train_0", 0, 1), Drive("train_1", 0, 2),
 GENERATOR = GeneratorConfig((64, 128), ngf=16, depth=6, dropout_blocks=3)
 DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=16, n_layers=3)  # ndf = ngf, as pix2pix (64 and 64)
 FRAME_STEP = 2  # neighbouring frames at 10 Hz are near duplicates
-EPOCHS, EPOCHS_DECAY = 5, 5
+EPOCHS, EPOCHS_DECAY = 3, 3
 TURN_OVERSAMPLE = 6  # turning samples count this many times (see dataset.oversample_turns)
 
 
@@ -70,17 +70,10 @@ TURN_OVERSAMPLE = 6  # turning samples count this many times (see dataset.oversa
 # at lr 1e-3 reached IOU 0.66 on training frames after 120 steps.
 LR = 1e-3
 RECON_LOSS = "bce"
-# Reconstruction loss rows weighted by ground distance (dataset.ground_row_weight): 1 near,
-# up to 6 at 30 m, where a turn 12-15 m ahead is only a few rows of the 64.
-ROW_WEIGHT_REF_M, ROW_WEIGHT_MAX = 5.0, 6.0
-
-
-def row_weight(folders: list[Path]) -> tuple[float, ...]:
-    """The row weights for the training drives' camera (all drives share one camera)."""
-    from navviz.session import Session
-
-    calib = Session.open(folders[0]).manifest.calibration
-    return ground_row_weight(calib, GENERATOR.input_hw, ROW_WEIGHT_REF_M, ROW_WEIGHT_MAX)
+# Tried and not used: weighting the loss rows by ground distance (TrainConfig.row_weight,
+# dataset.ground_row_weight, 1 near to 6 at 30 m). Same data, 1,716 steps, basic: compliance
+# 76 % weighted vs 81 % uniform, IOU 85.4 vs 84.9 %; so the shipped models keep pix2pix's
+# uniform loss.
 
 
 def model_config(name: str, epochs: int = EPOCHS, epochs_decay: int = EPOCHS_DECAY,
@@ -108,7 +101,7 @@ def simulate_missing(sessions_dir: Path) -> list[Path]:
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int = EPOCHS,
              epochs_decay: int = EPOCHS_DECAY) -> Path:
     """Train shipped model ``name``, then export it."""
-    cfg = model_config(name, epochs, epochs_decay, row_weight(folders))
+    cfg = model_config(name, epochs, epochs_decay)
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
              "turn_oversample": TURN_OVERSAMPLE}
