@@ -148,7 +148,7 @@ def test_playback_then_pause_shows_the_current_frame(tab) -> None:  # noqa: ANN0
     want = render.camera_overlay(res.image, res.path_probs[0], s.manifest.calibration, page.state.toggles,
                                  res.real_mask, res.scan)
     assert np.array_equal(page.h.views.camera.image, want), "the camera view is the paused frame's"
-    keep, _ = thin_laser(len(res.scan.points_vehicle_m))
+    keep = thin_laser(res.scan.points_vehicle_m)
     assert np.array_equal(page.h.scene.laser.points, res.scan.points_vehicle_m[keep].astype(np.float16))
     choose(pg, "Speed", "1x")
     for _ in range(frame):  # back to frame 0 for the tests below

@@ -57,3 +57,16 @@ def test_map_view_centres_the_current_pose_and_ground_texture_faces_forward() ->
     # heading north: "ahead" is north, the blue block is now to the right (-y in the vehicle frame, lower rows)
     tex_n = canvas.ground_texture(np.array([24.0, 0.0, np.pi / 2]), 40.0, 80)
     assert tex_n[75, 40, 2] == 255 and tex_n[5, 40, 2] != 255
+
+
+def test_laser_thinning_keeps_one_return_per_voxel_and_all_sparse_ones() -> None:
+    from navviz.ui.panels.scene import thin_laser
+
+    rng = np.random.default_rng(0)
+    dense = rng.uniform(0.0, 0.1, (500, 3)).astype(np.float32) + np.float32(2.0)  # one 15 cm cube near the car
+    sparse = np.stack([np.linspace(-40, 40, 50), np.full(50, -3.0), np.full(50, 1.0)], 1).astype(np.float32)
+    pts = np.concatenate([dense, sparse])
+    keep = thin_laser(pts)
+    assert np.all(np.diff(keep) > 0)  # ascending: the scan order stays
+    assert len(keep) <= 1 + 8 + 50 and set(range(500, 550)) <= set(keep.tolist())  # every sparse return kept
+    assert len(thin_laser(np.zeros((0, 3), np.float32))) == 0

@@ -5,9 +5,7 @@ and the map under it all as a clickable ground plane (select a frame / pin a rou
 Nodes are added once and then updated through their handles, and only when what they
 show changed (``Shown``): the laser points, the ground map and the human's future follow
 the frame, the cost map and the planned path the frame and the probe. The laser scan is
-thinned to at most ``MAX_LASER_POINTS`` (every k-th return, so the scan pattern stays
-even) with slightly larger points: the browser draws the scene in software on
-GPU-less machines, and every point is bytes on the wire each frame.
+thinned to one return per 15 cm cube (``thin_laser``) and drawn with slightly larger points.
 """
 
 from __future__ import annotations
@@ -28,15 +26,21 @@ GROUND_EXTENT_M = 80.0
 GROUND_PX = (256, 512)  # texture side: the map's own resolution within these (simulated maps: 0.5 m/px -> 256)
 GROUND_Z = -0.05
 EMPTY3 = np.zeros((1, 3), np.float32)
-MAX_LASER_POINTS = 12_000
-LASER_POINT_M = 0.06
+LASER_VOXEL_M = 0.15  # the 3D view keeps one laser return per cube of this side
+LASER_POINT_M = 0.08
 
 
-def thin_laser(n: int, limit: int = MAX_LASER_POINTS) -> tuple[slice, float]:
-    """(which returns to show, point size) for a scan of ``n`` returns: every k-th return,
-    k the smallest keeping at most ``limit``; points grow by sqrt(k) to keep the coverage."""
-    k = max(1, -(-n // limit))
-    return slice(None, None, k), LASER_POINT_M * float(np.sqrt(k))
+def thin_laser(points_vehicle_m: np.ndarray, voxel_m: float = LASER_VOXEL_M) -> np.ndarray:
+    """Indices (ascending) of one return per ``voxel_m`` cube: the dense rings near the car
+    thin out, the sparse far returns all stay (a 20,000-return scan of the demo drive keeps
+    ~14,000). Fewer points to send each frame and for the browser to draw, in software
+    WebGL on GPU-less machines, on every animation frame."""
+    if len(points_vehicle_m) == 0:
+        return np.zeros(0, np.intp)
+    q = np.floor(points_vehicle_m / voxel_m).astype(np.int64) & 0x1FFFFF  # 21 bits an axis (+-157 km)
+    key = (q[:, 0] << 42) | (q[:, 1] << 21) | q[:, 2]
+    _, first = np.unique(key, return_index=True)
+    return np.sort(first)
 
 
 @dataclass
@@ -99,12 +103,11 @@ def update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: M
         h.ground.image = canvas.ground_texture(pose[[0, 1, 3]], GROUND_EXTENT_M, side)
     pts = res.scan.points_vehicle_m
     if len(pts) and shown.changed("laser", (frame_key, state.toggles.laser_colour)):
-        keep, size = thin_laser(len(pts))
+        keep = thin_laser(pts)
         pts = pts[keep]
         cols = (render.intensity_colours(res.scan.intensity[keep]) if state.toggles.laser_colour == "intensity"
                 else render.height_colours(pts))
         h.laser.points, h.laser.colors = pts.astype(np.float32), cols
-        h.laser.point_size = size
     if shown.changed("future", frame_key):
         _set_segments(h.future, _segments(res.future_vehicle_xy_m, 0.05), (40, 200, 40))
     if shown.changed("route", (frame_key, ctx.version)):
