@@ -9,7 +9,14 @@ Prints, server side:
 - control change -> views pushed (p50 / p90 ms): from the GUI callback's state change
   to the end of the redraw (recompute through the core, inference included, + push);
 - the redraw alone, and beside it the baseline measured in the same run: the core
-  pipeline ``compute_frame`` on the same frames without the page (ratio = UI overhead);
+  pipeline ``compute_frame`` on the same frames without the page (ratio = UI overhead; below 1
+  when what the page keeps between redraws saves more than drawing costs);
+- the stage split in CPU time (wall figures on a shared machine are noisy): per computed
+  result the core stages (read, instruction, predict, costmap, metrics), per redraw the
+  drawing + sending parts (panels, views, scene, record, send), medians; and the server
+  process's whole CPU time per redraw (websocket thread, label worker and all);
+- the predictor's forward, fused (BatchNorm folded, channels-last) against the plain eval
+  generator in the same run;
 - playback: frames drawn per second at 8x speed (the player waits for each redraw).
 
 Targets (issue 6): p50 <= 50 ms per change, playback >= 20 frames/s.
@@ -43,11 +50,47 @@ def pct(v: list[float], q: float) -> float:
 def session_root(args: argparse.Namespace) -> tuple[Path, str]:
     if args.session:
         return args.sessions, args.session
-    from conftest import write_tiny_session
+    from factories import write_tiny_session
 
     root = Path(tempfile.mkdtemp(prefix="bench_ui_"))
     write_tiny_session(root / "drive", frames=200, h=314, w=648)
     return root, "drive"
+
+
+def stage_split(rows: list[dict[str, float]]) -> str:
+    """'stage p50 ms' for each key of the rows (CPU ms dicts), plus their sum."""
+    if not rows:
+        return "(none)"
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    med = {k: pct([r.get(k, 0.0) for r in rows], 50) for k in keys}
+    total = pct([sum(r.values()) for r in rows], 50)
+    return ", ".join(f"{k} {v:.1f}" for k, v in med.items()) + f" | total p50 {total:.1f} ms"
+
+
+def forward_baseline(page) -> str:  # noqa: ANN001
+    """The predictor's fused forward against the plain eval generator, CPU ms, same run."""
+    import torch
+
+    pred = page.predictors.get(page.state.probe.variant)
+    if pred is None:
+        return "geometric variant: no network"
+    x = np.random.default_rng(0).uniform(-1, 1, (1, 6, *pred.input_hw)).astype(np.float32)
+
+    def plain() -> None:
+        with torch.inference_mode():
+            pred.generator(torch.from_numpy(x))
+
+    def cpu_ms(fn, n: int = 40) -> float:  # noqa: ANN001
+        fn()
+        out = []
+        for _ in range(n):
+            c = time.thread_time()
+            fn()
+            out.append(1000 * (time.thread_time() - c))
+        return float(np.median(out))
+
+    fused, base = cpu_ms(lambda: pred.forward(x)), cpu_ms(plain)
+    return f"fused {fused:.2f} ms vs plain eval generator {base:.2f} ms CPU ({base / max(fused, 1e-9):.2f}x)"
 
 
 def drive_controls(pg, page, n: int) -> list[float]:  # noqa: ANN001
@@ -113,9 +156,14 @@ def main() -> int:
             screenshots(pg, page, args.screenshots)
         draws0 = len(page.refresher.times_ms)
         cpu0 = len(page.refresher.cpu_ms)
+        comp0, push0 = len(page.compute_cpu_ms), len(page.push_cpu_ms)
+        proc0 = time.process_time()
         lat = drive_controls(pg, page, args.changes)
+        proc = time.process_time() - proc0
         draws = list(page.refresher.times_ms)[draws0:]
         cpu = list(page.refresher.cpu_ms)[cpu0:]
+        comp = list(page.compute_cpu_ms)[comp0:]
+        pushes = list(page.push_cpu_ms)[push0:]
         # baseline in the same run: the core pipeline alone on the frames just shown
         ctx, probe = page.state.ctx, page.state.probe
         base = []
@@ -123,25 +171,36 @@ def main() -> int:
             t0 = time.perf_counter()
             compute_frame(ctx, f, probe, page.predictors)
             base.append(1000 * (time.perf_counter() - t0))
+        load = os.getloadavg()
         print(f"control change -> views pushed: p50 {pct(lat, 50):.1f} ms, p90 {pct(lat, 90):.1f} ms "
               f"({len(lat)} redraws; target p50 <= 50 ms)")
         print(f"redraw alone: p50 {pct(draws, 50):.1f} ms; core compute_frame baseline p50 {pct(base, 50):.1f} ms; "
               f"ratio {pct(draws, 50) / max(pct(base, 50), 1e-9):.2f}x")
         print(f"redraw CPU time (refresher thread): p50 {pct(cpu, 50):.1f} ms, p90 {pct(cpu, 90):.1f} ms; "
-              f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-        push = list(page.push_ms)
-        print(f"drawing + sending the views (part of each redraw): p50 {pct(push, 50):.1f} ms")
-        if page.last_result is not None:
-            print("last frame stages (ms): " + ", ".join(f"{k} {v:.1f}" for k, v in page.last_result.timings_ms.items()))
+              f"server process CPU {1000 * proc / max(len(lat), 1):.1f} ms per redraw (all threads); "
+              f"load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} on {os.cpu_count()} cores")
+        print(f"stage split, CPU ms p50 -- compute ({len(comp)} results): {stage_split(comp)}")
+        print(f"stage split, CPU ms p50 -- drawing + sending ({len(pushes)} redraws): {stage_split(pushes)}")
+        push = list(page.push_ms)[push0:]
+        print(f"drawing + sending the views (part of each redraw): wall p50 {pct(push, 50):.1f} ms")
+        print(f"predictor forward: {forward_baseline(page)}")
         choose(pg, "Speed", "8x")
         n0, t0, c0 = page.player.frames_drawn, time.time(), len(page.refresher.cpu_ms)
+        comp0, push0, hits0, proc0 = len(page.compute_cpu_ms), len(page.push_cpu_ms), page.prefetch_hits, time.process_time()
         pg.get_by_role("button", name="Play").click()
         time.sleep(args.play_s)
         pg.get_by_role("button", name="Pause").click()
-        fps = (page.player.frames_drawn - n0) / (time.time() - t0)
+        dt = time.time() - t0
+        frames = page.player.frames_drawn - n0
+        fps = frames / dt
+        proc = time.process_time() - proc0
         play_cpu = list(page.refresher.cpu_ms)[c0:]
-        print(f"playback at 8x: {fps:.1f} frames/s drawn (target >= 20); redraw CPU p50 {pct(play_cpu, 50):.1f} ms "
-              f"= at most {1000 / max(pct(play_cpu, 50), 1e-9):.0f} frames/s on a free core")
+        print(f"playback at 8x: {fps:.1f} frames/s drawn (target >= 20); {page.prefetch_hits - hits0} of {frames} "
+              f"frames computed ahead on the prefetch thread; refresher CPU p50 {pct(play_cpu, 50):.1f} ms per frame; "
+              f"server process CPU {1000 * proc / max(frames, 1):.1f} ms per frame ({100 * proc / dt:.0f} % of a core); "
+              f"load average {os.getloadavg()[0]:.1f}")
+        print(f"playback stage split, CPU ms p50 -- compute: {stage_split(list(page.compute_cpu_ms)[comp0:])}")
+        print(f"playback stage split, CPU ms p50 -- drawing + sending: {stage_split(list(page.push_cpu_ms)[push0:])}")
         browser.close()
     app.stop()
     return 0
