@@ -84,6 +84,7 @@ class Page:
         self.push_cpu_ms: deque[dict[str, float]] = deque(maxlen=2000)  # its CPU time per part, per redraw
         self.compute_cpu_ms: deque[dict[str, float]] = deque(maxlen=2000)  # stage CPU times per computed result
         self.prefetch_hits = 0
+        self._closed = False
         self._draw_lock = threading.Lock()
         if session_name:
             self.open_session(self.state, session_name, notify=False)
@@ -238,6 +239,8 @@ class Page:
             state = copy.copy(state)  # a snapshot: callbacks may change the live state meanwhile
             state.edit = copy.copy(state.edit)
         with self._draw_lock:
+            if self._closed:  # the tab went away (a label or playback may still ask for a redraw)
+                return
             try:
                 res = self.result(state)
             except NavvizError as exc:
@@ -277,6 +280,7 @@ class Page:
             self.push_cpu_ms.append(cpu)
 
     def close(self) -> None:
+        self._closed = True  # (no lock: close may run on the server's event loop, which a draw may wait on)
         self.player.stop()
         self.refresher.stop()
         self._prefetcher.shutdown(wait=False, cancel_futures=True)
