@@ -45,9 +45,9 @@ WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
 # The shipped models: the three variants and the L1-only baseline (rand_per data, no GAN term).
 SHIPPED = ("basic", "rand_navi", "rand_per", "l1_only")
 # The variant the UI opens with: the one that holds up best under localization error.
-# Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 76.7 % at the hard
-# level (0.7 points below minor) and 74.7 % at 8 m of GPS error, where basic falls to 68.9 %
-# (-12 points) and rand_per stays near 66-68 %.
+# Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 83.0 % at the hard
+# level (1.0 point below minor) and 81.3 % at 8 m of GPS error, where basic falls to 72.8 %
+# (-12 points) and rand_per to 77.2 %; it also follows the most instructions (85.7 %).
 DEFAULT_VARIANT = "rand_navi"
 
 
