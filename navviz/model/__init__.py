@@ -45,9 +45,9 @@ WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
 # The shipped models: the three variants and the L1-only baseline (rand_per data, no GAN term).
 SHIPPED = ("basic", "rand_navi", "rand_per", "l1_only")
 # The variant the UI opens with: the one that holds up best under localization error.
-# Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 83.0 % at the hard
-# level (1.0 point below minor) and 81.3 % at 8 m of GPS error, where basic falls to 72.8 %
-# (-12 points) and rand_per to 77.2 %; it also follows the most instructions (85.7 %).
+# Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 82.6 % at the hard
+# level (1.2 points below minor) and 80.3 % at 8 m of GPS error, where basic falls to 72.7 %
+# (-13 points) and rand_per to 78.1 %; it follows 95.2 % of the junction instructions.
 DEFAULT_VARIANT = "rand_navi"
 
 

@@ -28,7 +28,7 @@ from navviz.model import SHIPPED, WEIGHTS_DIR
 from navviz.model.cache import sessions_samples
 from navviz.model.checkpoint import load_networks, save_checkpoint
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig, TrainConfig
-from navviz.model.dataset import oversample_turns
+from navviz.model.dataset import ground_row_weight, oversample_turns
 from navviz.model.train import CHECKPOINT_NAME, train
 
 
@@ -70,10 +70,19 @@ TURN_OVERSAMPLE = 6  # turning samples count this many times (see dataset.oversa
 # at lr 1e-3 reached IOU 0.66 on training frames after 120 steps.
 LR = 1e-3
 RECON_LOSS = "bce"
-# Tried and not used: weighting the loss rows by ground distance (TrainConfig.row_weight,
-# dataset.ground_row_weight, 1 near to 6 at 30 m). Same data, 1,716 steps, basic: compliance
-# 76 % weighted vs 81 % uniform, IOU 85.4 vs 84.9 %; so the shipped models keep pix2pix's
-# uniform loss.
+# The reconstruction loss weights rows by ground distance (dataset.ground_row_weight): 1 near,
+# up to 6 at 30 m, where a turn 12-15 m ahead is only a few rows of the 64. Measured on the
+# test drive's junction probes with rand_navi after 5,148 steps: 95.2 % of the instructions
+# followed with the weights, 85.7 % without (at 1,716 steps, basic: 76 vs 81 %).
+ROW_WEIGHT_REF_M, ROW_WEIGHT_MAX = 5.0, 6.0
+
+
+def row_weight(folders: list[Path]) -> tuple[float, ...]:
+    """The row weights for the training drives' camera (all drives share one camera)."""
+    from navviz.session import Session
+
+    calib = Session.open(folders[0]).manifest.calibration
+    return ground_row_weight(calib, GENERATOR.input_hw, ROW_WEIGHT_REF_M, ROW_WEIGHT_MAX)
 
 
 def model_config(name: str, epochs: int = EPOCHS, epochs_decay: int = EPOCHS_DECAY,
@@ -101,7 +110,7 @@ def simulate_missing(sessions_dir: Path) -> list[Path]:
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int = EPOCHS,
              epochs_decay: int = EPOCHS_DECAY) -> Path:
     """Train shipped model ``name``, then export it."""
-    cfg = model_config(name, epochs, epochs_decay)
+    cfg = model_config(name, epochs, epochs_decay, row_weight(folders))
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
              "turn_oversample": TURN_OVERSAMPLE}
