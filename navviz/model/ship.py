@@ -7,7 +7,7 @@ Writes ``navviz/weights/<name>.safetensors`` (generator only, float16, configs i
 ``<name>.json`` (how it was made: drives, settings, epochs, losses, wall time) for the
 three variants and the L1-only baseline (``rand_per`` data, no adversarial term). The
 architecture and schedule below were chosen for the UI's latency budget and for training
-on a 2-core CPU in about 10-15 minutes per model; see the numbers in ``<name>.json``.
+on a 2-core CPU in about 18-30 minutes per model; see the numbers in ``<name>.json``.
 """
 
 from __future__ import annotations
