@@ -224,7 +224,7 @@ def with_real_mask(ctx: DriveContext, res: FrameResult, real_mask: np.ndarray | 
 
 
 def _direction(ctx: DriveContext, frame: int, source: str) -> str:
-    """The direction the stand-in predictor draws: the fake, or where the route turns."""
+    """The direction the geometric variant draws: the fake, or where the route turns."""
     if source != "route":
         return source
     ahead = route_nearby(ctx, frame, 25.0)

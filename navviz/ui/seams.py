@@ -131,7 +131,9 @@ def predict_paths(predictors: Predictors, variant: str, images: list[np.ndarray]
         return list(predictor.predict_batch(images, instructions))  # lists: a repeated image is resized once
     out = []
     for d in directions:
-        key = (id(calibration), d)
+        # by value: an id() is reused once a closed session's calibration is freed
+        key = (tuple(calibration.image_hw), calibration.K.tobytes(), calibration.dist.tobytes(),
+               calibration.T_vehicle_camera.tobytes(), d)
         if key not in predictors._geometric:
             predictors._geometric[key] = band_mask(arc_centreline(d), 3.0, calibration, ground=ground).astype(np.float32)
         out.append(predictors._geometric[key])

@@ -100,7 +100,7 @@ def update(h: Handles, state: AppState) -> None:
         mf, mm = np.asarray(e.moved_frames), np.asarray(e.moved_m)
         moved = (f"\n\nmoved frames {int(mf.min())}–{int(mf.max())} ({len(mf)}), by up to {mm.max():.1f} m "
                  f"(mean {mm.mean():.1f} m)")
-    rev = "unsaved stand-in" if ctx.revision is None else f"revision {ctx.revision}"
+    rev = "computed on open, not saved yet" if ctx.revision is None else f"revision {ctx.revision}"
     h.info.content = (
         f"frame {state.frame} → route point **{aligned}** (s = {float(ctx.alignment.s_m[state.frame]):.1f} m)\n\n"
         f"pins: {pins or 'none'}{' …' if len(e.pins) > 12 else ''}\n\n"

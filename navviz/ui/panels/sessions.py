@@ -44,7 +44,7 @@ def build(client: Any, state: AppState, open_session: Any) -> Handles:
 
 
 def update(h: Handles, state: AppState, infos: list[SessionInfo] | None = None) -> None:
-    """Show the opened drive, a broken session's error, and the stand-ins in use."""
+    """Show the opened drive (frames, km, duration, provenance) or a broken session's error."""
     if state.error:
         h.info.content = f"**Cannot open this session:** `{state.error}`"
     elif state.ctx is not None:
