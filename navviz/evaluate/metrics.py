@@ -1,7 +1,9 @@
 """The paper's path metrics: IOU, cover_rate, dyaw; and the turn a path takes.
 
-All take boolean masks ``(H, W)``; ``dyaw`` and ``turn_direction`` also need the camera
-calibration to project the path centre line onto the flat ground (vehicle frame).
+All take boolean masks ``(H, W)``; for a prediction that is ``path_mask(prob)``, the
+thresholded probability cut to the one region the vehicle drives into (``navviz.model.path``).
+``dyaw`` and ``turn_direction`` also need the camera calibration to project the path
+centre line onto the flat ground (vehicle frame).
 
 Definitions (the paper, "Evaluation Metrics"):
 - ``iou`` = |pred AND real| / |pred OR real|.
@@ -19,7 +21,11 @@ from typing import Literal
 import numpy as np
 
 from navviz.geometry import pixels_to_ground
+from navviz.model.path import PATH_THRESHOLD, path_mask
 from navviz.session import Calibration
+
+__all__ = ["PATH_THRESHOLD", "centre_line", "cover_rate", "dyaw", "ground_centre_line", "iou", "path_mask",
+           "path_yaw", "turn_direction"]
 
 Turn = Literal["straight", "left", "right"]
 

@@ -19,7 +19,7 @@ from tqdm import tqdm
 
 from navviz.costmap import CostMapBuilder, CostMapConfig, trajectory_nll
 from navviz.errors import NavvizError
-from navviz.evaluate.metrics import cover_rate, dyaw, iou, turn_direction
+from navviz.evaluate.metrics import PATH_THRESHOLD, cover_rate, dyaw, iou, path_mask, turn_direction
 from navviz.labels import LabelConfig, future_trajectory_vehicle, geometric_path_mask, weak_label
 from navviz.model import Predictor
 from navviz.route import (
@@ -45,7 +45,7 @@ class EvalConfig:
     max_frames: int | None = None  # cap on evaluated frames per session (None: all)
     gps_errors_m: tuple[float, ...] = (0.0, 1.0, 2.5, 4.0, 8.0)  # Table III and the IOU curve
     curve_errors_m: tuple[float, ...] = (0.0, 1.0, 2.0, 2.5, 3.0, 4.0, 6.0, 8.0)
-    threshold: float = 0.5  # path probability above which a pixel is path
+    threshold: float = PATH_THRESHOLD  # path probability above which a pixel is path (then ``path_mask``)
     seed: int = 0  # offsets are sampled from this seed, so every model sees the same ones
     compliance: bool = True
 
@@ -129,7 +129,7 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
         for c, prob in zip(conds, probs):
             cm = costmaps.build(prob, scan)
             rows.append({"session": session.name, "model": name, "condition": c.name, "group": c.group, "frame": frame,
-                         **_metrics(prob > cfg.threshold, real, cm, fut5, fut10, calib)})
+                         **_metrics(path_mask(prob, cfg.threshold), real, cm, fut5, fut10, calib)})
     s_m = float(alignment.s_m[frame])
     for c in conds:
         geo = geometric_path(session, frame, rp.xy_m, s_m, c.offset, label_cfg)
@@ -156,7 +156,7 @@ def compliance_rows(session: Session, alignment, models: dict[str, Predictor],
             inst = frame_instruction(session, alignment, f, renderer.config, source="pose", fake=opt,
                                      renderer=renderer).image
             for name, model in models.items():
-                got = turn_direction(model.predict(image, inst) > 0.5, calib)
+                got = turn_direction(path_mask(model.predict(image, inst)), calib)
                 rows.append({"session": session.name, "model": name, "frame": f, "told": opt, "went": got, "ok": got == opt})
     return rows
 

@@ -38,7 +38,7 @@ class ExportConfig:
     map_in_3d: bool = True  # lay the plan-view map on the ground in the 3D view
     products: bool = True  # run the stages (instruction, prediction, cost map, metrics); False: sensors only
     human_future_m: float = 10.0  # metres of the driver's future trajectory logged per frame
-    threshold: float = 0.5  # path probability above which a pixel counts as path (metrics)
+    threshold: float = 0.5  # path probability above which a pixel counts as path (metrics, via path_mask)
     mesh_every: int = 1  # log the cost-map 3D mesh on every k-th frame (it is the biggest stream)
     mesh_stride: int = 3  # ... on every k-th grid row and column (1: every cell; 3: ~0.1 MB a frame)
     flush_every: int = 20  # wait for the sink every k frames: without it the writer's queue grows with the drive
@@ -114,7 +114,7 @@ class DriveStages:
         st.labels = _stage("labels", need=("weak_label", "future_trajectory_vehicle", "geometric_path_mask"))
         st.costmap = _stage("costmap", need=("build_cost_map", "cost_map_mesh", "plan_path", "trajectory_nll",
                                              "render_cost_map"))
-        st.metrics = _stage("evaluate.metrics", need=("iou", "cover_rate", "dyaw"))
+        st.metrics = _stage("evaluate.metrics", need=("iou", "cover_rate", "dyaw", "path_mask"))
         for name, mod in (("navviz.route", st.route), ("navviz.labels", st.labels),
                           ("navviz.costmap", st.costmap), ("navviz.evaluate", st.metrics)):
             if mod is None:
@@ -211,7 +211,7 @@ class DriveStages:
         m: dict[str, float] = {}
         prob, real = out.get("path_prob"), out.get("path_mask")
         if self.metrics is not None and prob is not None and real is not None and real.any():
-            pred = prob > self.config.threshold
+            pred = self.metrics.path_mask(prob, self.config.threshold)
             calib = self.session.manifest.calibration
             m.update(iou=self.metrics.iou(pred, real), cover_rate=self.metrics.cover_rate(pred, real),
                      dyaw_deg=self.metrics.dyaw(pred, real, calib))

@@ -154,7 +154,7 @@ def route_nearby(ctx: DriveContext, frame: int, radius_m: float = 40.0) -> np.nd
 def _metrics(ctx: DriveContext, frame: int, prob: np.ndarray, real: np.ndarray | None, cm: Any,
              future: np.ndarray, centre_xy_m: np.ndarray) -> dict[str, float]:
     calib = ctx.session.manifest.calibration
-    pred = prob > 0.5
+    pred = M.path_mask(prob)
     nan = float("nan")
     out = {"iou": nan, "cover_rate": nan, "dyaw_deg": nan}
     if real is not None:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from navviz.evaluate.metrics import centre_line
+from navviz.evaluate.metrics import centre_line, path_mask
 from navviz.geometry import invert_T, project_points, transform_points
 from navviz.session import Calibration, LaserScan
 
@@ -47,7 +47,7 @@ def camera_overlay(image: np.ndarray, path_prob: np.ndarray, calibration: Calibr
     if toggles.laser and scan is not None and len(scan.points_vehicle_m):
         _draw_laser(out, scan, calibration)
     if toggles.centre_line:
-        line = centre_line(path_prob > 0.5)
+        line = centre_line(path_mask(path_prob))
         if len(line) > 1:
             cv2.polylines(out, [np.round(line).astype(np.int32)], False, CENTRE_RGB, 2)
     return out

@@ -70,3 +70,16 @@ def test_laser_thinning_keeps_one_return_per_voxel_and_all_sparse_ones() -> None
     assert np.all(np.diff(keep) > 0)  # ascending: the scan order stays
     assert len(keep) <= 1 + 8 + 50 and set(range(500, 550)) <= set(keep.tolist())  # every sparse return kept
     assert len(thin_laser(np.zeros((0, 3), np.float32))) == 0
+
+
+def test_centre_line_follows_the_vehicle_region_not_an_island() -> None:
+    calib = tiny_calibration(64, 96)
+    img = np.full((64, 96, 3), 100, np.uint8)
+    prob = np.zeros((64, 96), np.float32)
+    prob[30:, 40:50] = 0.9  # the path from the bottom edge up
+    prob[2:8, 85:95] = 0.9  # an island at the top-right corner
+    line_only = render.Toggles(real_mask=False, laser=False, centre_line=True)
+    no_line = render.Toggles(real_mask=False, laser=False, centre_line=False)
+    drawn = (render.camera_overlay(img, prob, calib, line_only) != render.camera_overlay(img, prob, calib, no_line)).any(axis=2)
+    rows = np.nonzero(drawn.any(axis=1))[0]
+    assert rows.min() >= 28 and drawn[45, 43:47].any()  # the stroke stays on the path (2 px wide)
