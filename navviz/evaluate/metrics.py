@@ -8,7 +8,8 @@ centre line onto the flat ground (vehicle frame).
 Definitions (the paper, "Evaluation Metrics"):
 - ``iou`` = |pred AND real| / |pred OR real|.
 - centre line of a mask = for each image row with path pixels, the mean column.
-- ``cover_rate`` = share of the predicted centre-line pixels that lie inside the real mask.
+- ``cover_rate`` = share of the predicted centre-line pixels that lie inside the real mask;
+  ``cover_misses`` splits the rest into rows beyond the real mask's far end and rows beside it.
 - ``dyaw`` = |yaw(pred centre line) - yaw(real centre line)| in degrees, where the yaw of a
   centre line is the heading, in the vehicle frame, of the chord from its nearest to its
   farthest ground point within ``max_range_m``.
@@ -24,7 +25,7 @@ from navviz.geometry import pixels_to_ground
 from navviz.model.path import PATH_THRESHOLD, path_mask
 from navviz.session import Calibration
 
-__all__ = ["PATH_THRESHOLD", "centre_line", "cover_rate", "dyaw", "ground_centre_line", "iou", "path_mask",
+__all__ = ["PATH_THRESHOLD", "centre_line", "cover_misses", "cover_rate", "dyaw", "ground_centre_line", "iou", "path_mask",
            "path_yaw", "turn_direction"]
 
 Turn = Literal["straight", "left", "right"]
@@ -58,6 +59,24 @@ def cover_rate(pred: np.ndarray, real: np.ndarray) -> float:
     u = np.clip(np.round(line[:, 0]).astype(int), 0, real.shape[1] - 1)
     v = line[:, 1].astype(int)
     return float(real[v, u].mean())
+
+
+def cover_misses(pred: np.ndarray, real: np.ndarray) -> tuple[float, float]:
+    """Where the predicted centre line leaves the real mask, as shares of its pixels:
+    (beyond, within). ``beyond``: rows above the real mask's top row, where the weak label
+    knows nothing (its length limit, an occluder); ``within``: rows the real mask spans,
+    where the line is beside it. ``cover_rate + beyond + within == 1``; NaNs if nothing is predicted."""
+    line = centre_line(pred)
+    real = np.asarray(real, bool)
+    if len(line) == 0:
+        return float("nan"), float("nan")
+    u = np.clip(np.round(line[:, 0]).astype(int), 0, real.shape[1] - 1)
+    v = line[:, 1].astype(int)
+    miss = ~real[v, u]
+    rows = np.nonzero(real.any(axis=1))[0]
+    top = int(rows.min()) if len(rows) else real.shape[0]
+    beyond = miss & (v < top)
+    return float(beyond.mean()), float((miss & ~beyond).mean())
 
 
 def ground_centre_line(mask: np.ndarray, calibration: Calibration, max_range_m: float = 25.0) -> np.ndarray:

@@ -24,6 +24,10 @@ def _path_row(rows: list[dict]) -> dict[str, float]:
             "dyaw_deg": _mean(rows, "dyaw_deg"), "frames": len(rows)}
 
 
+def _miss_row(rows: list[dict]) -> dict[str, float]:
+    return {"beyond_pct": 100 * _mean(rows, "miss_beyond"), "within_pct": 100 * _mean(rows, "miss_within")}
+
+
 def _nll_row(rows: list[dict]) -> dict[str, float]:
     out: dict[str, float] = {}
     for d in ("5m", "10m"):
@@ -45,6 +49,7 @@ def tables(rec: Records, cfg: EvalConfig) -> dict[str, Any]:
     t1 = {m: {**_path_row(sel[(m, "precise")]), "paper": paper.TABLE_I.get(m)} for m in models}
     t2 = {m: {lv: {**_path_row(sel[(m, lv)]), "paper": paper.TABLE_II.get(m, {}).get(lv)} for lv in paper.LEVELS}
           for m in models}
+    misses = {m: _miss_row(sel[(m, "precise")]) for m in models}
     t3 = {m: {**_nll_row(sel[(m, "precise")]), "paper": paper.TABLE_III.get(m)} for m in models}
     t3_gps = {m: {f"{e:g}": _nll_row(sel[(m, cond(e))]) for e in cfg.gps_errors_m} for m in models}
     curve = {m: {f"{e:g}": 100 * _mean(sel[(m, cond(e))], "iou") for e in cfg.curve_errors_m} for m in models}
@@ -56,7 +61,7 @@ def tables(rec: Records, cfg: EvalConfig) -> dict[str, Any]:
                        "by_told": {t: 100 * float(np.mean([r["ok"] for r in rows if r["told"] == t]))
                                    for t in ("straight", "left", "right") if any(r["told"] == t for r in rows)}}
     frames = len({(r["frame"]) for r in rec.rows})
-    return {"frames": frames, "models": models, "table_I": t1, "table_II": t2, "table_III": t3,
+    return {"frames": frames, "models": models, "table_I": t1, "cover_misses": misses, "table_II": t2, "table_III": t3,
             "table_III_gps": t3_gps, "iou_vs_gps_error": curve, "compliance": comp,
             "config": {"stride": cfg.stride, "seed": cfg.seed, "threshold": cfg.threshold}}
 
@@ -75,6 +80,13 @@ def markdown(t: dict[str, Any]) -> str:
         p = r["paper"] or (None, None, None)
         L.append(f"| {m} | {_f(r['iou_pct'])} ({_f(p[0])}) | {_f(r['cover_rate_pct'])} ({_f(p[1])}) "
                  f"| {_f(r['dyaw_deg'])} ({_f(p[2])}) |")
+    L += ["", "### Where the centre line misses (precise pose)", "",
+          "Shares of the predicted centre line outside the real mask: in rows beyond the real mask's far end",
+          "(the weak label stops at its length limit or an occluder, so nothing is known there) and in",
+          "rows the real mask spans. cover_rate + beyond + beside = 100 %.", "",
+          "| model | cover_rate % | beyond the label % | beside the real path % |", "|---|---|---|---|"]
+    for m, r in t["cover_misses"].items():
+        L.append(f"| {m} | {_f(t['table_I'][m]['cover_rate_pct'])} | {_f(r['beyond_pct'])} | {_f(r['within_pct'])} |")
     L += ["", "## Table II: localization-error levels (IOU % / cover_rate % / dyaw deg)", "",
           "| model | minor | moderate | hard |", "|---|---|---|---|"]
     for m, lv in t["table_II"].items():
@@ -119,6 +131,9 @@ def csv_text(t: dict[str, Any]) -> str:
     for m, r in t["table_I"].items():
         for k, name in enumerate(names):
             w.writerow(["I", m, "precise", name, r[name], r["paper"][k] if r["paper"] else ""])
+    for m, r in t["cover_misses"].items():
+        for name in ("beyond_pct", "within_pct"):
+            w.writerow(["I_misses", m, "precise", f"cover_miss_{name}", r[name], ""])
     for m, lv in t["table_II"].items():
         for level, r in lv.items():
             for k, name in enumerate(names):

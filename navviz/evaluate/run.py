@@ -19,7 +19,7 @@ from tqdm import tqdm
 
 from navviz.costmap import CostMapBuilder, CostMapConfig, trajectory_nll
 from navviz.errors import NavvizError
-from navviz.evaluate.metrics import PATH_THRESHOLD, cover_rate, dyaw, iou, path_mask, turn_direction
+from navviz.evaluate.metrics import PATH_THRESHOLD, cover_misses, cover_rate, dyaw, iou, path_mask, turn_direction
 from navviz.labels import LabelConfig, future_trajectory_vehicle, geometric_path_mask, weak_label
 from navviz.model import Predictor
 from navviz.route import (
@@ -97,9 +97,12 @@ def geometric_path(session: Session, frame: int, route_xy_m: np.ndarray, s_m: fl
 
 
 def _metrics(pred: np.ndarray, real: np.ndarray, cost_map, fut5: np.ndarray, fut10: np.ndarray, calib) -> dict:
+    beyond, within = cover_misses(pred, real)
     return {
         "iou": iou(pred, real),
         "cover_rate": cover_rate(pred, real),
+        "miss_beyond": beyond,
+        "miss_within": within,
         "dyaw_deg": dyaw(pred, real, calib),
         "nll_5m": trajectory_nll(cost_map, fut5) if len(fut5) else float("nan"),
         "nll_10m": trajectory_nll(cost_map, fut10) if len(fut10) else float("nan"),

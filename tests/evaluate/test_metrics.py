@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from navviz.evaluate.metrics import centre_line, cover_rate, dyaw, iou, path_yaw, turn_direction
+from navviz.evaluate.metrics import centre_line, cover_misses, cover_rate, dyaw, iou, path_yaw, turn_direction
 from navviz.geometry import R_VEHICLE_CAMERA_NOMINAL, invert_T, make_T, project_points, transform_points
 from navviz.session import Calibration
 
@@ -49,6 +49,20 @@ def test_centre_line_and_cover_rate() -> None:
     real[3, 3] = True  # covers the row-3 centre (u=3) only
     assert cover_rate(pred, real) == pytest.approx(0.5)
     assert np.isnan(cover_rate(np.zeros((4, 6), bool), real))
+
+
+def test_cover_misses_split_beyond_and_beside_the_real_mask() -> None:
+    real = np.zeros((10, 8), bool)
+    real[4:, 2:5] = True  # the weak label spans rows 4-9, columns 2-4
+    pred = np.zeros((10, 8), bool)
+    pred[0:4, 3] = True  # 4 rows above the label's far end: beyond
+    pred[4:6, 6] = True  # 2 rows beside the real path: within
+    pred[6:, 3] = True  # 4 rows on it: covered
+    beyond, within = cover_misses(pred, real)
+    assert (beyond, within) == (pytest.approx(0.4), pytest.approx(0.2))
+    assert cover_rate(pred, real) + beyond + within == pytest.approx(1.0)
+    assert cover_misses(pred, np.zeros_like(real)) == (1.0, 0.0)  # no label: everything is beyond it
+    assert all(np.isnan(cover_misses(np.zeros_like(pred), real)))
 
 
 def test_ground_centre_line_matches_projection() -> None:
