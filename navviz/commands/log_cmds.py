@@ -95,7 +95,7 @@ def _report(res) -> None:  # noqa: ANN001
     where = res.path if res.path is not None else "the live viewer"
     print(f"wrote {res.frames} frames to {where} in {res.seconds:.1f} s (path model: {res.variant or 'none'})")
     if res.missing:
-        print(f"not logged (stage not installed): {', '.join(res.missing)}")
+        print(f"not logged (not found): {', '.join(res.missing)}")
 
 
 def _serve(args: argparse.Namespace, config) -> int:  # noqa: ANN001

@@ -28,8 +28,8 @@ from navviz.session import Session
 @dataclass(frozen=True)
 class ExportResult:
     """What an export wrote: ``frames`` logged, to ``path`` (None when live), in ``seconds``;
-    ``missing`` names the stages not installed (their streams are absent); ``variant`` the
-    model (or "geometric") that predicted the path, None if none did."""
+    ``missing`` names what could not be loaded (the default model's weights; its path streams
+    are absent); ``variant`` the model (or "geometric") that predicted the path, None if none did."""
 
     path: Path | None
     frames: int

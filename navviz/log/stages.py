@@ -1,24 +1,35 @@
 """The core stages one export frame runs through, loaded once per session.
 
-``DriveStages.load(session, config)`` finds the route points, the DTW alignment, the model
-(or the geometric baseline) and the cost-map stage; ``products(frame)`` runs one frame
-through them and returns ``FrameProducts`` for ``log_frame``. A stage that is not installed
-is listed in ``missing`` (and its streams are not logged); a stage that is installed but
-fails raises, so a broken stage never passes for an absent one.
+``DriveStages.load(session, config)`` loads the route points, the DTW alignment, the
+instruction renderer and the model (or the geometric baseline); ``products(frame)`` runs one
+frame through instruction -> path -> cost map -> metrics and returns ``FrameProducts`` for
+``log_frame``. Without shipped weights for the default model, the path streams are left out
+and ``missing`` says so; any other failure raises.
 """
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any, Literal
 
 import numpy as np
 
+from navviz.costmap import build_cost_map, cost_map_mesh, plan_path, render_cost_map, trajectory_nll
 from navviz.errors import NavvizError
+from navviz.evaluate.metrics import cover_rate, dyaw, iou, path_mask
+from navviz.labels import future_trajectory_vehicle, geometric_path_mask, weak_label
 from navviz.log.recording import FrameProducts
+from navviz.route import (
+    Alignment,
+    Instruction,
+    InstructionRenderer,
+    Offset,
+    RoutePoints,
+    frame_instruction,
+    load_alignment,
+    route_points,
+)
 from navviz.session import Session
 
 Fake = Literal["straight", "left", "right"]
@@ -70,37 +81,16 @@ class ExportConfig:
         return range(a, min(b, num_frames))
 
 
-def _stage(*modules: str, need: tuple[str, ...]) -> SimpleNamespace | None:
-    """The names ``need`` gathered from ``navviz.<module>`` packages (first found wins); None if
-    a module or a name has not landed yet."""
-    found: dict[str, Any] = {}
-    for name in modules:
-        try:
-            mod = importlib.import_module(f"navviz.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name is not None and exc.name.startswith("navviz."):  # the stage or one it needs is absent
-                return None
-            raise
-        for attr in need:
-            if attr not in found and hasattr(mod, attr):
-                found[attr] = getattr(mod, attr)
-    return SimpleNamespace(**found) if all(a in found for a in need) else None
-
-
 @dataclass
 class DriveStages:
     """The stages loaded for one session (see the module docstring)."""
 
     session: Session
     config: ExportConfig
-    route: SimpleNamespace | None = None
-    labels: SimpleNamespace | None = None
-    costmap: SimpleNamespace | None = None
-    metrics: SimpleNamespace | None = None
-    route_points: Any = None
-    alignment: Any = None
+    route_points: RoutePoints | None = None
+    alignment: Alignment | None = None
     predictor: Any = None
-    renderer: Any = None
+    renderer: InstructionRenderer | None = None
     variant: str | None = None
     missing: list[str] = field(default_factory=list)
 
@@ -109,51 +99,34 @@ class DriveStages:
         st = cls(session, config)
         if not config.products:
             return st
-        st.route = _stage("route", "route.store", "route.instruction",
-                          need=("route_points", "load_alignment", "frame_instruction", "Offset", "InstructionRenderer"))
-        st.labels = _stage("labels", need=("weak_label", "future_trajectory_vehicle", "geometric_path_mask"))
-        st.costmap = _stage("costmap", need=("build_cost_map", "cost_map_mesh", "plan_path", "trajectory_nll",
-                                             "render_cost_map"))
-        st.metrics = _stage("evaluate.metrics", need=("iou", "cover_rate", "dyaw", "path_mask"))
-        for name, mod in (("navviz.route", st.route), ("navviz.labels", st.labels),
-                          ("navviz.costmap", st.costmap), ("navviz.evaluate", st.metrics)):
-            if mod is None:
-                st.missing.append(name)
-        if st.route is not None:
-            st.route_points = st.route.route_points(session.route, session.manifest.georef)
-            st.alignment, _ = st.route.load_alignment(session.folder)
-            st.renderer = st.route.InstructionRenderer.for_session(session, st.alignment.settings)
+        st.route_points = route_points(session.route, session.manifest.georef)
+        st.alignment, _ = load_alignment(session.folder)
+        st.renderer = InstructionRenderer.for_session(session, st.alignment.settings)
         st._load_predictor()
         return st
 
     def _load_predictor(self) -> None:
         variant = self.config.variant
         if variant == GEOMETRIC:
-            if self.labels is None or self.route is None:
-                raise NavvizError("--variant geometric needs navviz.labels and navviz.route")
             self.variant = GEOMETRIC
             return
-        model = _stage("model", need=("Predictor", "shipped_weights", "DEFAULT_VARIANT"))
-        if model is None:
-            if variant is not None:
-                raise NavvizError(f"--variant {variant}: navviz.model is not installed")
-            self.missing.append("navviz.model")
-            return
+        from navviz.model import DEFAULT_VARIANT, Predictor, shipped_weights  # torch: only when a model runs
+
         if variant is not None and variant.endswith(".safetensors"):  # a checkpoint file, not a shipped name
             path = Path(variant)
             if not path.is_file():
                 raise NavvizError(f"{path}: no such checkpoint")
-            self.predictor, self.variant = model.Predictor.load(path), path.stem
+            self.predictor, self.variant = Predictor.load(path), path.stem
             return
-        name = variant or model.DEFAULT_VARIANT
+        name = variant or DEFAULT_VARIANT
         try:
-            path = model.shipped_weights(name)
+            path = shipped_weights(name)
         except (NavvizError, FileNotFoundError, KeyError):
             if variant is not None:
                 raise
-            self.missing.append(f"weights of {name}")
+            self.missing.append(f"weights of {name}")  # no default weights: log the rest without a path
             return
-        self.predictor, self.variant = model.Predictor.load(path), name
+        self.predictor, self.variant = Predictor.load(path), name
 
     # -- one frame ---------------------------------------------------------------------
     def products(self, frame: int, with_mesh: bool = True) -> FrameProducts:
@@ -162,10 +135,8 @@ class DriveStages:
             return FrameProducts()
         out: dict[str, Any] = {}
         inst = self._instruction(frame, out)
-        if self.labels is not None:
-            out["path_mask"] = self.labels.weak_label(self.session, frame).path_mask
-            out["human_future_xy_vehicle_m"] = self.labels.future_trajectory_vehicle(
-                self.session, frame, self.config.human_future_m)
+        out["path_mask"] = weak_label(self.session, frame).path_mask
+        out["human_future_xy_vehicle_m"] = future_trajectory_vehicle(self.session, frame, self.config.human_future_m)
         prob = self._path_prob(frame, inst)
         if prob is not None:
             out["path_prob"] = prob
@@ -173,52 +144,47 @@ class DriveStages:
         out["metrics"] = self._metrics(frame, out)
         return FrameProducts(**out)
 
-    def _instruction(self, frame: int, out: dict[str, Any]) -> Any:
-        if self.route is None:
-            return None
+    def _instruction(self, frame: int, out: dict[str, Any]) -> Instruction:
+        assert self.alignment is not None and self.renderer is not None
         lat, lon, yaw = self.config.offset_m_rad
-        inst = self.route.frame_instruction(self.session, self.alignment, frame, source=self.config.source,
-                                            offset=self.route.Offset(lat, lon, yaw), fake=self.config.fake,
-                                            renderer=self.renderer)
+        inst = frame_instruction(self.session, self.alignment, frame, source=self.config.source,
+                                 offset=Offset(lat, lon, yaw), fake=self.config.fake, renderer=self.renderer)
         out.update(instruction_rgb=inst.image, fake=self.config.fake,
                    instruction_xy_m=np.asarray(inst.center_xy_m, np.float64),
                    aligned_xy_m=np.asarray(self.alignment.xy_m[frame], np.float64))
         return inst
 
-    def _path_prob(self, frame: int, inst: Any) -> np.ndarray | None:
+    def _path_prob(self, frame: int, inst: Instruction) -> np.ndarray | None:
         if self.variant == GEOMETRIC:
+            assert self.route_points is not None and self.alignment is not None
             yaw = float(self.session.pose_at_frames(np.array([frame]))[0, 3]) + self.config.offset_m_rad[2]
             pose = np.array([*np.asarray(inst.center_xy_m, float)[:2], yaw])
-            mask = self.labels.geometric_path_mask(self.route_points.xy_m, pose, self.session.manifest.calibration,
-                                                   near_s_m=float(self.alignment.s_m[frame]))
+            mask = geometric_path_mask(self.route_points.xy_m, pose, self.session.manifest.calibration,
+                                       near_s_m=float(self.alignment.s_m[frame]))
             return mask.astype(np.float32)
-        if self.predictor is None or inst is None:
+        if self.predictor is None:
             return None
         return np.asarray(self.predictor.predict(self.session.image(frame), inst.image), np.float32)
 
     def _cost_map(self, frame: int, prob: np.ndarray, with_mesh: bool) -> dict[str, Any]:
-        if self.costmap is None:
-            return {}
-        cm = self.costmap.build_cost_map(prob, self.session.laser(frame), self.session.manifest.calibration)
-        plan = self.costmap.plan_path(cm, self.config.fake)
-        planned = np.asarray(plan.xy_vehicle_m)
-        future = self.labels.future_trajectory_vehicle(self.session, frame, 30.0) if self.labels is not None else None
-        return {"cost_map": cm, "cost_mesh": self.costmap.cost_map_mesh(cm) if with_mesh else None,
-                "cost_image_rgb": self.costmap.render_cost_map(cm, 2, future, planned),
+        cm = build_cost_map(prob, self.session.laser(frame), self.session.manifest.calibration)
+        planned = np.asarray(plan_path(cm, self.config.fake).xy_vehicle_m)
+        future = future_trajectory_vehicle(self.session, frame, 30.0)
+        return {"cost_map": cm, "cost_mesh": cost_map_mesh(cm) if with_mesh else None,
+                "cost_image_rgb": render_cost_map(cm, 2, future, planned),
                 "planned_xy_vehicle_m": planned}
 
     def _metrics(self, frame: int, out: dict[str, Any]) -> dict[str, float]:
         m: dict[str, float] = {}
         prob, real = out.get("path_prob"), out.get("path_mask")
-        if self.metrics is not None and prob is not None and real is not None and real.any():
-            pred = self.metrics.path_mask(prob, self.config.threshold)
+        if prob is not None and real is not None and real.any():
+            pred = path_mask(prob, self.config.threshold)
             calib = self.session.manifest.calibration
-            m.update(iou=self.metrics.iou(pred, real), cover_rate=self.metrics.cover_rate(pred, real),
-                     dyaw_deg=self.metrics.dyaw(pred, real, calib))
+            m.update(iou=iou(pred, real), cover_rate=cover_rate(pred, real), dyaw_deg=dyaw(pred, real, calib))
         cm = out.get("cost_map")
-        if cm is not None and self.labels is not None:
+        if cm is not None:
             for dist in (5.0, 10.0):
-                fut = self.labels.future_trajectory_vehicle(self.session, frame, dist)
+                fut = future_trajectory_vehicle(self.session, frame, dist)
                 if len(fut) > 1:
-                    m[f"nll_{dist:g}m"] = float(self.costmap.trajectory_nll(cm, fut))
+                    m[f"nll_{dist:g}m"] = float(trajectory_nll(cm, fut))
         return m

@@ -7,16 +7,12 @@ import threading
 from dataclasses import dataclass, field
 from typing import Any
 
+from navviz.log.live import LiveViewer
+from navviz.log.recorder import SessionRecorder
+from navviz.log.recording import FrameProducts
 from navviz.ui.panels.common import from_user
 from navviz.ui.pipeline import FrameResult
 from navviz.ui.state import AppState
-
-try:
-    from navviz.log.live import LiveViewer
-    from navviz.log.recorder import SessionRecorder
-    from navviz.log.recording import FrameProducts
-except Exception:  # noqa: BLE001 - without navviz.log the toggle is disabled
-    SessionRecorder = None
 
 
 @dataclass
@@ -45,10 +41,9 @@ class Handles:
 def build(client: Any, state: AppState, live: Live) -> Handles:
     gui = client.gui
     with gui.add_folder("Record (Rerun)", order=4):
-        toggle = gui.add_checkbox("Record to .rrd", False, disabled=SessionRecorder is None,
-                                  hint="logs every shown frame to <session>/recordings/")
-        live_btn = gui.add_button("Open live viewer", disabled=SessionRecorder is None)
-        info = gui.add_markdown("" if SessionRecorder is not None else "navviz.log is not installed")
+        toggle = gui.add_checkbox("Record to .rrd", False, hint="logs every shown frame to <session>/recordings/")
+        live_btn = gui.add_button("Open live viewer")
+        info = gui.add_markdown("")
     h = Handles(toggle, live_btn, info)
     toggle.on_update(from_user(lambda _: state.set(recording=bool(toggle.value))))
 
@@ -67,8 +62,6 @@ def build(client: Any, state: AppState, live: Live) -> Handles:
 def update(h: Handles, state: AppState, res: FrameResult | None, live: Live) -> None:
     """Start / stop the recorder to match the toggle and log the shown frame."""
     h.toggle.value = state.recording
-    if SessionRecorder is None:
-        return
     if state.recording and h.recorder is None and state.ctx is not None:
         h.recorder = SessionRecorder.start(state.ctx.session, live=live.viewer,
                                            route_xy_m=state.ctx.rp.xy_m, alignment_xy_m=state.ctx.alignment.xy_m)
