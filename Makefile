@@ -31,7 +31,7 @@ lint: $(STAMP)
 
 # Reproduce the shipped models (simulates sessions/train_0 .. train_7 if missing).
 weights: $(STAMP)
-	$(BIN)/python -m navviz.model.ship --jobs 4 --threads 1 --epochs 3 --epochs-decay 3
+	$(BIN)/python -m navviz.model.ship --jobs 4 --threads 1
 
 sessions/test_0/manifest.json: | $(STAMP)
 	$(BIN)/navviz simulate --route test --world-seed 0 --drive-seed 100 --out sessions/test_0

@@ -7,7 +7,7 @@ Writes ``navviz/weights/<name>.safetensors`` (generator only, float16, configs i
 ``<name>.json`` (how it was made: drives, settings, epochs, losses, wall time) for the
 three variants and the L1-only baseline (``rand_per`` data, no adversarial term). The
 architecture and schedule below were chosen for the UI's latency budget and for training
-on a 2-core CPU in about 18-30 minutes per model; see the numbers in ``<name>.json``.
+on a 2-core CPU in about 18-45 minutes per model; see the numbers in ``<name>.json``.
 """
 
 from __future__ import annotations
@@ -59,7 +59,18 @@ TRAIN_DRIVES = (Drive("train_0", 0, 1), Drive("train_1", 0, 2),
 GENERATOR = GeneratorConfig((64, 128), ngf=16, depth=6, dropout_blocks=3)
 DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=16, n_layers=3)  # ndf = ngf, as pix2pix (64 and 64)
 FRAME_STEP = 2  # neighbouring frames at 10 Hz are near duplicates
-EPOCHS, EPOCHS_DECAY = 3, 3
+EPOCHS, EPOCHS_DECAY = 3, 3  # epochs at the initial rate, then of linear decay: 5,148 steps
+# rand_navi, the UI's default, trains 5 + 5 epochs (8,580 steps). Chosen on a validation drive
+# (sessions/val_4: the test tour in world 4, used neither in training nor in the test), after
+# both lengths were trained: rand_navi at 10 epochs followed 95.2 % of the probes there vs 90.5 %,
+# dyaw 4.4 vs 5.7 deg, IOU 85.7 vs 85.1 %, cover_rate 94.7 vs 95.4 %; basic at 10 epochs did
+# worse there (probes 95.2 vs 100 %, cover_rate 94.4 vs 95.2 %), so it keeps 6.
+MODEL_EPOCHS = {"rand_navi": (5, 5)}
+
+
+def epochs_of(name: str) -> tuple[int, int]:
+    """(epochs, epochs_decay) of shipped model ``name``."""
+    return MODEL_EPOCHS.get(name, (EPOCHS, EPOCHS_DECAY))
 TURN_OVERSAMPLE = 6  # turning samples count this many times (see dataset.oversample_turns)
 
 
@@ -107,13 +118,15 @@ def simulate_missing(sessions_dir: Path) -> list[Path]:
     return folders
 
 
-def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int = EPOCHS,
-             epochs_decay: int = EPOCHS_DECAY) -> Path:
-    """Train shipped model ``name``, then export it."""
-    cfg = model_config(name, epochs, epochs_decay, row_weight(folders))
+def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
+             epochs_decay: int | None = None) -> Path:
+    """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given), then export it."""
+    own = epochs_of(name)
+    cfg = model_config(name, own[0] if epochs is None else epochs, own[1] if epochs_decay is None else epochs_decay,
+                       row_weight(folders))
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
-             "turn_oversample": TURN_OVERSAMPLE}
+             "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads()}
     res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR, extra=extra)
     print(f"{name}: {res.steps} steps in {res.wall_s:.0f} s", flush=True)
     return export_one(name, work_dir, out_dir, res.epoch_losses)
@@ -130,8 +143,8 @@ def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | No
             "samples": info.extra.get("samples"), "epochs_done": info.epoch, "epochs_planned": cfg.total_epochs,
             "steps": info.step, "train_wall_s": round(float(info.extra.get("wall_s", 0.0)), 1),
             "epoch_losses": epoch_losses or info.extra.get("epoch_losses"),
-            "torch": torch.__version__, "threads": torch.get_num_threads(),
-            "machine": f"{platform.machine()} x{os.cpu_count()}", "command": f"python -m navviz.model.ship --epochs {cfg.epochs} --epochs-decay {cfg.epochs_decay}"}
+            "torch": torch.__version__, "threads": info.extra.get("threads", torch.get_num_threads()),
+            "machine": f"{platform.machine()} x{os.cpu_count()}", "command": f"python -m navviz.model.ship --only {name} --epochs {cfg.epochs} --epochs-decay {cfg.epochs_decay}"}
     path = save_checkpoint(out_dir / f"{name}.safetensors", gen, train=cfg, epoch=info.epoch, step=info.step,
                            extra=prov, half=True)
     (out_dir / f"{name}.json").write_text(json.dumps(prov, indent=1) + "\n")
@@ -147,8 +160,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", nargs="+", choices=SHIPPED, default=list(SHIPPED))
     ap.add_argument("--jobs", type=int, default=1, help="train this many models at once (one process each)")
     ap.add_argument("--threads", type=int, default=0, help="torch threads per training (0: torch's default)")
-    ap.add_argument("--epochs", type=int, default=EPOCHS, help="epochs at the initial rate")
-    ap.add_argument("--epochs-decay", type=int, default=EPOCHS_DECAY, help="epochs of linear decay")
+    ap.add_argument("--epochs", type=int, default=None,
+                    help=f"epochs at the initial rate, for every model (default: each model's own: {EPOCHS}, "
+                         f"rand_navi {MODEL_EPOCHS['rand_navi'][0]})")
+    ap.add_argument("--epochs-decay", type=int, default=None,
+                    help=f"epochs of linear decay, for every model (default: each model's own: {EPOCHS_DECAY}, "
+                         f"rand_navi {MODEL_EPOCHS['rand_navi'][1]})")
     ap.add_argument("--export-only", action="store_true",
                     help="no training: export the checkpoints already in --work-dir")
     args = ap.parse_args(argv)
@@ -175,8 +192,9 @@ def _parallel(args: argparse.Namespace) -> int:
         while pending and len(running) < args.jobs:
             name = pending.pop(0)
             cmd = [sys.executable, "-m", "navviz.model.ship", "--only", name, "--sessions-dir", args.sessions_dir,
-                   "--work-dir", args.work_dir, "--out", args.out, "--threads", str(args.threads or 1),
-                   "--epochs", str(args.epochs), "--epochs-decay", str(args.epochs_decay)]
+                   "--work-dir", args.work_dir, "--out", args.out, "--threads", str(args.threads or 1)]
+            cmd += [] if args.epochs is None else ["--epochs", str(args.epochs)]
+            cmd += [] if args.epochs_decay is None else ["--epochs-decay", str(args.epochs_decay)]
             running.append((name, subprocess.Popen(cmd)))
         time.sleep(2.0)
         for name, proc in list(running):
