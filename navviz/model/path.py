@@ -31,11 +31,14 @@ def path_mask(prob: np.ndarray, threshold: float = PATH_THRESHOLD, bottom_band: 
     if not 0.0 < bottom_band <= 1.0:
         raise ValueError(f"path_mask: bottom_band must lie in (0, 1], got {bottom_band}")
     above = np.ascontiguousarray(prob > threshold, dtype=np.uint8)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(above, connectivity=8)
+    # plain labelling: 0.2 ms on a 314x648 frame, the WithStats variant 1.1 ms (it runs per redraw)
+    n, labels = cv2.connectedComponents(above, connectivity=8)
     if n <= 2:  # background only, or one component: nothing to choose
         return above.astype(bool)
     top = int(np.floor(prob.shape[0] * (1.0 - bottom_band)))
     in_band = np.bincount(labels[top:].ravel(), minlength=n)
     in_band[0] = 0
-    keep = int(in_band.argmax()) if in_band.max() > 0 else 1 + int(stats[1:, cv2.CC_STAT_AREA].argmax())
-    return labels == keep
+    if in_band.max() == 0:
+        in_band = np.bincount(labels.ravel(), minlength=n)  # areas
+        in_band[0] = 0
+    return labels == int(in_band.argmax())
