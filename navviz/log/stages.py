@@ -17,7 +17,7 @@ import numpy as np
 
 from navviz.costmap import build_cost_map, cost_map_mesh, plan_path, render_cost_map, trajectory_nll
 from navviz.errors import NavvizError
-from navviz.evaluate.metrics import cover_rate, dyaw, iou, path_mask
+from navviz.evaluate.metrics import PATH_THRESHOLD, cover_rate, dyaw, iou, path_mask
 from navviz.labels import future_trajectory_vehicle, geometric_path_mask, weak_label
 from navviz.log.recording import FrameProducts
 from navviz.route import (
@@ -49,7 +49,7 @@ class ExportConfig:
     map_in_3d: bool = True  # lay the plan-view map on the ground in the 3D view
     products: bool = True  # run the stages (instruction, prediction, cost map, metrics); False: sensors only
     human_future_m: float = 10.0  # metres of the driver's future trajectory logged per frame
-    threshold: float = 0.5  # path probability above which a pixel counts as path (metrics, via path_mask)
+    threshold: float = PATH_THRESHOLD  # path probability above which a pixel counts as path (metrics, via path_mask)
     mesh_every: int = 1  # log the cost-map 3D mesh on every k-th frame (it is the biggest stream)
     mesh_stride: int = 3  # ... on every k-th grid row and column (1: every cell; 3: ~0.1 MB a frame)
     flush_every: int = 20  # wait for the sink every k frames: without it the writer's queue grows with the drive
