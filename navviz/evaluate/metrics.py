@@ -50,15 +50,18 @@ def centre_line(mask: np.ndarray) -> np.ndarray:
     return np.stack([u, rows.astype(np.float64)], axis=1)
 
 
-def cover_rate(pred: np.ndarray, real: np.ndarray) -> float:
-    """Share of the predicted centre line inside the real mask; NaN if nothing is predicted."""
+def _centre_line_hits(pred: np.ndarray, real: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows ``v`` of the predicted centre line and whether each of its pixels lies in ``real``."""
     line = centre_line(pred)
-    if len(line) == 0:
-        return float("nan")
-    real = np.asarray(real, bool)
     u = np.clip(np.round(line[:, 0]).astype(int), 0, real.shape[1] - 1)
     v = line[:, 1].astype(int)
-    return float(real[v, u].mean())
+    return v, real[v, u]
+
+
+def cover_rate(pred: np.ndarray, real: np.ndarray) -> float:
+    """Share of the predicted centre line inside the real mask; NaN if nothing is predicted."""
+    _, hit = _centre_line_hits(pred, np.asarray(real, bool))
+    return float(hit.mean()) if len(hit) else float("nan")
 
 
 def cover_misses(pred: np.ndarray, real: np.ndarray) -> tuple[float, float]:
@@ -66,13 +69,11 @@ def cover_misses(pred: np.ndarray, real: np.ndarray) -> tuple[float, float]:
     (beyond, within). ``beyond``: rows above the real mask's top row, where the weak label
     knows nothing (its length limit, an occluder); ``within``: rows the real mask spans,
     where the line is beside it. ``cover_rate + beyond + within == 1``; NaNs if nothing is predicted."""
-    line = centre_line(pred)
     real = np.asarray(real, bool)
-    if len(line) == 0:
+    v, hit = _centre_line_hits(pred, real)
+    if len(v) == 0:
         return float("nan"), float("nan")
-    u = np.clip(np.round(line[:, 0]).astype(int), 0, real.shape[1] - 1)
-    v = line[:, 1].astype(int)
-    miss = ~real[v, u]
+    miss = ~hit
     rows = np.nonzero(real.any(axis=1))[0]
     top = int(rows.min()) if len(rows) else real.shape[0]
     beyond = miss & (v < top)
