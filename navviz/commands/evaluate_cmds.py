@@ -8,6 +8,8 @@ from pathlib import Path
 
 from navviz.errors import NavvizError
 
+BASELINES = ("l1_only", "bce_only")  # generators without the GAN: evaluated when their weights are there
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -19,7 +21,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--sessions", nargs="+", required=True, help="test session folders")
     p.add_argument("--weights", type=Path, default=None, help="folder of <variant>.safetensors (default: shipped)")
     p.add_argument("--models", nargs="+", default=None,
-                   help="model names to evaluate (default: basic rand_navi rand_per l1_only, those present)")
+                   help="model names to evaluate (default: basic rand_navi rand_per and the baselines "
+                        "l1_only bce_only, those present)")
     p.add_argument("--stride", type=int, default=10, help="evaluate every K-th frame (default 10)")
     p.add_argument("--max-frames", type=int, default=None, help="cap evaluated frames per session")
     p.add_argument("--seed", type=int, default=0, help="seed of the sampled offsets")
@@ -30,15 +33,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _load_models(weights: Path | None, names: list[str] | None) -> dict:
-    from navviz.model import Predictor, shipped_weights
+    from navviz.model import SHIPPED, Predictor, shipped_weights
 
-    names = names or ["basic", "rand_navi", "rand_per", "l1_only"]
+    names = names or list(SHIPPED)
     models = {}
     for n in names:
         path = (weights / f"{n}.safetensors") if weights else shipped_weights(n)
         if path.is_file():
             models[n] = Predictor.load(path)
-        elif weights is not None or n != "l1_only":
+        elif weights is not None or n not in BASELINES:
             raise NavvizError(f"{path}: no weights for model {n!r}")
     return models
 

@@ -43,7 +43,7 @@ def __getattr__(name: str) -> Any:
 
 WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
 # The shipped models: the three variants and the L1-only baseline (rand_per data, no GAN term).
-SHIPPED = ("basic", "rand_navi", "rand_per", "l1_only")
+SHIPPED = ("basic", "rand_navi", "rand_per", "l1_only", "bce_only")  # the last two: baselines without the GAN
 # The variant the UI opens with: the one that holds up best under localization error.
 # Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 82.6 % at the hard
 # level (1.2 points below minor) and 80.3 % at 8 m of GPS error, where basic falls to 72.7 %

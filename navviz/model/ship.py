@@ -1,11 +1,12 @@
-"""Make the shipped models: simulate the training drives, train the four models, write weights.
+"""Make the shipped models: simulate the training drives, train the five models, write weights.
 
     .venv/bin/python -m navviz.model.ship            # everything (skips drives already simulated)
     .venv/bin/python -m navviz.model.ship --only rand_per
 
 Writes ``navviz/weights/<name>.safetensors`` (generator only, float16, configs inside) and
 ``<name>.json`` (how it was made: drives, settings, epochs, losses, wall time) for the
-three variants and the L1-only baseline (``rand_per`` data, no adversarial term). The
+three variants and two baselines without the adversarial term: ``l1_only`` (the paper's
+L1, ``rand_per`` data) and ``bce_only`` (``basic``'s settings, so it isolates the GAN). The
 architecture and schedule below were chosen for the UI's latency budget and for training
 on a 2-core CPU in about 18-45 minutes per model; see the numbers in ``<name>.json``.
 """
@@ -101,6 +102,9 @@ def model_config(name: str, epochs: int = EPOCHS, epochs_decay: int = EPOCHS_DEC
     """The training settings of shipped model ``name`` (``weights``: the loss's row weights)."""
     if name == "l1_only":  # the paper's L1-only baseline: pix2pix's L1, no GAN, rand_per data
         return TrainConfig(variant="rand_per", gan_weight=0.0, recon_loss="l1", lr=LR, epochs=epochs,
+                           epochs_decay=epochs_decay, row_weight=weights)
+    if name == "bce_only":  # the GAN ablation under our loss: basic's settings without the adversarial term
+        return TrainConfig(variant="basic", gan_weight=0.0, recon_loss=RECON_LOSS, lr=LR, epochs=epochs,
                            epochs_decay=epochs_decay, row_weight=weights)
     return TrainConfig(variant=name, recon_loss=RECON_LOSS, lr=LR, epochs=epochs, epochs_decay=epochs_decay,
                        row_weight=weights)
