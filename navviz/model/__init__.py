@@ -42,12 +42,13 @@ def __getattr__(name: str) -> Any:
 
 
 WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
-# The shipped models: the three variants and the L1-only baseline (rand_per data, no GAN term).
-SHIPPED = ("basic", "rand_navi", "rand_per", "l1_only", "bce_only")  # the last two: baselines without the GAN
+# The shipped models: the three variants and two baselines without the GAN term
+# (l1_only: the paper's L1 on rand_per data; bce_only: basic's settings).
+SHIPPED = ("basic", "rand_navi", "rand_per", "l1_only", "bce_only")
 # The variant the UI opens with: the one that holds up best under localization error.
-# Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 82.6 % at the hard
-# level (1.2 points below minor) and 80.3 % at 8 m of GPS error, where basic falls to 72.7 %
-# (-13 points) and rand_per to 78.1 %; it follows 95.2 % of the junction instructions.
+# Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 84.8 % at the hard
+# level (0.4 points below minor) and 82.1 % at 8 m of GPS error, where basic falls to 70.5 %
+# (-15 points) and rand_per to 78.9 %; it follows 95.2 % of the junction instructions.
 DEFAULT_VARIANT = "rand_navi"
 
 
