@@ -97,17 +97,20 @@ def row_weight(folders: list[Path]) -> tuple[float, ...]:
     return ground_row_weight(calib, GENERATOR.input_hw, ROW_WEIGHT_REF_M, ROW_WEIGHT_MAX)
 
 
-def model_config(name: str, epochs: int = EPOCHS, epochs_decay: int = EPOCHS_DECAY,
+# The baselines train a variant's data without the adversarial term: name -> (variant, recon loss).
+BASELINE_OF = {"l1_only": ("rand_per", "l1"),  # the paper's L1-only baseline (pix2pix's L1)
+               "bce_only": ("basic", RECON_LOSS)}  # the GAN ablation under our loss: basic minus the GAN
+
+
+def model_config(name: str, epochs: int | None = None, epochs_decay: int | None = None,
                  weights: tuple[float, ...] = ()) -> TrainConfig:
-    """The training settings of shipped model ``name`` (``weights``: the loss's row weights)."""
-    if name == "l1_only":  # the paper's L1-only baseline: pix2pix's L1, no GAN, rand_per data
-        return TrainConfig(variant="rand_per", gan_weight=0.0, recon_loss="l1", lr=LR, epochs=epochs,
-                           epochs_decay=epochs_decay, row_weight=weights)
-    if name == "bce_only":  # the GAN ablation under our loss: basic's settings without the adversarial term
-        return TrainConfig(variant="basic", gan_weight=0.0, recon_loss=RECON_LOSS, lr=LR, epochs=epochs,
-                           epochs_decay=epochs_decay, row_weight=weights)
-    return TrainConfig(variant=name, recon_loss=RECON_LOSS, lr=LR, epochs=epochs, epochs_decay=epochs_decay,
-                       row_weight=weights)
+    """The training settings of shipped model ``name``: its own epochs (``epochs_of``) unless
+    given; ``weights``: the loss's row weights."""
+    own = epochs_of(name)
+    variant, recon = BASELINE_OF.get(name, (name, RECON_LOSS))
+    return TrainConfig(variant=variant, gan_weight=0.0 if name in BASELINE_OF else 1.0, recon_loss=recon, lr=LR,
+                       epochs=own[0] if epochs is None else epochs,
+                       epochs_decay=own[1] if epochs_decay is None else epochs_decay, row_weight=weights)
 
 
 def simulate_missing(sessions_dir: Path) -> list[Path]:
@@ -125,9 +128,7 @@ def simulate_missing(sessions_dir: Path) -> list[Path]:
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
              epochs_decay: int | None = None) -> Path:
     """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given), then export it."""
-    own = epochs_of(name)
-    cfg = model_config(name, own[0] if epochs is None else epochs, own[1] if epochs_decay is None else epochs_decay,
-                       row_weight(folders))
+    cfg = model_config(name, epochs, epochs_decay, row_weight(folders))
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
              "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads()}
