@@ -143,7 +143,7 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
 
 
 def compliance_rows(session: Session, alignment, models: dict[str, Predictor],
-                    renderer: InstructionRenderer) -> list[dict]:
+                    renderer: InstructionRenderer, threshold: float = PATH_THRESHOLD) -> list[dict]:
     """At each junction of the drive's truth, inject every possible fake and check the turn taken."""
     path = session.folder / "truth" / "junctions.json"
     if not path.is_file():
@@ -159,7 +159,7 @@ def compliance_rows(session: Session, alignment, models: dict[str, Predictor],
             inst = frame_instruction(session, alignment, f, renderer.config, source="pose", fake=opt,
                                      renderer=renderer).image
             for name, model in models.items():
-                got = turn_direction(path_mask(model.predict(image, inst)), calib)
+                got = turn_direction(path_mask(model.predict(image, inst), threshold), calib)
                 rows.append({"session": session.name, "model": name, "frame": f, "told": opt, "went": got, "ok": got == opt})
     return rows
 
@@ -181,7 +181,7 @@ def evaluate_sessions(folders: list[Path], models: dict[str, Predictor], cfg: Ev
         for f in tqdm(frames, desc=f"evaluate {session.name}", unit="frame"):
             rec.rows += evaluate_frame(session, alignment, rp, f, models, cfg, rng, label_cfg, renderer, costmaps)
         if cfg.compliance:
-            rec.compliance += compliance_rows(session, alignment, models, renderer)
+            rec.compliance += compliance_rows(session, alignment, models, renderer, cfg.threshold)
     if not rec.rows:
         raise NavvizError("evaluation found no frame with a path label; is the drive empty?")
     return rec
