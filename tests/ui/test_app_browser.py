@@ -198,6 +198,7 @@ def test_pin_workflow_writes_the_alignment_file(tab, sessions_root) -> None:  # 
     for k in range(1, 4):
         pg.get_by_role("button", name="step ▶").click()
         wait_for(lambda k=k: page.state.frame == k)
+    wait_idle(page)  # frame 3 drawn: its redraw sets the route-point box, and would overwrite what we type
     target = int(page.state.ctx.alignment.route_index[3]) + 3
     box = pg.get_by_label("Route point", exact=True)
     box.fill(str(target))
