@@ -29,7 +29,7 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-# Reproduce the shipped models (simulates sessions/train_0 .. train_7 if missing).
+# Reproduce the shipped models (simulates sessions/train_0 .. train_11 if missing).
 weights: $(STAMP)
 	$(BIN)/python -m navviz.model.ship --jobs 4 --threads 1
 

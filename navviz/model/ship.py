@@ -8,7 +8,7 @@ Writes ``navviz/weights/<name>.safetensors`` (generator only, float16, configs i
 three variants and two baselines without the adversarial term: ``l1_only`` (the paper's
 L1, ``rand_per`` data) and ``bce_only`` (``basic``'s settings, so it isolates the GAN). The
 architecture and schedule below were chosen for the UI's latency budget and for training
-on a 2-core CPU in about 18-45 minutes per model; see the numbers in ``<name>.json``.
+on a 2-core CPU in about 10-40 minutes per model; see the numbers in ``<name>.json``.
 """
 
 from __future__ import annotations
@@ -49,24 +49,30 @@ class Drive:
         return cmd + (["--frames", str(self.frames)] if self.frames else [])
 
 
-# The test drive is world 0, drive seed 100 (the demo: world 0, seed 0). train_0/1 drive the
-# left-turn loop in world 0; train_2..7 drive tours with right turns and straight crossings
-# in worlds 1-3, which the test never sees (10 junction passes in train_0/1 were too few:
-# the models learnt to follow the road, not the instruction).
+# The test drive is world 0, drive seed 100 (the demo: world 0, seed 0; the validation drive
+# sessions/val_4: world 4). train_0/1 drive the left-turn loop in world 0; train_2..7 drive
+# tours with right turns and straight crossings in worlds 1-3, which the test never sees (10
+# junction passes in train_0/1 were too few: the models learnt to follow the road, not the
+# instruction); train_8..11 drive four more tours in worlds 5 and 6 (63 passes in all). With
+# the same step budget, basic on these twelve vs the first eight (both freshly simulated), on
+# val_4: dyaw 4.66 vs 5.36 deg, probes 85.7 vs 81.0 %, cover_rate 95.69 vs 95.72 %, IOU 85.09
+# vs 85.30 %.
 TRAIN_DRIVES = (Drive("train_0", 0, 1), Drive("train_1", 0, 2),
                 Drive("train_2", 1, 3, route="train_cw"), Drive("train_3", 1, 4, route="train_fig"),
                 Drive("train_4", 2, 5, route="train_zig"), Drive("train_5", 2, 6, route="train_cw"),
-                Drive("train_6", 3, 7, route="train_fig"), Drive("train_7", 3, 8, route="train_zig"))
+                Drive("train_6", 3, 7, route="train_fig"), Drive("train_7", 3, 8, route="train_zig"),
+                Drive("train_8", 5, 9), Drive("train_9", 5, 10, route="train_fig"),
+                Drive("train_10", 6, 11, route="train_cw"), Drive("train_11", 6, 12, route="train_zig"))
 GENERATOR = GeneratorConfig((64, 128), ngf=16, depth=6, dropout_blocks=3)
 DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=16, n_layers=3)  # ndf = ngf, as pix2pix (64 and 64)
 FRAME_STEP = 2  # neighbouring frames at 10 Hz are near duplicates
-EPOCHS, EPOCHS_DECAY = 3, 3  # epochs at the initial rate, then of linear decay: 5,148 steps
-# rand_navi, the UI's default, trains 5 + 5 epochs (8,580 steps). Chosen on a validation drive
-# (sessions/val_4: the test tour in world 4, used neither in training nor in the test), after
-# both lengths were trained: rand_navi at 10 epochs followed 95.2 % of the probes there vs 90.5 %,
+EPOCHS, EPOCHS_DECAY = 2, 2  # epochs at the initial rate, then of linear decay: 5,428 steps
+# rand_navi, the UI's default, trains 3 + 3 epochs (8,142 steps), the step budget it was given
+# on the first eight drives (5 + 5 epochs, 8,580 steps). That was chosen on val_4 after both
+# lengths were trained there: rand_navi at 10 epochs followed 95.2 % of the probes vs 90.5 %,
 # dyaw 4.4 vs 5.7 deg, IOU 85.7 vs 85.1 %, cover_rate 94.7 vs 95.4 %; basic at 10 epochs did
-# worse there (probes 95.2 vs 100 %, cover_rate 94.4 vs 95.2 %), so it keeps 6.
-MODEL_EPOCHS = {"rand_navi": (5, 5)}
+# worse (probes 95.2 vs 100 %, cover_rate 94.4 vs 95.2 %), so it keeps the shorter budget.
+MODEL_EPOCHS = {"rand_navi": (3, 3)}
 
 
 def epochs_of(name: str) -> tuple[int, int]:
