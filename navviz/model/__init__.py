@@ -46,9 +46,10 @@ WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
 # (l1_only: the paper's L1 on rand_per data; bce_only: basic's settings).
 SHIPPED = ("basic", "rand_navi", "rand_per", "l1_only", "bce_only")
 # The variant the UI opens with: the one that holds up best under localization error.
-# Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 84.8 % at the hard
-# level (0.4 points below minor) and 82.1 % at 8 m of GPS error, where basic falls to 70.5 %
-# (-15 points) and rand_per to 78.9 %; it follows 95.2 % of the junction instructions.
+# Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 84.5 % at the hard
+# level (1.0 point below minor) and 82.9 % at 8 m of GPS error, where basic falls to 67.1 %
+# (-19 points) and rand_per to 78.2 %; it follows 85.7 % of the junction instructions there
+# (basic 90.5 %) and 95.2 % on the validation drive val_4 (basic 85.7 %).
 DEFAULT_VARIANT = "rand_navi"
 
 
