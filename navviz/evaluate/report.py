@@ -59,7 +59,8 @@ def tables(rec: Records, cfg: EvalConfig) -> dict[str, Any]:
         if rows:
             comp[m] = {"pct": 100 * float(np.mean([r["ok"] for r in rows])), "probes": len(rows),
                        "by_told": {t: 100 * float(np.mean([r["ok"] for r in rows if r["told"] == t]))
-                                   for t in ("straight", "left", "right") if any(r["told"] == t for r in rows)}}
+                                   for t in ("straight", "left", "right") if any(r["told"] == t for r in rows)},
+                       "misses": [{k: r[k] for k in ("session", "frame", "told", "went")} for r in rows if not r["ok"]]}
     frames = len({(r["frame"]) for r in rec.rows})
     return {"frames": frames, "models": models, "table_I": t1, "cover_misses": misses, "table_II": t2, "table_III": t3,
             "table_III_gps": t3_gps, "iou_vs_gps_error": curve, "compliance": comp,
@@ -114,12 +115,23 @@ def markdown(t: dict[str, Any]) -> str:
     for m, by in t["iou_vs_gps_error"].items():
         L.append(f"| {m} | " + " | ".join(_f(by[e], 1) for e in errs) + " |")
     if t["compliance"]:
-        L += ["", "## Instruction compliance at junctions", "", "| model | followed % | probes | by instruction |",
-              "|---|---|---|---|"]
+        L += ["", "## Instruction compliance at junctions", "",
+              "| model | followed % | probes | by instruction | missed (frame: told -> went) |", "|---|---|---|---|---|"]
         for m, c in t["compliance"].items():
             by = ", ".join(f"{k} {_f(v, 0)} %" for k, v in c["by_told"].items())
-            L.append(f"| {m} | {_f(c['pct'], 1)} | {c['probes']} | {by} |")
+            missed = _missed(c["misses"])
+            L.append(f"| {m} | {_f(c['pct'], 1)} | {c['probes']} | {by} | {missed} |")
     return "\n".join(L) + "\n"
+
+
+def _missed(misses: list[dict], most: int = 8) -> str:
+    """'494: left -> straight, ...' (session-qualified when probes come from several drives)."""
+    if not misses:
+        return "none"
+    many = len({r["session"] for r in misses}) > 1
+    parts = [f"{r['session'] + ' ' if many else ''}{r['frame']}: {r['told']} -> {r['went'] or 'no path'}"
+             for r in misses[:most]]
+    return ", ".join(parts) + (f", ... ({len(misses) - most} more)" if len(misses) > most else "")
 
 
 def csv_text(t: dict[str, Any]) -> str:
@@ -150,5 +162,7 @@ def csv_text(t: dict[str, Any]) -> str:
             w.writerow(["iou_curve", m, f"{e}m", "iou_pct", v, ""])
     for m, c in t["compliance"].items():
         w.writerow(["compliance", m, "junctions", "followed_pct", c["pct"], ""])
+        for r in c["misses"]:
+            w.writerow(["compliance_miss", m, f"{r['session']}:{r['frame']}", f"told_{r['told']}", r["went"] or "", ""])
     return buf.getvalue()
 

@@ -45,11 +45,18 @@ def test_evaluation_end_to_end(tiny_drive: Path) -> None:
     assert math.isclose(t["table_III"][GEOMETRIC]["prob_5m"], math.exp(-t["table_III"][GEOMETRIC]["nll_5m"]))
     # compliance probes exist at the junctions the simulator recorded
     assert rec.compliance and all(r["told"] in ("straight", "left", "right") for r in rec.compliance)
+    comp = t["compliance"]["tiny"]  # an untrained model: the misses listed are exactly the probes not followed
+    assert len(comp["misses"]) == round(comp["probes"] * (1 - comp["pct"] / 100)) > 0
+    assert {(r["frame"], r["told"]) for r in comp["misses"]} == {(r["frame"], r["told"]) for r in rec.compliance
+                                                              if r["model"] == "tiny" and not r["ok"]}
     for m, r in t["table_I"].items():  # the miss split accounts for every centre-line pixel cover_rate does not
         miss = t["cover_misses"][m]
         assert math.isclose(r["cover_rate_pct"] + miss["beyond_pct"] + miss["within_pct"], 100.0, abs_tol=1e-6)
     md = markdown(t)
     assert "Where the centre line misses" in md
+    first = comp["misses"][0]
+    assert f"{first['frame']}: {first['told']} -> {first['went'] or 'no path'}" in md
+    assert sum(row.startswith("compliance_miss,tiny,") for row in csv_text(t).splitlines()) == len(comp["misses"])
     assert "Table I" in md and "(60.57)" not in md  # 'tiny' and 'geometric' have no paper row
     assert csv_text(t).splitlines()[0] == "table,model,condition,metric,ours,paper"
 
