@@ -44,7 +44,8 @@ def __getattr__(name: str) -> Any:
 WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
 # The shipped models: the three variants and two baselines without the GAN term
 # (l1_only: the paper's L1 on rand_per data; bce_only: basic's settings).
-SHIPPED = ("basic", "rand_navi", "rand_per", "l1_only", "bce_only")
+BASELINES = ("l1_only", "bce_only")  # generators without the GAN (navviz.model.ship.BASELINE_OF says how)
+SHIPPED = ("basic", "rand_navi", "rand_per", *BASELINES)
 # The variant the UI opens with: the one that holds up best under localization error.
 # Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 84.5 % at the hard
 # level (1.0 point below minor) and 82.9 % at 8 m of GPS error, where basic falls to 67.1 %
@@ -66,7 +67,7 @@ def shipped_weights(variant: str = DEFAULT_VARIANT) -> Path:
 
 
 __all__ = [
-    "DEFAULT_VARIANT", "SHIPPED", "VARIANTS", "VARIANT_OFFSETS", "WEIGHTS_DIR", "CheckpointError",
+    "BASELINES", "DEFAULT_VARIANT", "SHIPPED", "VARIANTS", "VARIANT_OFFSETS", "WEIGHTS_DIR", "CheckpointError",
     "CheckpointInfo", "DiscriminatorConfig", "GeneratorConfig", "InputError", "ModelConfigError", "PathDataset",
     "Predictor", "Sample", "SampleArrays", "TrainConfig", "TrainResult", "Variant", "build_discriminator",
     "build_generator", "count_parameters", "load_networks", "read_info", "save_checkpoint", "shipped_weights",

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import torch
 
-from navviz.model import SHIPPED, WEIGHTS_DIR
+from navviz.model import BASELINES, SHIPPED, WEIGHTS_DIR
 from navviz.model.cache import sessions_samples
 from navviz.model.checkpoint import load_networks, save_checkpoint
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig, TrainConfig
@@ -66,6 +66,7 @@ TRAIN_DRIVES = (Drive("train_0", 0, 1), Drive("train_1", 0, 2),
 GENERATOR = GeneratorConfig((64, 128), ngf=16, depth=6, dropout_blocks=3)
 DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=16, n_layers=3)  # ndf = ngf, as pix2pix (64 and 64)
 FRAME_STEP = 2  # neighbouring frames at 10 Hz are near duplicates
+TURN_OVERSAMPLE = 6  # turning samples count this many times (see dataset.oversample_turns)
 EPOCHS, EPOCHS_DECAY = 2, 2  # epochs at the initial rate, then of linear decay: 5,428 steps
 # rand_navi, the UI's default, trains 3 + 3 epochs (8,142 steps), the step budget it was given
 # on the first eight drives (5 + 5 epochs, 8,580 steps). That was chosen on val_4 after both
@@ -78,7 +79,6 @@ MODEL_EPOCHS = {"rand_navi": (3, 3)}
 def epochs_of(name: str) -> tuple[int, int]:
     """(epochs, epochs_decay) of shipped model ``name``."""
     return MODEL_EPOCHS.get(name, (EPOCHS, EPOCHS_DECAY))
-TURN_OVERSAMPLE = 6  # turning samples count this many times (see dataset.oversample_turns)
 
 
 # Deviations from pix2pix forced by training on a shared 2-core CPU in minutes, both measured
@@ -106,6 +106,7 @@ def row_weight(folders: list[Path]) -> tuple[float, ...]:
 # The baselines train a variant's data without the adversarial term: name -> (variant, recon loss).
 BASELINE_OF = {"l1_only": ("rand_per", "l1"),  # the paper's L1-only baseline (pix2pix's L1)
                "bce_only": ("basic", RECON_LOSS)}  # the GAN ablation under our loss: basic minus the GAN
+assert tuple(BASELINE_OF) == BASELINES
 
 
 def model_config(name: str, epochs: int | None = None, epochs_decay: int | None = None,
