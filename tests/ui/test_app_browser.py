@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 from PIL import Image
-from uihelpers import ARTIFACTS, app, browser, choose, open_page, sessions_root  # noqa: F401
+from uihelpers import ARTIFACTS, HoldingRelay, app, browser, choose, open_page, sessions_root  # noqa: F401
 
 pytestmark = pytest.mark.slow
 
@@ -198,7 +198,7 @@ def test_pin_workflow_writes_the_alignment_file(tab, sessions_root) -> None:  # 
     for k in range(1, 4):
         pg.get_by_role("button", name="step ▶").click()
         wait_for(lambda k=k: page.state.frame == k)
-    wait_idle(page)  # frame 3 drawn: its redraw sets the route-point box, and would overwrite what we type
+    wait_idle(page)  # frame 3 drawn (the typed value would win anyway: see the crossing test)
     target = int(page.state.ctx.alignment.route_index[3]) + 3
     box = pg.get_by_label("Route point", exact=True)
     box.fill(str(target))
@@ -244,3 +244,42 @@ def test_two_tabs_consistent_state_and_save_conflict(tab, app, browser, sessions
     assert b.state.ctx.alignment.pins == a.state.ctx.alignment.pins == saved.pins
     assert np.array_equal(b.state.ctx.alignment.route_index, a.state.ctx.alignment.route_index)
     pg_b.close()
+
+
+def test_route_point_edit_survives_a_crossing_redraw(app, browser) -> None:  # noqa: ANN001, F811
+    """The race of a typed route point and a redraw: the redraw of a new frame pushes that
+    frame's route point to the box while the user's typed one is still on its way to the
+    server (held in a relay between browser and server, to make the crossing certain). The
+    box must end showing the typed value, which is the one a pin uses."""
+    relay = HoldingRelay(app.server.get_port())
+    with app.lock:
+        before = set(app.pages)
+    pg = browser.new_page(viewport={"width": 1280, "height": 800})
+    pg.set_default_timeout(120_000)
+    try:
+        pg.goto(f"http://127.0.0.1:{relay.port}")
+        page = app.wait_for_new_page(before)
+        assert page.refresher.wait_drawn(1, timeout_s=60)
+        box = pg.get_by_label("Route point", exact=True)
+        route_index = page.state.ctx.alignment.route_index
+        aligned0 = int(route_index[0])
+        wait_for(lambda: box.input_value() == str(aligned0))
+        typed = aligned0 + 5
+        frame = next(k for k in range(1, len(route_index)) if int(route_index[k]) not in (aligned0, typed))
+        stale = int(route_index[frame])
+
+        relay.hold()  # from now on what the browser sends waits in the relay
+        box.fill(str(typed))
+        box.press("Enter")
+        wait_for(lambda: relay.held_bytes() > 0)
+        time.sleep(0.3)
+        assert page.state.selected_route_index is None, "the typed value is held, the server has not seen it"
+        page.state.set(frame=frame)  # the redraw pushes the new frame's route point ...
+        wait_for(lambda: box.input_value() == str(stale))  # ... and the browser shows it: the crossing
+        relay.release()  # now the typed value reaches the server
+        wait_for(lambda: page.state.selected_route_index == typed)
+        wait_idle(page)
+        wait_for(lambda: box.input_value() == str(typed), timeout_s=10)
+    finally:
+        pg.close()
+        relay.close()

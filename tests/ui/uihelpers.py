@@ -70,3 +70,72 @@ def open_page(browser: object, app: App, width: int = 1280, height: int = 800) -
     # the first frames compile the scene's shaders (seconds with software WebGL): wait for them
     pg.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     return pg, page
+
+
+class HoldingRelay:
+    """A TCP relay in front of the app that can hold what the browser sends (all of it, in
+    order) while what the server sends still flows: network latency on the browser's side,
+    on demand, to make a race between the two directions certain in a test."""
+
+    def __init__(self, target_port: int) -> None:
+        import threading
+
+        self.target_port = target_port
+        self.lock = threading.Lock()
+        self.holding = False
+        self.held: list[tuple[socket.socket, bytes]] = []
+        self.listener = socket.socket()
+        self.listener.bind(("127.0.0.1", 0))
+        self.listener.listen()
+        self.port = int(self.listener.getsockname()[1])
+        self._closed = False
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self) -> None:
+        import threading
+
+        while not self._closed:
+            try:
+                browser_side, _ = self.listener.accept()
+            except OSError:
+                return
+            server_side = socket.create_connection(("127.0.0.1", self.target_port))
+            threading.Thread(target=self._pump, args=(browser_side, server_side, True), daemon=True).start()
+            threading.Thread(target=self._pump, args=(server_side, browser_side, False), daemon=True).start()
+
+    def _pump(self, src: socket.socket, dst: socket.socket, from_browser: bool) -> None:
+        try:
+            while data := src.recv(65536):
+                with self.lock:
+                    if from_browser and self.holding:
+                        self.held.append((dst, data))
+                    else:
+                        dst.sendall(data)
+        except OSError:
+            pass
+        finally:
+            for s in (src, dst):
+                try:
+                    s.shutdown(socket.SHUT_RDWR)
+                except OSError:
+                    pass
+
+    def hold(self) -> None:
+        with self.lock:
+            self.holding = True
+
+    def held_bytes(self) -> int:
+        with self.lock:
+            return sum(len(d) for _, d in self.held)
+
+    def release(self) -> None:
+        """Send everything held, in order, and let the browser's bytes flow again."""
+        with self.lock:
+            for dst, data in self.held:
+                dst.sendall(data)
+            self.held.clear()
+            self.holding = False
+
+    def close(self) -> None:
+        self._closed = True
+        self.listener.close()

@@ -10,7 +10,7 @@ import numpy as np
 
 from navviz.errors import NavvizError
 from navviz.ui import editor
-from navviz.ui.panels.common import from_user
+from navviz.ui.panels.common import echo, from_user
 from navviz.ui.state import CLICK_MODES, AppState
 
 
@@ -56,7 +56,13 @@ def build(client: Any, state: AppState) -> Handles:
         return cb
 
     mode.on_update(from_user(lambda _: state.set(click_mode=str(mode.value))))
-    ridx.on_update(from_user(lambda _: state.set(selected_route_index=int(ridx.value))))
+
+    @ridx.on_update
+    @from_user
+    def _(_: Any) -> None:
+        state.set(selected_route_index=int(ridx.value))
+        echo(ridx)  # a redraw's push may have crossed this edit in the browser
+
     pin.on_click(guarded(lambda: editor.pin(state, state.frame, target_route_index(state), "pin")))
     brk.on_click(guarded(lambda: editor.pin(state, state.frame, target_route_index(state), "break")))
     remove.on_click(guarded(lambda: editor.remove_pin(state, state.frame)))
