@@ -87,6 +87,7 @@ class FrameResult:
     sources: tuple[str, ...]  # what each instruction / path below is ("route", "left", ...)
     instructions: tuple[np.ndarray, ...]  # (S, S, 3) uint8 each
     path_probs: tuple[np.ndarray, ...]  # (H, W) float32 each, the first is the probed one
+    path_masks: tuple[np.ndarray, ...]  # (H, W) bool each: ``path_mask`` of each prob, made once per frame
     instruction_center_xy_m: np.ndarray  # (2,) world, where the instruction was centred
     real_mask: np.ndarray | None  # (H, W) bool weak label, None without navviz.labels
     scan: LaserScan
@@ -151,10 +152,9 @@ def route_nearby(ctx: DriveContext, frame: int, radius_m: float = 40.0) -> np.nd
     return world_to_vehicle_2d(xy[near], pose[[0, 1, 3]])
 
 
-def _metrics(ctx: DriveContext, frame: int, prob: np.ndarray, real: np.ndarray | None, cm: Any,
+def _metrics(ctx: DriveContext, frame: int, pred: np.ndarray, real: np.ndarray | None, cm: Any,
              future: np.ndarray, centre_xy_m: np.ndarray) -> dict[str, float]:
     calib = ctx.session.manifest.calibration
-    pred = M.path_mask(prob)
     nan = float("nan")
     out = {"iou": nan, "cover_rate": nan, "dyaw_deg": nan}
     if real is not None:
@@ -200,13 +200,14 @@ def compute_frame(ctx: DriveContext, frame: int, probe: Probe, predictors: seams
     mark("costmap")
     real = real_mask
     future = inputs.future_vehicle_xy_m
-    metrics = _metrics(ctx, frame, probs[0], real, cm, future, centre)
+    masks = tuple(M.path_mask(p) for p in probs)
+    metrics = _metrics(ctx, frame, masks[0], real, cm, future, centre)
     mark("metrics")
     keys = list(t)
     timings = {k: 1000.0 * (t[k] - t[p]) for p, k in zip(keys[:-1], keys[1:], strict=True)}
     cpu = {k: 1000.0 * (tc[k] - tc[p]) for p, k in zip(keys[:-1], keys[1:], strict=True)}
     return FrameResult(
-        frame, float(s.frame_stamp_s[frame]), image, tuple(sources), tuple(insts), tuple(probs), centre, real,
+        frame, float(s.frame_stamp_s[frame]), image, tuple(sources), tuple(insts), tuple(probs), masks, centre, real,
         inputs.scan, future, inputs.route_vehicle_xy_m, cm, planned, metrics, timings, cpu,
     )
 
@@ -216,7 +217,7 @@ def with_real_mask(ctx: DriveContext, res: FrameResult, real_mask: np.ndarray | 
     the label change (the instruction, paths and cost map do not depend on it), so this
     equals ``compute_frame(..., real_mask)`` without running the stages again."""
     t0, c0 = time.perf_counter(), time.thread_time()
-    metrics = _metrics(ctx, res.frame, res.path_probs[0], real_mask, res.cost_map, res.future_vehicle_xy_m,
+    metrics = _metrics(ctx, res.frame, res.path_masks[0], real_mask, res.cost_map, res.future_vehicle_xy_m,
                        res.instruction_center_xy_m)
     wall = {k: 0.0 for k in res.timings_ms} | {"metrics": 1000.0 * (time.perf_counter() - t0)}
     cpu = {k: 0.0 for k in res.cpu_ms} | {"metrics": 1000.0 * (time.thread_time() - c0)}

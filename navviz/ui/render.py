@@ -38,8 +38,10 @@ def turbo(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
 
 
 def camera_overlay(image: np.ndarray, path_prob: np.ndarray, calibration: Calibration, toggles: Toggles,
-                   real_mask: np.ndarray | None = None, scan: LaserScan | None = None) -> np.ndarray:
-    """The camera image with the predicted path (green tint) and the chosen overlays."""
+                   real_mask: np.ndarray | None = None, scan: LaserScan | None = None,
+                   path: np.ndarray | None = None) -> np.ndarray:
+    """The camera image with the predicted path (green tint) and the chosen overlays; the
+    centre line is that of ``path`` (``path_mask(path_prob)``, made here when not given)."""
     out = tint(image, path_prob, PATH_RGB)
     if toggles.real_mask and real_mask is not None and real_mask.any():
         contours, _ = cv2.findContours(real_mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
@@ -47,7 +49,7 @@ def camera_overlay(image: np.ndarray, path_prob: np.ndarray, calibration: Calibr
     if toggles.laser and scan is not None and len(scan.points_vehicle_m):
         _draw_laser(out, scan, calibration)
     if toggles.centre_line:
-        line = centre_line(path_mask(path_prob))
+        line = centre_line(path_mask(path_prob) if path is None else path)
         if len(line) > 1:
             cv2.polylines(out, [np.round(line).astype(np.int32)], False, CENTRE_RGB, 2)
     return out

@@ -75,11 +75,13 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, sho
     probe = replace(state.probe, compare=False)
     overlays = (t.real_mask, t.laser, t.centre_line, res.real_mask is not None)
     if shown.changed("camera", (frame_key, probe, overlays)):
-        h.camera.image = render.camera_overlay(res.image, res.path_probs[0], calib, t, res.real_mask, res.scan)
+        h.camera.image = render.camera_overlay(res.image, res.path_probs[0], calib, t, res.real_mask, res.scan,
+                                                res.path_masks[0])
     if len(res.sources) > 1:
         if shown.changed("compare", (frame_key, replace(probe, source="route"), overlays)):
             order = [res.sources.index(s) for s in ("straight", "left", "right")]
-            tiles = [render.label(render.inset(render.camera_overlay(res.image, res.path_probs[k], calib, t),
+            tiles = [render.label(render.inset(render.camera_overlay(res.image, res.path_probs[k], calib, t,
+                                                                     path=res.path_masks[k]),
                                                res.instructions[k]), res.sources[k]) for k in order]
             h.compare.image = render.side_by_side(tiles)
         h.compare.visible = True
