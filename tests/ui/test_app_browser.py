@@ -243,6 +243,7 @@ def test_two_tabs_consistent_state_and_save_conflict(tab, app, browser, sessions
     wait_for(lambda: b.state.ctx.revision == rev_a)
     assert b.state.ctx.alignment.pins == a.state.ctx.alignment.pins == saved.pins
     assert np.array_equal(b.state.ctx.alignment.route_index, a.state.ctx.alignment.route_index)
+    wait_idle(b)  # closing mid-draw would leave the draw pushing to a closed connection (viser warns)
     pg_b.close()
 
 
