@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from factories import write_tiny_session
 
+from navviz.evaluate.metrics import iou
 from navviz.session import Session
 from navviz.ui.labelcache import LabelCache
 from navviz.ui.pipeline import DriveContext, Probe, compute_frame
@@ -36,6 +37,11 @@ def test_frame_result_follows_the_probe(tmp_path: Path) -> None:
     assert abs(moved - 3.0) < 1e-6  # the crop centre moves by the GPS offset
     both = compute_frame(ctx, 5, Probe(compare=True, variant=probe.variant), pr, real)
     assert both.sources == ("route", "straight", "left", "right") and len(both.instructions) == 4
+    from navviz.model.path import path_mask  # each path's region, made once, is that of its probability
+
+    assert len(both.path_masks) == 4 and not np.array_equal(both.path_masks[2], both.path_masks[3])
+    assert all(np.array_equal(m, path_mask(p)) for m, p in zip(both.path_masks, both.path_probs, strict=True))
+    assert real is not None and base.metrics["iou"] == iou(base.path_masks[0], real)
     # the human's future trajectory starts at the vehicle and runs forward (drive goes +x)
     fut = base.future_vehicle_xy_m
     assert np.allclose(fut[0], 0.0, atol=1e-6) and fut[-1, 0] > 5.0
