@@ -23,10 +23,11 @@ import numpy as np
 
 from navviz.geometry import pixels_to_ground
 from navviz.model.path import PATH_THRESHOLD, path_mask
+from navviz.model.preprocess import resize_mask, upsample_prob
 from navviz.session import Calibration
 
-__all__ = ["PATH_THRESHOLD", "centre_line", "cover_misses", "cover_rate", "dyaw", "ground_centre_line", "iou", "path_mask",
-           "path_yaw", "turn_direction"]
+__all__ = ["PATH_THRESHOLD", "centre_line", "cover_misses", "cover_rate", "dyaw", "ground_centre_line", "iou",
+           "label_ceiling", "path_mask", "path_yaw", "turn_direction"]
 
 Turn = Literal["straight", "left", "right"]
 
@@ -78,6 +79,15 @@ def cover_misses(pred: np.ndarray, real: np.ndarray) -> tuple[float, float]:
     top = int(rows.min()) if len(rows) else real.shape[0]
     beyond = miss & (v < top)
     return float(beyond.mean()), float((miss & ~beyond).mean())
+
+
+def label_ceiling(real: np.ndarray, input_hw: tuple[int, int]) -> np.ndarray:
+    """The best path probability a network of input size ``input_hw`` can give for the
+    weak label ``real`` (H, W): the label as its training target (resized to the network
+    size) brought back to the image size as the predictor brings its output. Its metrics
+    are the ceiling that the network's resolution sets."""
+    small = resize_mask(real, input_hw).astype(np.float32)
+    return upsample_prob(small, np.asarray(real).shape)
 
 
 def ground_centre_line(mask: np.ndarray, calibration: Calibration, max_range_m: float = 25.0) -> np.ndarray:

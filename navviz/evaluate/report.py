@@ -61,8 +61,10 @@ def tables(rec: Records, cfg: EvalConfig) -> dict[str, Any]:
                        "by_told": {t: 100 * float(np.mean([r["ok"] for r in rows if r["told"] == t]))
                                    for t in ("straight", "left", "right") if any(r["told"] == t for r in rows)},
                        "misses": [{k: r[k] for k in ("session", "frame", "told", "went")} for r in rows if not r["ok"]]}
+    sizes = list(dict.fromkeys(r["input_hw"] for r in rec.ceiling))
+    ceiling = {hw: _path_row([r for r in rec.ceiling if r["input_hw"] == hw]) for hw in sizes}
     frames = len({(r["frame"]) for r in rec.rows})
-    return {"frames": frames, "models": models, "table_I": t1, "cover_misses": misses, "table_II": t2, "table_III": t3,
+    return {"frames": frames, "models": models, "table_I": t1, "ceiling": ceiling, "cover_misses": misses, "table_II": t2, "table_III": t3,
             "table_III_gps": t3_gps, "iou_vs_gps_error": curve, "compliance": comp,
             "config": {"stride": cfg.stride, "seed": cfg.seed, "threshold": cfg.threshold}}
 
@@ -81,6 +83,10 @@ def markdown(t: dict[str, Any]) -> str:
         p = r["paper"] or (None, None, None)
         L.append(f"| {m} | {_f(r['iou_pct'])} ({_f(p[0])}) | {_f(r['cover_rate_pct'])} ({_f(p[1])}) "
                  f"| {_f(r['dyaw_deg'])} ({_f(p[2])}) |")
+    for hw, r in t.get("ceiling", {}).items():
+        L += ["", f"Ceiling at the network's {hw} input: the weak label resized to that size (as a training target)",
+              f"and back (as the predictor's output) scores IOU {_f(r['iou_pct'])} %, cover_rate {_f(r['cover_rate_pct'])} %,",
+              f"dyaw {_f(r['dyaw_deg'])} deg: what a perfect network of that size would get."]
     L += ["", "### Where the centre line misses (precise pose)", "",
           "Shares of the predicted centre line outside the real mask: in rows beyond the real mask's far end",
           "(the weak label stops at its length limit or an occluder, so nothing is known there) and in",
@@ -143,6 +149,9 @@ def csv_text(t: dict[str, Any]) -> str:
     for m, r in t["table_I"].items():
         for k, name in enumerate(names):
             w.writerow(["I", m, "precise", name, r[name], r["paper"][k] if r["paper"] else ""])
+    for hw, r in t.get("ceiling", {}).items():
+        for name in names:
+            w.writerow(["I_ceiling", f"label@{hw}", "precise", name, r[name], ""])
     for m, r in t["cover_misses"].items():
         for name in ("beyond_pct", "within_pct"):
             w.writerow(["I_misses", m, "precise", f"cover_miss_{name}", r[name], ""])

@@ -19,7 +19,16 @@ from tqdm import tqdm
 
 from navviz.costmap import CostMapBuilder, CostMapConfig, trajectory_nll
 from navviz.errors import NavvizError
-from navviz.evaluate.metrics import PATH_THRESHOLD, cover_misses, cover_rate, dyaw, iou, path_mask, turn_direction
+from navviz.evaluate.metrics import (
+    PATH_THRESHOLD,
+    cover_misses,
+    cover_rate,
+    dyaw,
+    iou,
+    label_ceiling,
+    path_mask,
+    turn_direction,
+)
 from navviz.labels import LabelConfig, future_trajectory_vehicle, geometric_path_mask, weak_label
 from navviz.model import Predictor
 from navviz.route import (
@@ -71,6 +80,7 @@ class Records:
 
     rows: list[dict] = field(default_factory=list)
     compliance: list[dict] = field(default_factory=list)
+    ceiling: list[dict] = field(default_factory=list)  # per frame and network input size: ``label_ceiling``'s metrics
 
 
 def conditions_for_frame(cfg: EvalConfig, rng: np.random.Generator) -> list[Condition]:
@@ -111,13 +121,19 @@ def _metrics(pred: np.ndarray, real: np.ndarray, cost_map, fut5: np.ndarray, fut
 
 def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str, Predictor], cfg: EvalConfig,
                    rng: np.random.Generator, label_cfg: LabelConfig, renderer: InstructionRenderer,
-                   costmaps: CostMapBuilder) -> list[dict]:
-    """All rows of one frame: every model and the geometric baseline under every condition."""
+                   costmaps: CostMapBuilder) -> tuple[list[dict], list[dict]]:
+    """All rows of one frame: every model and the geometric baseline under every condition;
+    and the resolution ceiling of each network input size among the models."""
     label = weak_label(session, frame, label_cfg)
     real = label.path_mask
     if not real.any():
-        return []
+        return [], []
     calib = session.manifest.calibration
+    ceiling = []
+    for hw in sorted({tuple(m.input_hw) for m in models.values()}):
+        best = path_mask(label_ceiling(real, hw), cfg.threshold)
+        ceiling.append({"session": session.name, "input_hw": f"{hw[0]}x{hw[1]}", "frame": frame,
+                        "iou": iou(best, real), "cover_rate": cover_rate(best, real), "dyaw_deg": dyaw(best, real, calib)})
     image, scan = session.image(frame), session.laser(frame)
     # evenly spaced at the grid's cell size, so a stop does not weigh one cell many times
     cell_m = costmaps.config.grid.cell_m
@@ -139,7 +155,7 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
         cm = costmaps.build(geo.astype(np.float32), scan)
         rows.append({"session": session.name, "model": GEOMETRIC, "condition": c.name, "group": c.group, "frame": frame,
                      **_metrics(geo, real, cm, fut5, fut10, calib)})
-    return rows
+    return rows, ceiling
 
 
 def compliance_rows(session: Session, alignment, models: dict[str, Predictor],
@@ -179,7 +195,9 @@ def evaluate_sessions(folders: list[Path], models: dict[str, Predictor], cfg: Ev
         if cfg.max_frames is not None:
             frames = frames[: cfg.max_frames]
         for f in tqdm(frames, desc=f"evaluate {session.name}", unit="frame"):
-            rec.rows += evaluate_frame(session, alignment, rp, f, models, cfg, rng, label_cfg, renderer, costmaps)
+            rows, ceiling = evaluate_frame(session, alignment, rp, f, models, cfg, rng, label_cfg, renderer, costmaps)
+            rec.rows += rows
+            rec.ceiling += ceiling
         if cfg.compliance:
             rec.compliance += compliance_rows(session, alignment, models, renderer, cfg.threshold)
     if not rec.rows:

@@ -22,14 +22,13 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
-import cv2
 import numpy as np
 import torch
 from torch import nn
 
 from navviz.model.checkpoint import CheckpointInfo, load_networks
 from navviz.model.networks import UnetGenerator
-from navviz.model.preprocess import InputError, check_rgb, network_input, resize_rgb
+from navviz.model.preprocess import InputError, check_rgb, network_input, resize_rgb, upsample_prob
 
 
 def fold_batchnorm(generator: nn.Module) -> nn.Module:
@@ -119,16 +118,10 @@ class Predictor:
         x = np.stack([network_input(small(im), small(ins)) for im, ins in zip(images, instructions)])
         out = self.forward(x)
         prob = (out[:, 0] + 1.0) * 0.5
-        return np.stack([self._to_image_size(p, hw) for p in prob])
+        return np.stack([upsample_prob(p, hw) for p in prob])
 
     def forward(self, x: np.ndarray) -> np.ndarray:
         """Raw generator: (B, 6, h, w) float32 in [-1, 1] -> (B, 1, h, w) float32 in [-1, 1]."""
         t = torch.from_numpy(np.ascontiguousarray(x, np.float32)).contiguous(memory_format=torch.channels_last)
         with self._lock, torch.inference_mode():
             return self._net(t).contiguous().numpy()
-
-    @staticmethod
-    def _to_image_size(prob: np.ndarray, hw: tuple[int, int]) -> np.ndarray:
-        if prob.shape != tuple(hw):
-            prob = cv2.resize(prob, (hw[1], hw[0]), interpolation=cv2.INTER_LINEAR)
-        return np.clip(prob, 0.0, 1.0).astype(np.float32)

@@ -42,6 +42,13 @@ def resize_mask(mask: np.ndarray, hw: tuple[int, int]) -> np.ndarray:
     return (m >= 0.5).astype(np.uint8)
 
 
+def upsample_prob(prob: np.ndarray, hw: tuple[int, int]) -> np.ndarray:
+    """(h, w) network-size probability -> (H, W) float32 in [0, 1] at image size (bilinear)."""
+    if prob.shape != tuple(hw):
+        prob = cv2.resize(np.ascontiguousarray(prob, np.float32), (hw[1], hw[0]), interpolation=cv2.INTER_LINEAR)
+    return np.clip(prob, 0.0, 1.0).astype(np.float32)
+
+
 def to_unit_range(rgb_u8: np.ndarray) -> np.ndarray:
     """(..., H, W, 3) uint8 -> (..., 3, H, W) float32 in [-1, 1]."""
     x = rgb_u8.astype(np.float32) * (2.0 / 255.0) - 1.0

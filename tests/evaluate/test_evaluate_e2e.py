@@ -52,8 +52,14 @@ def test_evaluation_end_to_end(tiny_drive: Path) -> None:
     for m, r in t["table_I"].items():  # the miss split accounts for every centre-line pixel cover_rate does not
         miss = t["cover_misses"][m]
         assert math.isclose(r["cover_rate_pct"] + miss["beyond_pct"] + miss["within_pct"], 100.0, abs_tol=1e-6)
+    # the ceiling of the tiny model's 32x64 input: every evaluated frame, far above an untrained network
+    ceil = t["ceiling"]["32x64"]
+    assert ceil["frames"] == t["table_I"]["tiny"]["frames"] == len({r["frame"] for r in rec.ceiling})
+    assert 70.0 < ceil["iou_pct"] < 100.0 and ceil["iou_pct"] > t["table_I"]["tiny"]["iou_pct"]
     md = markdown(t)
     assert "Where the centre line misses" in md
+    assert "Ceiling at the network's 32x64 input" in md and f"IOU {ceil['iou_pct']:.2f} %" in md
+    assert any(row.startswith("I_ceiling,label@32x64,precise,cover_rate_pct,") for row in csv_text(t).splitlines())
     first = comp["misses"][0]
     assert f"{first['frame']}: {first['told']} -> {first['went'] or 'no path'}" in md
     assert sum(row.startswith("compliance_miss,tiny,") for row in csv_text(t).splitlines()) == len(comp["misses"])

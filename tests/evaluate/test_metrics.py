@@ -5,7 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from navviz.evaluate.metrics import centre_line, cover_misses, cover_rate, dyaw, iou, path_yaw, turn_direction
+from navviz.evaluate.metrics import (
+    centre_line,
+    cover_misses,
+    cover_rate,
+    dyaw,
+    iou,
+    label_ceiling,
+    path_mask,
+    path_yaw,
+    turn_direction,
+)
 from navviz.geometry import R_VEHICLE_CAMERA_NOMINAL, invert_T, make_T, project_points, transform_points
 from navviz.session import Calibration
 
@@ -90,3 +100,15 @@ def test_dyaw_and_turn_direction() -> None:
     assert turn_direction(left, calib) == "left"
     assert turn_direction(right, calib) == "right"
     assert turn_direction(np.zeros(calib.image_hw, bool), calib) is None
+
+
+def test_label_ceiling_is_the_label_at_image_size_and_blurs_it_at_a_coarse_one() -> None:
+    calib = _calib()
+    band = _band(calib, np.radians(15.0))
+    same = path_mask(label_ceiling(band, calib.image_hw))
+    assert np.array_equal(same, band)  # a network as fine as the image loses nothing
+    coarse = label_ceiling(band, (32, 64))
+    assert coarse.shape == band.shape and coarse.dtype == np.float32 and 0.0 <= coarse.min() <= coarse.max() <= 1.0
+    c = iou(path_mask(coarse), band)
+    assert 0.7 < c < 1.0  # the band's far, thin end is a pixel or two of a 32-row image
+    assert iou(path_mask(label_ceiling(band, (80, 160))), band) > c  # finer is closer
