@@ -63,6 +63,9 @@ TRAIN_DRIVES = (Drive("train_0", 0, 1), Drive("train_1", 0, 2),
                 Drive("train_6", 3, 7, route="train_fig"), Drive("train_7", 3, 8, route="train_zig"),
                 Drive("train_8", 5, 9), Drive("train_9", 5, 10, route="train_fig"),
                 Drive("train_10", 6, 11, route="train_cw"), Drive("train_11", 6, 12, route="train_zig"))
+# 128x256 (depth 7), same recipe and steps, was measured on val_4 and not adopted: rand_navi
+# followed 42.9 % of the probes vs 95.2 % (cover_rate 97.1 vs 95.9 %, IOU 82.3 vs 86.3 %), and
+# trains 3.4x slower (68 min on 2 threads).
 GENERATOR = GeneratorConfig((64, 128), ngf=16, depth=6, dropout_blocks=3)
 DISCRIMINATOR = DiscriminatorConfig(in_channels=7, ndf=16, n_layers=3)  # ndf = ngf, as pix2pix (64 and 64)
 FRAME_STEP = 2  # neighbouring frames at 10 Hz are near duplicates
