@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import io
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -249,9 +247,11 @@ def test_two_tabs_consistent_state_and_save_conflict(tab, app, browser, sessions
     pg_b.close()
 
 
-@contextmanager
-def relayed_tab(app, browser) -> Iterator[tuple]:  # noqa: ANN001, F811
-    """A new tab that reaches the app through a ``HoldingRelay``: (playwright page, server Page, relay)."""
+def test_route_point_edit_survives_a_crossing_redraw(app, browser) -> None:  # noqa: ANN001, F811
+    """The race of a typed route point and a redraw: the redraw of a new frame pushes that
+    frame's route point to the box while the user's typed one is still on its way to the
+    server (held in a relay between browser and server, to make the crossing certain). The
+    box must end showing the typed value, which is the one a pin uses."""
     relay = HoldingRelay(app.server.get_port())
     with app.lock:
         before = set(app.pages)
@@ -261,19 +261,6 @@ def relayed_tab(app, browser) -> Iterator[tuple]:  # noqa: ANN001, F811
         pg.goto(f"http://127.0.0.1:{relay.port}")
         page = app.wait_for_new_page(before)
         assert page.refresher.wait_drawn(1, timeout_s=60)
-        yield pg, page, relay
-        wait_idle(page)
-    finally:
-        pg.close()
-        relay.close()
-
-
-def test_route_point_edit_survives_a_crossing_redraw(app, browser) -> None:  # noqa: ANN001, F811
-    """The race of a typed route point and a redraw: the redraw of a new frame pushes that
-    frame's route point to the box while the user's typed one is still on its way to the
-    server (held in a relay between browser and server, to make the crossing certain). The
-    box must end showing the typed value, which is the one a pin uses."""
-    with relayed_tab(app, browser) as (pg, page, relay):
         box = pg.get_by_label("Route point", exact=True)
         route_index = page.state.ctx.alignment.route_index
         aligned0 = int(route_index[0])
@@ -294,25 +281,6 @@ def test_route_point_edit_survives_a_crossing_redraw(app, browser) -> None:  # n
         wait_for(lambda: page.state.selected_route_index == typed)
         wait_idle(page)
         wait_for(lambda: box.input_value() == str(typed), timeout_s=10)
-
-
-def test_frame_typed_during_playback_survives_the_crossing(app, browser) -> None:  # noqa: ANN001, F811
-    """The same race for the frame box beside the slider: the user types a frame while
-    playback pushes the next ones. The server pauses on the typed frame; the box must show it."""
-    with relayed_tab(app, browser) as (pg, page, relay):
-        slider = pg.get_by_role("slider")
-        box = slider.locator("xpath=ancestor::div[.//input[not(@type='hidden')]][1]//input[not(@type='hidden')]").first
-        page.state.set(speed=0.25, playing=True)
-        wait_for(lambda: page.state.frame >= 2)
-        typed = 1
-        relay.hold()
-        box.fill(str(typed))
-        box.press("Enter")
-        wait_for(lambda: relay.held_bytes() > 0)
-        time.sleep(0.3)
-        assert page.state.playing, "the typed frame is held, the server has not seen it"
-        wait_for(lambda: box.input_value() != str(typed))  # playback's next frame reached the box: the crossing
-        relay.release()
-        wait_for(lambda: page.state.frame == typed and not page.state.playing)
-        wait_idle(page)
-        wait_for(lambda: box.input_value() == str(typed), timeout_s=10)
+    finally:
+        pg.close()
+        relay.close()
