@@ -198,9 +198,13 @@ def test_pin_workflow_writes_the_alignment_file(tab, sessions_root) -> None:  # 
     for k in range(1, 4):
         pg.get_by_role("button", name="step ▶").click()
         wait_for(lambda k=k: page.state.frame == k)
-    wait_idle(page)  # frame 3 drawn (the typed value would win anyway: see the crossing test)
-    target = int(page.state.ctx.alignment.route_index[3]) + 3
+    wait_idle(page)
+    aligned = int(page.state.ctx.alignment.route_index[3])
+    target = aligned + 3
     box = pg.get_by_label("Route point", exact=True)
+    # the browser shows frame 3's route point before we type: the crossing of that push and
+    # a typed value is its own test (below); here the typed value must simply land
+    wait_for(lambda: box.input_value() == str(aligned))
     box.fill(str(target))
     box.press("Enter")
     wait_for(lambda: page.state.selected_route_index == target)
