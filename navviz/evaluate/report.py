@@ -64,8 +64,8 @@ def tables(rec: Records, cfg: EvalConfig) -> dict[str, Any]:
     sizes = list(dict.fromkeys(r["input_hw"] for r in rec.ceiling))
     ceiling = {hw: _path_row([r for r in rec.ceiling if r["input_hw"] == hw]) for hw in sizes}
     frames = len({(r["frame"]) for r in rec.rows})
-    return {"frames": frames, "models": models, "table_I": t1, "ceiling": ceiling, "cover_misses": misses, "table_II": t2, "table_III": t3,
-            "table_III_gps": t3_gps, "iou_vs_gps_error": curve, "compliance": comp,
+    return {"frames": frames, "models": models, "table_I": t1, "ceiling": ceiling, "cover_misses": misses,
+            "table_II": t2, "table_III": t3, "table_III_gps": t3_gps, "iou_vs_gps_error": curve, "compliance": comp,
             "config": {"stride": cfg.stride, "seed": cfg.seed, "threshold": cfg.threshold}}
 
 
@@ -85,7 +85,8 @@ def markdown(t: dict[str, Any]) -> str:
                  f"| {_f(r['dyaw_deg'])} ({_f(p[2])}) |")
     for hw, r in t.get("ceiling", {}).items():
         L += ["", f"Ceiling at the network's {hw} input: the weak label resized to that size (as a training target)",
-              f"and back (as the predictor's output) scores IOU {_f(r['iou_pct'])} %, cover_rate {_f(r['cover_rate_pct'])} %,",
+              f"and back (as the predictor's output) scores IOU {_f(r['iou_pct'])} %, "
+              f"cover_rate {_f(r['cover_rate_pct'])} %,",
               f"dyaw {_f(r['dyaw_deg'])} deg: what a perfect network of that size would get."]
     L += ["", "### Where the centre line misses (precise pose)", "",
           "Shares of the predicted centre line outside the real mask: in rows beyond the real mask's far end",

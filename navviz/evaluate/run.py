@@ -5,7 +5,9 @@ Per evaluated frame (every ``stride``-th frame with a non-empty weak label) and 
 or at a GPS error of ``e`` metres in a random direction), each model predicts a path; the
 geometric baseline instead places the drawn route with the erroneous pose. Each gets
 IOU / cover_rate / dyaw against the weak label and the trajectory NLL over 5 m and 10 m
-of its cost map. Junction frames also get the instruction-compliance probe.
+of its cost map. Junction frames also get the instruction-compliance probe. Each frame also
+scores ``label_ceiling`` for every network input size among the models: what a perfect
+network of that size would get, the ceiling its resolution sets.
 """
 
 from __future__ import annotations
@@ -132,8 +134,8 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
     ceiling = []
     for hw in sorted({tuple(m.input_hw) for m in models.values()}):
         best = path_mask(label_ceiling(real, hw), cfg.threshold)
-        ceiling.append({"session": session.name, "input_hw": f"{hw[0]}x{hw[1]}", "frame": frame,
-                        "iou": iou(best, real), "cover_rate": cover_rate(best, real), "dyaw_deg": dyaw(best, real, calib)})
+        ceiling.append({"session": session.name, "input_hw": f"{hw[0]}x{hw[1]}", "frame": frame, "iou": iou(best, real),
+                        "cover_rate": cover_rate(best, real), "dyaw_deg": dyaw(best, real, calib)})
     image, scan = session.image(frame), session.laser(frame)
     # evenly spaced at the grid's cell size, so a stop does not weigh one cell many times
     cell_m = costmaps.config.grid.cell_m
