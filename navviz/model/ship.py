@@ -96,6 +96,14 @@ RECON_LOSS = "bce"
 # test drive's junction probes with rand_navi after 5,148 steps: 95.2 % of the instructions
 # followed with the weights, 85.7 % without (at 1,716 steps, basic: 76 vs 81 %).
 ROW_WEIGHT_REF_M, ROW_WEIGHT_MAX = 5.0, 6.0
+# Left-right mirroring of half the samples, as pix2pix. The campus drives on the right, so a
+# mirrored sample drives on the left: inside a left curve, wide through a right turn. The
+# models learnt both, and on val_4's curves their paths cut to the inner lane (frames 750,
+# 900-910: centre line beside the label). rand_navi trained without it (this recipe, 8,142
+# steps, 1,128 s on 2 threads) kept to the right lane there, but on val_4 it turned less at
+# junctions: dyaw 5.62 vs 3.50 deg, probes 85.7 vs 95.2 %, cover_rate 95.98 vs 95.91 %, IOU
+# 85.50 vs 86.33 %. So the flips stay.
+FLIP_PROB = 0.5
 
 
 def row_weight(folders: list[Path]) -> tuple[float, ...]:
@@ -119,6 +127,7 @@ def model_config(name: str, epochs: int | None = None, epochs_decay: int | None 
     own = epochs_of(name)
     variant, recon = BASELINE_OF.get(name, (name, RECON_LOSS))
     return TrainConfig(variant=variant, gan_weight=0.0 if name in BASELINE_OF else 1.0, recon_loss=recon, lr=LR,
+                       flip_prob=FLIP_PROB,
                        epochs=own[0] if epochs is None else epochs,
                        epochs_decay=own[1] if epochs_decay is None else epochs_decay, row_weight=weights)
 
