@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import io
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -251,11 +253,9 @@ def test_two_tabs_consistent_state_and_save_conflict(tab, app, browser, sessions
     pg_b.close()
 
 
-def test_route_point_edit_survives_a_crossing_redraw(app, browser) -> None:  # noqa: ANN001, F811
-    """The race of a typed route point and a redraw: the redraw of a new frame pushes that
-    frame's route point to the box while the user's typed one is still on its way to the
-    server (held in a relay between browser and server, to make the crossing certain). The
-    box must end showing the typed value, which is the one a pin uses."""
+@contextmanager
+def relayed_tab(app, browser) -> Iterator[tuple]:  # noqa: ANN001, F811
+    """A new tab that reaches the app through a ``HoldingRelay``: (playwright page, server Page, relay)."""
     relay = HoldingRelay(app.server.get_port())
     with app.lock:
         before = set(app.pages)
@@ -265,6 +265,19 @@ def test_route_point_edit_survives_a_crossing_redraw(app, browser) -> None:  # n
         pg.goto(f"http://127.0.0.1:{relay.port}")
         page = app.wait_for_new_page(before)
         assert page.refresher.wait_drawn(1, timeout_s=60)
+        yield pg, page, relay
+        wait_idle(page)
+    finally:
+        pg.close()
+        relay.close()
+
+
+def test_route_point_edit_survives_a_crossing_redraw(app, browser) -> None:  # noqa: ANN001, F811
+    """The race of a typed route point and a redraw: the redraw of a new frame pushes that
+    frame's route point to the box while the user's typed one is still on its way to the
+    server (held in a relay between browser and server, to make the crossing certain). The
+    box must end showing the typed value, which is the one a pin uses."""
+    with relayed_tab(app, browser) as (pg, page, relay):
         box = pg.get_by_label("Route point", exact=True)
         route_index = page.state.ctx.alignment.route_index
         aligned0 = int(route_index[0])
@@ -285,6 +298,41 @@ def test_route_point_edit_survives_a_crossing_redraw(app, browser) -> None:  # n
         wait_for(lambda: page.state.selected_route_index == typed)
         wait_idle(page)
         wait_for(lambda: box.input_value() == str(typed), timeout_s=10)
-    finally:
-        pg.close()
-        relay.close()
+
+
+def frame_slider(pg):  # noqa: ANN001, ANN201
+    """The thumb of the timeline's frame slider (the page's first slider)."""
+    return pg.locator("[role=slider]").first
+
+
+def frame_slider_value(pg) -> int:  # noqa: ANN001
+    """The frame the timeline's slider shows (its thumb's aria-valuenow)."""
+    return int(frame_slider(pg).get_attribute("aria-valuenow"))
+
+
+def test_frame_typed_during_playback_survives_the_crossing(app, browser) -> None:  # noqa: ANN001, F811
+    """The same race for the frame box beside the timeline's slider: the user types a frame
+    during playback, and playback's pushes of the next frames cross it (the relay holds the
+    typed one until the browser has shown such a push). The server pauses on the typed frame;
+    the slider and the box must show it. The crossing is read on the slider: the box does not
+    take pushes while it has the focus."""
+    with relayed_tab(app, browser) as (pg, page, relay):
+        pg.set_default_timeout(20_000)
+        box = frame_slider(pg).locator("xpath=ancestor::div[.//input[not(@type='hidden')]][1]"
+                                       "//input[not(@type='hidden')]").first  # the number box beside it
+        wait_for(lambda: frame_slider_value(pg) == 0)
+        typed = 1
+        relay.hold()
+        box.fill(str(typed))
+        box.press("Enter")
+        wait_for(lambda: relay.held_bytes() > 0)
+        page.state.set(speed=0.5, playing=True)  # 5 frames/s: the next frames' pushes ...
+        wait_for(lambda: frame_slider_value(pg) >= 2)  # ... reach the browser after the typed frame left it
+        assert page.state.playing, "the typed frame is held, the server has not seen it"
+        relay.release()
+        wait_for(lambda: page.state.frame == typed and not page.state.playing)
+        wait_idle(page)
+        wait_for(lambda: frame_slider_value(pg) == typed, timeout_s=10)
+        box.blur()
+        wait_for(lambda: box.input_value() == str(typed), timeout_s=10)
+        assert page.state.frame == typed and not page.state.playing

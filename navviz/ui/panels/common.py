@@ -21,13 +21,13 @@ def from_user(fn: Callable[[Any], None]) -> Callable[[Any], None]:
 def echo(handle: Any) -> None:
     """Send ``handle``'s value to the browser again, though the server already holds it.
 
-    A redraw can push a value (the route point of a new frame) while the user's own edit is
-    on its way to the server; the browser then shows the pushed value, and when the user's
-    edit lands, viser skips the redraw that sets it back (it sends a value only when it
-    differs from the one the server holds), so the box would show a number other than the
-    one a pin uses. Echoing the user's value after it lands puts it back. ``_queue_update``
-    is viser's own send of one property (pinned viser 1.1.1; the browser test of the route
-    point box covers it)."""
+    A redraw can push a value (the route point of a new frame, playback's next frame) while
+    the user's own edit is on its way to the server; the browser then shows the pushed
+    value, and when the user's edit lands, viser skips the redraw that sets it back (it sends
+    a value only when it differs from the one the server holds), so the box would show a
+    number other than the one the server uses. Echoing the user's value after it lands puts
+    it back. ``_queue_update`` is viser's own send of one property (pinned viser 1.1.1; the
+    browser tests of the crossing, for the route point and the frame box, cover it)."""
     handle._queue_update("value", handle.value)
 
 

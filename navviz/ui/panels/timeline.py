@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from navviz.ui.panels.common import from_user
+from navviz.ui.panels.common import echo, from_user
 from navviz.ui.state import AppState
 
 SPEEDS = ("0.25x", "0.5x", "1x", "2x", "4x", "8x")
@@ -33,7 +33,16 @@ def build(client: Any, state: AppState) -> Handles:
             speed = gui.add_dropdown("Speed", SPEEDS, initial_value="1x")
         readout = gui.add_markdown("")
     h = Handles(slider, play, speed, prev, nxt, readout)
-    slider.on_update(from_user(lambda _: state.set(frame=int(slider.value), playing=False)))
+
+    @slider.on_update
+    @from_user
+    def _(_: Any) -> None:
+        with state.lock:
+            was_playing = state.playing
+            state.set(frame=int(slider.value), playing=False)
+        if was_playing:  # playback's pushes may have crossed this edit (a frame typed in the box)
+            echo(slider)  # (not while paused: nothing else pushes, and echoes would tug at a drag)
+
     play.on_click(lambda _: state.set(playing=not state.playing))
     prev.on_click(lambda _: state.step(-1))
     nxt.on_click(lambda _: state.step(+1))
