@@ -98,11 +98,17 @@ RECON_LOSS = "bce"
 ROW_WEIGHT_REF_M, ROW_WEIGHT_MAX = 5.0, 6.0
 # Left-right mirroring of half the samples, as pix2pix. The campus drives on the right, so a
 # mirrored sample drives on the left: inside a left curve, wide through a right turn. The
-# models learnt both, and on val_4's curves their paths cut to the inner lane (frames 750,
-# 900-910: centre line beside the label). rand_navi trained without it (this recipe, 8,142
-# steps, 1,128 s on 2 threads) kept to the right lane there, but on val_4 it turned less at
-# junctions: dyaw 5.62 vs 3.50 deg, probes 85.7 vs 95.2 %, cover_rate 95.98 vs 95.91 %, IOU
-# 85.50 vs 86.33 %. So the flips stay.
+# models learn both, and in curves their paths cut to the inner lane (val_4 frames 750,
+# 900-910): the centre line beside the label. All five trained without it (this recipe;
+# basic 1,254 s, rand_per 1,258 s, l1_only 595 s, bce_only 586 s on 1 thread, two at once;
+# rand_navi 1,128 s on 2), on the validation drives val_4 / val_7, with vs without flips:
+# they keep to the right lane (beside-misses basic 2.70 -> 1.83 / 1.83 -> 1.12 %, rand_navi
+# 2.48 -> 2.24 / 2.61 -> 1.05 %; cover_rate up 0.1-1.7 points in 7 of the 8 pairs),
+# and follow fewer instructions: probes basic 85.7 -> 85.7 / 95.2 -> 95.2 %, rand_navi 95.2
+# -> 85.7 / 90.5 -> 95.2 %, rand_per 76.2 -> 71.4 / 71.4 -> 57.1 %, bce_only 81.0 -> 57.1 /
+# 85.7 -> 57.1 %; dyaw basic 4.66 -> 5.49 / 3.89 -> 4.48 deg. So the flips stay. A likely
+# reason (not tested): mirroring unties a junction's look from the way the drives took there,
+# so only the instruction tells the way.
 FLIP_PROB = 0.5
 
 
