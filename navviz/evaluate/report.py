@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from navviz.evaluate import paper
+from navviz.evaluate.metrics import wilson_interval
 from navviz.evaluate.run import EvalConfig, Records
 
 
@@ -57,7 +58,9 @@ def tables(rec: Records, cfg: EvalConfig) -> dict[str, Any]:
     for m in models:
         rows = [r for r in rec.compliance if r["model"] == m]
         if rows:
+            lo, hi = wilson_interval(sum(bool(r["ok"]) for r in rows), len(rows))
             comp[m] = {"pct": 100 * float(np.mean([r["ok"] for r in rows])), "probes": len(rows),
+                       "interval_95_pct": [100 * lo, 100 * hi],
                        "by_told": {t: 100 * float(np.mean([r["ok"] for r in rows if r["told"] == t]))
                                    for t in ("straight", "left", "right") if any(r["told"] == t for r in rows)},
                        "misses": [{k: r[k] for k in ("session", "frame", "told", "went")} for r in rows if not r["ok"]]}
@@ -123,11 +126,15 @@ def markdown(t: dict[str, Any]) -> str:
         L.append(f"| {m} | " + " | ".join(_f(by[e], 1) for e in errs) + " |")
     if t["compliance"]:
         L += ["", "## Instruction compliance at junctions", "",
-              "| model | followed % | probes | by instruction | missed (frame: told -> went) |", "|---|---|---|---|---|"]
+              "| model | followed % | 95 % interval | probes | by instruction | missed (frame: told -> went) |",
+              "|---|---|---|---|---|---|"]
         for m, c in t["compliance"].items():
             by = ", ".join(f"{k} {_f(v, 0)} %" for k, v in c["by_told"].items())
             missed = _missed(c["misses"])
-            L.append(f"| {m} | {_f(c['pct'], 1)} | {c['probes']} | {by} | {missed} |")
+            lo, hi = c["interval_95_pct"]
+            L.append(f"| {m} | {_f(c['pct'], 1)} | {_f(lo, 0)}-{_f(hi, 0)} | {c['probes']} | {by} | {missed} |")
+        L += ["", "The interval is Wilson's 95 % score interval of the rate: with this many probes, a",
+              "model's true rate can lie that far from the one measured."]
     return "\n".join(L) + "\n"
 
 
@@ -172,6 +179,8 @@ def csv_text(t: dict[str, Any]) -> str:
             w.writerow(["iou_curve", m, f"{e}m", "iou_pct", v, ""])
     for m, c in t["compliance"].items():
         w.writerow(["compliance", m, "junctions", "followed_pct", c["pct"], ""])
+        w.writerow(["compliance", m, "junctions", "interval_95_lo_pct", c["interval_95_pct"][0], ""])
+        w.writerow(["compliance", m, "junctions", "interval_95_hi_pct", c["interval_95_pct"][1], ""])
         for r in c["misses"]:
             w.writerow(["compliance_miss", m, f"{r['session']}:{r['frame']}", f"told_{r['told']}", r["went"] or "", ""])
     return buf.getvalue()

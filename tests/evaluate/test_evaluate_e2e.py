@@ -60,6 +60,10 @@ def test_evaluation_end_to_end(tiny_drive: Path) -> None:
     assert "Where the centre line misses" in md
     assert "Ceiling at the network's 32x64 input" in md and f"IOU {ceil['iou_pct']:.2f} %" in md
     assert any(row.startswith("I_ceiling,label@32x64,precise,cover_rate_pct,") for row in csv_text(t).splitlines())
+    lo, hi = comp["interval_95_pct"]  # the probes' 95 % interval holds the measured rate
+    assert 0.0 <= lo < comp["pct"] < hi <= 100.0 or (comp["pct"] == 0.0 and lo == 0.0 < hi)
+    assert f"| tiny | {comp['pct']:.1f} | {lo:.0f}-{hi:.0f} | {comp['probes']} |" in md
+    assert any(row.startswith("compliance,tiny,junctions,interval_95_hi_pct,") for row in csv_text(t).splitlines())
     first = comp["misses"][0]
     assert f"{first['frame']}: {first['told']} -> {first['went'] or 'no path'}" in md
     assert sum(row.startswith("compliance_miss,tiny,") for row in csv_text(t).splitlines()) == len(comp["misses"])

@@ -15,6 +15,7 @@ from navviz.evaluate.metrics import (
     path_mask,
     path_yaw,
     turn_direction,
+    wilson_interval,
 )
 from navviz.geometry import R_VEHICLE_CAMERA_NOMINAL, invert_T, make_T, project_points, transform_points
 from navviz.session import Calibration
@@ -112,3 +113,16 @@ def test_label_ceiling_is_the_label_at_image_size_and_blurs_it_at_a_coarse_one()
     c = iou(path_mask(coarse), band)
     assert 0.7 < c < 1.0  # the band's far, thin end is a pixel or two of a 32-row image
     assert iou(path_mask(label_ceiling(band, (80, 160))), band) > c  # finer is closer
+
+
+def test_wilson_interval_against_hand_computed_cases() -> None:
+    # 18 of 21: p 0.857, z^2/n 0.18293; centre (p + z^2/2n) / (1 + z^2/n) = 0.80193,
+    # half-width z sqrt(p(1-p)/n + z^2/4n^2) / (1 + z^2/n) = 0.14827
+    lo, hi = wilson_interval(18, 21)
+    assert lo == pytest.approx(0.65366, abs=1e-4) and hi == pytest.approx(0.95020, abs=1e-4)
+    # none and all: one end at the bound, the other at (z^2/n) / (1 + z^2/n) = 0.15464 from it
+    assert wilson_interval(0, 21) == pytest.approx((0.0, 0.15464), abs=1e-4)
+    assert wilson_interval(21, 21) == pytest.approx((0.84536, 1.0), abs=1e-4)
+    assert wilson_interval(50, 100)[1] - wilson_interval(50, 100)[0] < wilson_interval(5, 10)[1] - wilson_interval(5, 10)[0]
+    with pytest.raises(ValueError, match="hits <= n"):
+        wilson_interval(3, 2)
