@@ -1,4 +1,4 @@
-"""The paper's path metrics: IOU, cover_rate, dyaw; and the turn a path takes.
+"""The paper's path metrics: IOU, cover_rate, dyaw; the turn a path takes; the interval of a rate.
 
 All take boolean masks ``(H, W)``; for a prediction that is ``path_mask(prob)``, the
 thresholded probability cut to the one region the vehicle drives into (``navviz.model.path``).
