@@ -1,6 +1,6 @@
 """The paper's path metrics: IOU, cover_rate, dyaw; the turn a path takes; the interval of a rate.
 
-All take boolean masks ``(H, W)``; for a prediction that is ``path_mask(prob)``, the
+The path metrics take boolean masks ``(H, W)``; for a prediction that is ``path_mask(prob)``, the
 thresholded probability cut to the one region the vehicle drives into (``navviz.model.path``).
 ``dyaw`` and ``turn_direction`` also need the camera calibration to project the path
 centre line onto the flat ground (vehicle frame).
