@@ -60,7 +60,7 @@ def tables(rec: Records, cfg: EvalConfig) -> dict[str, Any]:
         if rows:
             hits = sum(bool(r["ok"]) for r in rows)
             lo, hi = wilson_interval(hits, len(rows))
-            comp[m] = {"pct": 100 * hits / len(rows), "probes": len(rows),
+            comp[m] = {"pct": 100 * (hits / len(rows)), "probes": len(rows),
                        "interval_95_pct": [100 * lo, 100 * hi],
                        "by_told": {t: 100 * float(np.mean([r["ok"] for r in rows if r["told"] == t]))
                                    for t in ("straight", "left", "right") if any(r["told"] == t for r in rows)},
