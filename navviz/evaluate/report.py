@@ -26,7 +26,8 @@ def _path_row(rows: list[dict]) -> dict[str, float]:
 
 
 def _miss_row(rows: list[dict]) -> dict[str, float]:
-    return {"beyond_pct": 100 * _mean(rows, "miss_beyond"), "within_pct": 100 * _mean(rows, "miss_within")}
+    return {"beyond_pct": 100 * _mean(rows, "miss_beyond"), "beyond_obstacle_pct": 100 * _mean(rows, "miss_beyond_obstacle"),
+            "beyond_limit_pct": 100 * _mean(rows, "miss_beyond_limit"), "within_pct": 100 * _mean(rows, "miss_within")}
 
 
 def _nll_row(rows: list[dict]) -> dict[str, float]:
@@ -94,11 +95,14 @@ def markdown(t: dict[str, Any]) -> str:
               f"dyaw {_f(r['dyaw_deg'])} deg: what a perfect network of that size would get."]
     L += ["", "### Where the centre line misses (precise pose)", "",
           "Shares of the predicted centre line outside the real mask: in rows beyond the real mask's far end",
-          "(the weak label stops at its length limit or an occluder, so nothing is known there) and in",
-          "rows the real mask spans. cover_rate + beyond + beside = 100 %.", "",
-          "| model | cover_rate % | beyond the label % | beside the real path % |", "|---|---|---|---|"]
+          "and in rows the real mask spans (beside it). Beyond, split by where the weak label ends: at a laser",
+          "obstacle (a vehicle or pedestrian on the way: the line runs into it) or at its length limit or",
+          "the drive's end (nothing is known there). cover_rate + beyond + beside = 100 %.", "",
+          "| model | cover_rate % | beyond the label % | of it: at an obstacle % | at its limit % "
+          "| beside the real path % |", "|---|---|---|---|---|---|"]
     for m, r in t["cover_misses"].items():
-        L.append(f"| {m} | {_f(t['table_I'][m]['cover_rate_pct'])} | {_f(r['beyond_pct'])} | {_f(r['within_pct'])} |")
+        L.append(f"| {m} | {_f(t['table_I'][m]['cover_rate_pct'])} | {_f(r['beyond_pct'])} "
+                 f"| {_f(r.get('beyond_obstacle_pct'))} | {_f(r.get('beyond_limit_pct'))} | {_f(r['within_pct'])} |")
     L += ["", "## Table II: localization-error levels (IOU % / cover_rate % / dyaw deg)", "",
           "| model | minor | moderate | hard |", "|---|---|---|---|"]
     for m, lv in t["table_II"].items():
@@ -162,7 +166,7 @@ def csv_text(t: dict[str, Any]) -> str:
         for name in names:
             w.writerow(["I_ceiling", f"label@{hw}", "precise", name, r[name], ""])
     for m, r in t["cover_misses"].items():
-        for name in ("beyond_pct", "within_pct"):
+        for name in ("beyond_pct", "beyond_obstacle_pct", "beyond_limit_pct", "within_pct"):
             w.writerow(["I_misses", m, "precise", f"cover_miss_{name}", r[name], ""])
     for m, lv in t["table_II"].items():
         for level, r in lv.items():

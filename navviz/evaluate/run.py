@@ -108,12 +108,17 @@ def geometric_path(session: Session, frame: int, route_xy_m: np.ndarray, s_m: fl
                                label_cfg.vehicle_width_m, label_cfg.max_distance_m, near_s_m=s_m)
 
 
-def _metrics(pred: np.ndarray, real: np.ndarray, cost_map, fut5: np.ndarray, fut10: np.ndarray, calib) -> dict:
+def frame_metrics(pred: np.ndarray, real: np.ndarray, blocked: bool, cost_map, fut5: np.ndarray, fut10: np.ndarray,
+             calib) -> dict:
+    """The path metrics of one prediction; ``blocked``: the weak label ends at a laser obstacle
+    (so a centre line beyond it runs into the obstacle), else at its length limit or the drive's end."""
     beyond, within = cover_misses(pred, real)
     return {
         "iou": iou(pred, real),
         "cover_rate": cover_rate(pred, real),
         "miss_beyond": beyond,
+        "miss_beyond_obstacle": beyond if blocked else 0.0 * beyond,  # 0, or NaN with beyond
+        "miss_beyond_limit": 0.0 * beyond if blocked else beyond,
         "miss_within": within,
         "dyaw_deg": dyaw(pred, real, calib),
         "nll_5m": trajectory_nll(cost_map, fut5) if len(fut5) else float("nan"),
@@ -150,13 +155,13 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
         for c, prob in zip(conds, probs):
             cm = costmaps.build(prob, scan)
             rows.append({"session": session.name, "model": name, "condition": c.name, "group": c.group, "frame": frame,
-                         **_metrics(path_mask(prob, cfg.threshold), real, cm, fut5, fut10, calib)})
+                         **frame_metrics(path_mask(prob, cfg.threshold), real, label.blocked, cm, fut5, fut10, calib)})
     s_m = float(alignment.s_m[frame])
     for c in conds:
         geo = geometric_path(session, frame, rp.xy_m, s_m, c.offset, label_cfg)
         cm = costmaps.build(geo.astype(np.float32), scan)
         rows.append({"session": session.name, "model": GEOMETRIC, "condition": c.name, "group": c.group, "frame": frame,
-                     **_metrics(geo, real, cm, fut5, fut10, calib)})
+                     **frame_metrics(geo, real, label.blocked, cm, fut5, fut10, calib)})
     return rows, ceiling
 
 

@@ -60,12 +60,15 @@ class LabelConfig:
 @dataclass(frozen=True)
 class PathLabel:
     """Weak label of one frame: disjoint (H, W) bool masks covering the image, plus the
-    centre line used (``trajectory_vehicle_xy_m: (n, 2)`` metres, cut where blocked)."""
+    centre line used (``trajectory_vehicle_xy_m: (n, 2)`` metres, cut where blocked) and
+    whether a laser obstacle cut it (``blocked``: the label ends at an obstacle, not at its
+    length limit or the drive's end)."""
 
     path_mask: np.ndarray
     obstacle_mask: np.ndarray
     unknown_mask: np.ndarray
     trajectory_vehicle_xy_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    blocked: bool = False
 
 
 def cut_at_obstacle(xy_m: np.ndarray, obstacle_xy_m: np.ndarray, radius_m: float) -> np.ndarray:
@@ -110,7 +113,8 @@ def label_from_geometry(
     band = pts[(z >= config.obstacle_min_z_m) & (z <= config.obstacle_max_z_m)]
     above = pts[z >= config.obstacle_min_z_m]
     radius = config.vehicle_width_m / 2 + config.blocked_margin_m
-    traj = cut_at_obstacle(np.asarray(trajectory_vehicle_xy_m, np.float64), band[:, :2].astype(np.float64), radius)
+    full = np.asarray(trajectory_vehicle_xy_m, np.float64)
+    traj = cut_at_obstacle(full, band[:, :2].astype(np.float64), radius)
     ground_xy, ground_depth, hit = pixel_ground_xy(calibration)
     h, w = calibration.image_hw
     path = np.zeros((h, w), bool)
@@ -130,7 +134,7 @@ def label_from_geometry(
         k = 2 * config.obstacle_dilate_px + 1
         obstacle = cv2.dilate(obstacle.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
     obstacle &= ~path
-    return PathLabel(path, obstacle, ~(path | obstacle), traj)
+    return PathLabel(path, obstacle, ~(path | obstacle), traj, blocked=len(traj) < len(full))
 
 
 def weak_label(session: Session, frame: int, config: LabelConfig = LabelConfig()) -> PathLabel:

@@ -52,6 +52,10 @@ def test_evaluation_end_to_end(tiny_drive: Path) -> None:
     for m, r in t["table_I"].items():  # the miss split accounts for every centre-line pixel cover_rate does not
         miss = t["cover_misses"][m]
         assert math.isclose(r["cover_rate_pct"] + miss["beyond_pct"] + miss["within_pct"], 100.0, abs_tol=1e-6)
+        assert math.isclose(miss["beyond_obstacle_pct"] + miss["beyond_limit_pct"], miss["beyond_pct"], abs_tol=1e-6)
+    for r in (r for r in rec.rows if math.isfinite(r["miss_beyond"])):  # each frame's beyond goes to one side
+        assert r["miss_beyond_obstacle"] + r["miss_beyond_limit"] == r["miss_beyond"]
+        assert 0.0 in (r["miss_beyond_obstacle"], r["miss_beyond_limit"])
     # the ceiling of the tiny model's 32x64 input: every evaluated frame, far above an untrained network
     ceil = t["ceiling"]["32x64"]
     assert ceil["frames"] == t["table_I"]["tiny"]["frames"] == len({r["frame"] for r in rec.ceiling})

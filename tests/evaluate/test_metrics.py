@@ -76,6 +76,24 @@ def test_cover_misses_split_beyond_and_beside_the_real_mask() -> None:
     assert all(np.isnan(cover_misses(np.zeros_like(pred), real)))
 
 
+def test_beyond_the_label_is_split_by_where_the_label_ends() -> None:
+    from navviz.evaluate.run import frame_metrics
+
+    calib = _calib()
+    real = _band(calib, 0.0)
+    rows = np.nonzero(real.any(axis=1))[0]
+    pred = real.copy()
+    pred[rows.min() - 5: rows.min()] = real[rows.min()]  # painted 5 rows on past the label's end
+    none = np.zeros((0, 2))
+    blocked = frame_metrics(pred, real, True, None, none, none, calib)  # the label ends at an obstacle
+    assert blocked["miss_beyond"] == pytest.approx(5 / (len(rows) + 5))
+    assert (blocked["miss_beyond_obstacle"], blocked["miss_beyond_limit"]) == (blocked["miss_beyond"], 0.0)
+    free = frame_metrics(pred, real, False, None, none, none, calib)  # it ends at its length limit
+    assert (free["miss_beyond_obstacle"], free["miss_beyond_limit"]) == (0.0, blocked["miss_beyond"])
+    nothing = frame_metrics(np.zeros_like(real), real, True, None, none, none, calib)
+    assert np.isnan(nothing["miss_beyond_obstacle"]) and np.isnan(nothing["miss_beyond_limit"])
+
+
 def test_ground_centre_line_matches_projection() -> None:
     calib = _calib()
     # a ground point 10 m ahead, 0 m lateral must be on the image's centre column

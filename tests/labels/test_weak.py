@@ -33,6 +33,7 @@ def test_open_road_label_is_the_band_ahead(tmp_path: Path) -> None:
     band = hit & (np.abs(xy[..., 1]) < 0.7) & (xy[..., 0] < 24.0)
     assert lab.path_mask[band].all()
     assert not lab.obstacle_mask.any()
+    assert not lab.blocked  # it ends at its length limit
 
 
 def test_wall_across_the_road_cuts_the_path(tmp_path: Path) -> None:
@@ -44,6 +45,7 @@ def test_wall_across_the_road_cuts_the_path(tmp_path: Path) -> None:
     assert lab.path_mask.sum() > 200
     assert 13.5 < xy[lab.path_mask][:, 0].max() < 15.0  # runs up to the wall, not beyond
     assert lab.trajectory_vehicle_xy_m[-1, 0] < 15.0
+    assert lab.blocked
     # the wall is labelled obstacle where it stands in the image
     assert lab.obstacle_mask.sum() > 100
 
