@@ -127,15 +127,16 @@ assert tuple(BASELINE_OF) == BASELINES
 
 
 def model_config(name: str, epochs: int | None = None, epochs_decay: int | None = None,
-                 weights: tuple[float, ...] = ()) -> TrainConfig:
+                 weights: tuple[float, ...] = (), seed: int = 0) -> TrainConfig:
     """The training settings of shipped model ``name``: its own epochs (``epochs_of``) unless
-    given; ``weights``: the loss's row weights."""
+    given; ``weights``: the loss's row weights; ``seed``: 0 for every shipped model."""
     own = epochs_of(name)
     variant, recon = BASELINE_OF.get(name, (name, RECON_LOSS))
     return TrainConfig(variant=variant, gan_weight=0.0 if name in BASELINE_OF else 1.0, recon_loss=recon, lr=LR,
                        flip_prob=FLIP_PROB,
                        epochs=own[0] if epochs is None else epochs,
-                       epochs_decay=own[1] if epochs_decay is None else epochs_decay, row_weight=weights)
+                       epochs_decay=own[1] if epochs_decay is None else epochs_decay, row_weight=weights,
+                       seed=seed)
 
 
 def simulate_missing(sessions_dir: Path) -> list[Path]:
@@ -151,9 +152,9 @@ def simulate_missing(sessions_dir: Path) -> list[Path]:
 
 
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
-             epochs_decay: int | None = None) -> Path:
+             epochs_decay: int | None = None, seed: int = 0) -> Path:
     """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given), then export it."""
-    cfg = model_config(name, epochs, epochs_decay, row_weight(folders))
+    cfg = model_config(name, epochs, epochs_decay, row_weight(folders), seed)
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
              "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads()}
@@ -174,7 +175,8 @@ def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | No
             "steps": info.step, "train_wall_s": round(float(info.extra.get("wall_s", 0.0)), 1),
             "epoch_losses": epoch_losses or info.extra.get("epoch_losses"),
             "torch": torch.__version__, "threads": info.extra.get("threads", torch.get_num_threads()),
-            "machine": f"{platform.machine()} x{os.cpu_count()}", "command": f"python -m navviz.model.ship --only {name} --epochs {cfg.epochs} --epochs-decay {cfg.epochs_decay}"}
+            "machine": f"{platform.machine()} x{os.cpu_count()}", "command": f"python -m navviz.model.ship --only {name} --epochs {cfg.epochs} --epochs-decay {cfg.epochs_decay}"
+                       + (f" --seed {cfg.seed}" if cfg.seed else "")}
     path = save_checkpoint(out_dir / f"{name}.safetensors", gen, train=cfg, epoch=info.epoch, step=info.step,
                            extra=prov, half=True)
     (out_dir / f"{name}.json").write_text(json.dumps(prov, indent=1) + "\n")
@@ -196,6 +198,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--epochs-decay", type=int, default=None,
                     help=f"epochs of linear decay, for every model (default: each model's own: {EPOCHS_DECAY}, "
                          f"rand_navi {MODEL_EPOCHS['rand_navi'][1]})")
+    ap.add_argument("--seed", type=int, default=0,
+                    help="training seed (data order, offsets, flips, init, dropout); the shipped models use 0. "
+                         "Another seed retrains the same recipe: the spread between seeds is the training noise")
     ap.add_argument("--export-only", action="store_true",
                     help="no training: export the checkpoints already in --work-dir")
     args = ap.parse_args(argv)
@@ -211,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.jobs > 1 and len(args.only) > 1:
         return _parallel(args)
     for name in args.only:
-        ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay)
+        ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay, args.seed)
     return 0
 
 
@@ -225,6 +230,7 @@ def _parallel(args: argparse.Namespace) -> int:
                    "--work-dir", args.work_dir, "--out", args.out, "--threads", str(args.threads or 1)]
             cmd += [] if args.epochs is None else ["--epochs", str(args.epochs)]
             cmd += [] if args.epochs_decay is None else ["--epochs-decay", str(args.epochs_decay)]
+            cmd += ["--seed", str(args.seed)] if args.seed else []
             running.append((name, subprocess.Popen(cmd)))
         time.sleep(2.0)
         for name, proc in list(running):
