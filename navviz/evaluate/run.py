@@ -108,8 +108,8 @@ def geometric_path(session: Session, frame: int, route_xy_m: np.ndarray, s_m: fl
                                label_cfg.vehicle_width_m, label_cfg.max_distance_m, near_s_m=s_m)
 
 
-def frame_metrics(pred: np.ndarray, real: np.ndarray, blocked: bool, cost_map, fut5: np.ndarray, fut10: np.ndarray,
-             calib) -> dict:
+def frame_metrics(pred: np.ndarray, real: np.ndarray, blocked: bool, cost_map, fut5: np.ndarray,
+                  fut10: np.ndarray, calib) -> dict:
     """The path metrics of one prediction; ``blocked``: the weak label ends at a laser obstacle
     (so a centre line beyond it runs into the obstacle), else at its length limit or the drive's end."""
     beyond, within = cover_misses(pred, real)
