@@ -77,6 +77,10 @@ EPOCHS, EPOCHS_DECAY = 2, 2  # epochs at the initial rate, then of linear decay:
 # dyaw 4.4 vs 5.7 deg, IOU 85.7 vs 85.1 %, cover_rate 94.7 vs 95.4 %; basic at 10 epochs did
 # worse (probes 95.2 vs 100 %, cover_rate 94.4 vs 95.2 %), so it keeps the shorter budget.
 MODEL_EPOCHS = {"rand_navi": (3, 3)}
+# Every model trains with seed 0. Seeds 1 and 2 of rand_navi (--seed, same recipe) followed
+# 85.7 / 81.0 % and 71.4 / 76.2 % of the val_4 / val_7 probes, seed 0 95.2 / 90.5 %: between
+# draws of one recipe compliance moves by up to 5 of 21 probes, so compare recipes on more
+# than one training run where the difference is a few probes.
 
 
 def epochs_of(name: str) -> tuple[int, int]:
