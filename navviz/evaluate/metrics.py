@@ -129,14 +129,13 @@ def turn_direction(mask: np.ndarray, calibration: Calibration, threshold_deg: fl
     return "left" if deg > threshold_deg else "right" if deg < -threshold_deg else "straight"
 
 
-def wilson_interval(hits: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """The Wilson score interval (95 % for z 1.96) of a rate of ``hits`` in ``n`` trials, as
-    shares. For the compliance probes: 21 probes move by 4.8 points a probe, so the report
-    says how far a rate measured on so few can lie from the model's true one."""
+def wilson_interval(hits: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """The Wilson score interval of a rate of ``hits`` in ``n`` trials, as shares (scipy's
+    ``binomtest(...).proportion_ci``). For the compliance probes: 21 probes move by 4.8 points
+    a probe, so the report says how far a rate measured on so few can lie from the model's true one."""
     if n <= 0 or not 0 <= hits <= n:
         raise ValueError(f"wilson_interval: need 0 <= hits <= n and n > 0, got {hits} of {n}")
-    p, z2 = hits / n, z * z
-    denom = 1.0 + z2 / n
-    centre = (p + z2 / (2 * n)) / denom
-    half = z * np.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / denom
-    return max(0.0, float(centre - half)), min(1.0, float(centre + half))
+    from scipy.stats import binomtest  # here: scipy.stats takes a while to import, and only reports need it
+
+    ci = binomtest(hits, n).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
