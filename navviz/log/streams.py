@@ -53,6 +53,7 @@ import numpy as np
 import rerun as rr
 
 from navviz.errors import NavvizError
+from navviz.maps.geodesy import enu_to_lat_lon
 from navviz.session import Calibration, Georef, LaserScan
 
 WORLD = "world"
@@ -87,7 +88,6 @@ EVENTS = "events"
 
 FRAME_TIMELINE = "frame"
 TIME_TIMELINE = "time"
-EARTH_RADIUS_M = 6_378_137.0
 _EPOCH_THRESHOLD_S = 1e9  # stamps above this are Unix seconds (after 2001), below: drive-relative
 
 _PREDICTION_RGB = (255, 0, 255)
@@ -121,16 +121,6 @@ def overlay_rgba(alpha_01: np.ndarray, rgb: tuple[int, int, int], max_alpha: flo
     out[..., :3] = rgb
     out[..., 3] = np.round(a * (255.0 * max_alpha)).astype(np.uint8)
     return out
-
-
-def enu_to_lat_lon(xy_m: np.ndarray, origin_lat_lon: tuple[float, float]) -> np.ndarray:
-    """Local ENU metres (N, 2) to WGS84 degrees (N, 2) lat, lon (equirectangular about the origin;
-    sub-centimetre over a campus)."""
-    lat0, lon0 = origin_lat_lon
-    xy = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
-    lat = lat0 + np.degrees(xy[:, 1] / EARTH_RADIUS_M)
-    lon = lon0 + np.degrees(xy[:, 0] / (EARTH_RADIUS_M * np.cos(np.radians(lat0))))
-    return np.stack([lat, lon], 1)
 
 
 def _quat_yaw(yaw_rad: float) -> rr.Quaternion:

@@ -2,7 +2,8 @@
 
 The bias is an Ornstein-Uhlenbeck process per axis (stationary standard deviation
 ``bias_sigma_m``, time constant ``bias_tau_s``), so fixes wander by metres over minutes the
-way a consumer receiver does. ENU <-> WGS84 uses a local tangent plane at the georef origin.
+way a consumer receiver does. ENU <-> WGS84 goes through ``navviz.maps.geodesy`` (pyproj,
+a transverse Mercator at the georef origin); its two shortcuts are re-exported here.
 """
 
 from __future__ import annotations
@@ -11,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-EARTH_RADIUS_M = 6_378_137.0
+from navviz.maps.geodesy import enu_to_lat_lon, lat_lon_to_enu
 
+__all__ = ["GpsFixes", "enu_to_lat_lon", "lat_lon_to_enu", "ou_bias", "simulate_gps"]
 
 @dataclass(frozen=True)
 class GpsFixes:
@@ -21,22 +23,6 @@ class GpsFixes:
     stamp_s: np.ndarray
     enu_m: np.ndarray
     bias_m: np.ndarray
-
-
-def enu_to_lat_lon(enu_m: np.ndarray, origin_lat_lon: tuple[float, float]) -> np.ndarray:
-    """Local ENU metres (n, 2) to WGS84 degrees (n, 2) lat, lon (tangent plane, < 1 cm over km)."""
-    lat0, lon0 = np.radians(origin_lat_lon[0]), np.radians(origin_lat_lon[1])
-    e = np.asarray(enu_m, np.float64)
-    lat = lat0 + e[:, 1] / EARTH_RADIUS_M
-    lon = lon0 + e[:, 0] / (EARTH_RADIUS_M * np.cos(lat0))
-    return np.degrees(np.stack([lat, lon], 1))
-
-
-def lat_lon_to_enu(lat_lon: np.ndarray, origin_lat_lon: tuple[float, float]) -> np.ndarray:
-    """Inverse of ``enu_to_lat_lon``: WGS84 degrees (n, 2) to ENU metres (n, 2)."""
-    lat0, lon0 = np.radians(origin_lat_lon[0]), np.radians(origin_lat_lon[1])
-    ll = np.radians(np.asarray(lat_lon, np.float64))
-    return np.stack([(ll[:, 1] - lon0) * EARTH_RADIUS_M * np.cos(lat0), (ll[:, 0] - lat0) * EARTH_RADIUS_M], 1)
 
 
 def ou_bias(n: int, dt_s: float, sigma_m: float, tau_s: float, rng: np.random.Generator) -> np.ndarray:

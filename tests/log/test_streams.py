@@ -6,6 +6,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import pyproj
 import pytest
 
 from navviz.errors import NavvizError
@@ -90,9 +91,9 @@ def test_static_route_links_and_geo(tmp_path: Path) -> None:
     np.testing.assert_allclose(strips[2], [[10, 11, 0.12], [10, 10, 0.12]], atol=1e-6)
     (_, geo), = component_values(out, S.GEO_ROUTE, "GeoLineStrings:line_strings")
     lat_lon = np.array(geo[0])
-    # 10 m north is 10 / 6378137 rad of latitude; 10 m east at 30 deg latitude a bit more in longitude
-    np.testing.assert_allclose(lat_lon[2] - lat_lon[0], np.degrees([10 / 6378137, 10 / (6378137 * np.cos(np.radians(30)))]),
-                               rtol=1e-9)
+    # (10, 10) m is 14.142 m from the origin at bearing 45 deg on the WGS84 ellipsoid (pyproj's geodesic)
+    az, _, dist = pyproj.Geod(ellps="WGS84").inv(lat_lon[0, 1], lat_lon[0, 0], lat_lon[2, 1], lat_lon[2, 0])
+    assert abs(dist - np.hypot(10, 10)) < 1e-3 and abs(az - 45.0) < 1e-4
 
 
 def test_cost_map_image_orientation() -> None:
