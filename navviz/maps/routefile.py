@@ -1,6 +1,6 @@
 """Route files (GPX, GeoJSON) -> the session's drawn route.
 
-``read_route_file(path) -> (N, 2) lat/lon`` reads the polyline in driving order;
+``read_route_file(path).lat_lon -> (N, 2)`` degrees reads the polyline in driving order;
 ``drawn_route(lat_lon, frame, georef)`` puts it in the session's local metres, discretises it
 into vertices every ``spacing_m`` and computes heading labels from its near-straight runs
 (GPX and GeoJSON carry no headings), giving the ``DrawnRoute`` stored in ``route/route.json``.
@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -91,8 +92,16 @@ READERS: dict[str, Callable[[Path], list[tuple[float, float]]]] = {
 }
 
 
-def read_route_file(path: Path | str) -> np.ndarray:
-    """The route polyline of a GPX or GeoJSON file: ``(N >= 2, 2) float64`` WGS84 lat, lon degrees."""
+@dataclass(frozen=True)
+class RouteTrack:
+    """A route read from a file: ``lat_lon (N >= 2, 2) float64`` WGS84 degrees in driving order."""
+
+    lat_lon: np.ndarray
+    path: Path
+
+
+def read_route_file(path: Path | str) -> RouteTrack:
+    """The route polyline of a GPX or GeoJSON file (readers by suffix in ``READERS``)."""
     path = Path(path)
     reader = READERS.get(path.suffix.lower())
     if reader is None:
@@ -105,7 +114,7 @@ def read_route_file(path: Path | str) -> np.ndarray:
     bad = ~np.isfinite(ll).all(1) | (np.abs(ll[:, 0]) > 90) | (np.abs(ll[:, 1]) > 180)
     if bad.any():
         raise RouteFileError(path, f"point {int(np.flatnonzero(bad)[0])} is not a latitude, longitude: {ll[bad][0]}")
-    return ll
+    return RouteTrack(ll, path)
 
 
 def resample_polyline(xy_m: np.ndarray, spacing_m: float) -> np.ndarray:
@@ -151,7 +160,7 @@ def drawn_route(lat_lon: np.ndarray, frame: LocalFrame, georef: Georef, spacing_
 def route_from_file(path: Path | str, frame: LocalFrame, georef: Georef, spacing_m: float = 5.0) -> DrawnRoute:
     """``read_route_file`` then ``drawn_route``: a GPX / GeoJSON file as the session's route."""
     try:
-        return drawn_route(read_route_file(path), frame, georef, spacing_m)
+        return drawn_route(read_route_file(path).lat_lon, frame, georef, spacing_m)
     except NavvizError as exc:
         if isinstance(exc, RouteFileError):
             raise

@@ -111,6 +111,11 @@ class SessionWriter:
     def frames(self) -> int:
         return len(self._stamps)
 
+    @property
+    def stamps_s(self) -> np.ndarray:
+        """(frames,) float64 stamps of the frames added so far."""
+        return np.asarray(self._stamps, dtype=np.float64)
+
     def add_frame(
         self,
         stamp_s: float,
@@ -122,17 +127,32 @@ class SessionWriter:
         """Append frame ``self.frames``: image (H, W, 3) uint8 RGB, its laser scan, optional truth."""
         if image_rgb.dtype != np.uint8 or image_rgb.ndim != 3 or image_rgb.shape[2] != 3:
             raise ValueError(f"image: expected (H, W, 3) uint8, got {image_rgb.shape} {image_rgb.dtype}")
-        if self._image_hw is None:
-            self._image_hw = image_rgb.shape[:2]
-        elif image_rgb.shape[:2] != self._image_hw:
-            raise ValueError(f"image: size {image_rgb.shape[:2]} differs from earlier frames {self._image_hw}")
-        if self._stamps and stamp_s <= self._stamps[-1]:
-            raise ValueError(f"stamp_s {stamp_s} is not after the previous frame's {self._stamps[-1]}")
-        i = self.frames
+        self._check_frame(stamp_s, image_rgb.shape[:2])
         ok, buf = cv2.imencode(".jpg", image_rgb[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
         if not ok:
             raise ValueError("image: JPEG encoding failed")
-        (self.folder / L.CAMERA_IMAGE.format(index=i)).write_bytes(buf.tobytes())
+        self._append(stamp_s, buf.tobytes(), scan, truth_classes, truth_route_s_m)
+
+    def add_frame_jpeg(self, stamp_s: float, jpeg: bytes, image_hw: tuple[int, int], scan: LaserScan) -> None:
+        """Append a frame whose image is already a JPEG of ``image_hw`` (an importer's camera
+        stream): stored as it is, no decode and re-encode."""
+        if len(jpeg) < 4 or jpeg[:2] != b"\xff\xd8" or jpeg[-2:] != b"\xff\xd9":
+            raise ValueError("image: not a complete JPEG")
+        self._check_frame(stamp_s, tuple(image_hw))
+        self._append(stamp_s, jpeg, scan, None, None)
+
+    def _check_frame(self, stamp_s: float, image_hw: tuple[int, int]) -> None:
+        if self._image_hw is None:
+            self._image_hw = image_hw
+        elif image_hw != self._image_hw:
+            raise ValueError(f"image: size {image_hw} differs from earlier frames {self._image_hw}")
+        if self._stamps and stamp_s <= self._stamps[-1]:
+            raise ValueError(f"stamp_s {stamp_s} is not after the previous frame's {self._stamps[-1]}")
+
+    def _append(self, stamp_s: float, jpeg: bytes, scan: LaserScan, truth_classes: np.ndarray | None,
+                truth_route_s_m: float | None) -> None:
+        i = self.frames
+        (self.folder / L.CAMERA_IMAGE.format(index=i)).write_bytes(jpeg)
         self._points.append(scan.points_vehicle_m.reshape(-1, 3))
         self._intensity.append(scan.intensity.reshape(-1))
         self._ring.append(scan.ring.reshape(-1))

@@ -41,7 +41,7 @@ def test_route_file_round_trip(tmp_path, fmt):
         feat = {"type": "Feature", "properties": {}, "geometry": {"type": "LineString",
                                                                    "coordinates": ll[:, ::-1].tolist()}}
         path.write_text(json.dumps({"type": "FeatureCollection", "features": [feat]}))
-    got = read_route_file(path)
+    got = read_route_file(path).lat_lon
     assert np.abs(FRAME.to_enu(got) - L_XY).max() < 1e-3  # 9 decimals of a degree are 0.1 mm
     route = route_from_file(path, FRAME, GEOREF, spacing_m=5.0)
     xy = GEOREF.px_to_world(route.points_px)

@@ -1,0 +1,51 @@
+"""Time matching shared by the importers: sorted stamps, nearest scan, interpolated pose.
+
+A camera frame gets the laser scan nearest in time (refused beyond ``max_scan_offset_s``)
+and the precise pose interpolated at its stamp (refused where the poses around it are more
+than ``max_pose_gap_s`` apart). Frames before the first or after the last pose are dropped.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def first_unsorted(stamp_s: np.ndarray) -> int | None:
+    """Index of the first stamp that does not increase (a clock jump back or unsorted messages)."""
+    bad = np.flatnonzero(np.diff(np.asarray(stamp_s, np.float64)) <= 0)
+    return int(bad[0]) + 1 if len(bad) else None
+
+
+def interp_xyz_yaw(pose_t: np.ndarray, xyz_yaw: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Poses ``(P, 4)`` at stamps ``pose_t (P,)`` linearly interpolated at ``t (n,)``; yaw unwrapped."""
+    t = np.atleast_1d(np.asarray(t, np.float64))
+    out = np.empty((len(t), 4))
+    for k in range(3):
+        out[:, k] = np.interp(t, pose_t, xyz_yaw[:, k])
+    out[:, 3] = (np.interp(t, pose_t, np.unwrap(xyz_yaw[:, 3])) + np.pi) % (2 * np.pi) - np.pi
+    return out
+
+
+def pose_gap_at(pose_t: np.ndarray, t: float) -> float:
+    """Length of the pose interval that brackets ``t`` (0 when ``t`` is a pose stamp)."""
+    k = int(np.searchsorted(pose_t, t))
+    if k < len(pose_t) and pose_t[k] == t:
+        return 0.0
+    if k == 0 or k == len(pose_t):
+        return float("inf")
+    return float(pose_t[k] - pose_t[k - 1])
+
+
+def nearest(stamps: np.ndarray, t: float) -> tuple[int, float]:
+    """Index of the stamp in sorted ``stamps`` nearest to ``t`` and its absolute offset, seconds."""
+    k = int(np.searchsorted(stamps, t))
+    cands = [j for j in (k - 1, k) if 0 <= j < len(stamps)]
+    j = min(cands, key=lambda j: abs(stamps[j] - t))
+    return j, float(abs(stamps[j] - t))
+
+
+def median_rate_hz(stamp_s: np.ndarray, default: float = 10.0) -> float:
+    """The rate of a stream from its median interval (``default`` for fewer than two stamps)."""
+    d = np.diff(np.asarray(stamp_s, np.float64))
+    d = d[d > 0]
+    return float(1.0 / np.median(d)) if len(d) else default
