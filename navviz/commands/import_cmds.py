@@ -98,6 +98,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "the calib_*.txt files in DATE/): rectified camera 2 with P_rect_02, Velodyne points (ring derived "
         "from elevation), OXTS as the precise pose; the low-cost GPS is made from it with --gps-noise.")
     k.add_argument("drive", type=Path, help="the *_sync folder (its parent holds calib_cam_to_cam.txt ...)")
+    k.add_argument("--velodyne-height", type=float, default=1.73, metavar="M",
+                   help="the Velodyne's height above the ground, placing the vehicle frame (default 1.73, KITTI's car)")
     _add_common(k)
     k.set_defaults(func=run_kitti)
 
@@ -135,7 +137,8 @@ def run_rosbag(args: argparse.Namespace) -> int:
 def run_kitti(args: argparse.Namespace) -> int:
     from navviz.io.kitti import KittiOptions, import_kitti
 
-    opts = KittiOptions(every=args.every, gps_noise=_gps_noise(args), map_spec=map_spec_of(args), route_file=args.route)
+    opts = KittiOptions(every=args.every, gps_noise=_gps_noise(args), velodyne_height_m=args.velodyne_height,
+                        map_spec=map_spec_of(args), route_file=args.route)
     t0 = time.perf_counter()
     n = import_kitti(args.drive, args.out, opts, overwrite=args.overwrite, progress=True)
     print(f"{args.out}: {n} frames imported from {args.drive} in {time.perf_counter() - t0:.1f} s")
