@@ -155,7 +155,7 @@ def _camera_laser_pass(st: _Pass2, reader: AnyReader, wr: SessionWriter, opts: R
             t = stamp_s(msg)
             if topic == las:
                 if st.scans and t <= st.scans[-1][0]:
-                    raise ImportInputError(st.path, las, f"scan stamps go back in time at {t:.3f} (clock jump "
+                    raise ImportInputError(st.path, las, f"scan stamps go back in time at {t - t0:.3f} s (clock jump "
                                            f"or unsorted messages)")
                 if st.T_vehicle_laser is None:
                     _laser_mount(st, msg.header.frame_id, opts.vehicle_frame)
@@ -167,7 +167,7 @@ def _camera_laser_pass(st: _Pass2, reader: AnyReader, wr: SessionWriter, opts: R
                 _flush(st, wr, opts)
                 continue
             if t <= last_cam:
-                raise ImportInputError(st.path, cam, f"camera stamps go back in time at {t:.3f} (clock jump or "
+                raise ImportInputError(st.path, cam, f"camera stamps go back in time at {t - t0:.3f} s (clock jump or "
                                        f"unsorted messages)")
             last_cam = t
             if not lo <= t <= hi:
