@@ -15,6 +15,7 @@ from navviz.commands import (
     evaluate_cmds,
     import_cmds,
     log_cmds,
+    maps_cmds,
     model_cmds,
     route_cmds,
     session_cmds,
@@ -22,7 +23,7 @@ from navviz.commands import (
 )
 from navviz.errors import NavvizError
 
-COMMAND_MODULES = (session_cmds, sim_cmds, import_cmds, route_cmds, log_cmds, model_cmds, costmap_cmds,
+COMMAND_MODULES = (session_cmds, sim_cmds, import_cmds, maps_cmds, route_cmds, log_cmds, model_cmds, costmap_cmds,
                    evaluate_cmds)
 
 

@@ -7,6 +7,7 @@ import json
 import sys
 
 from navviz.session import Session, summary, validate
+from navviz.session.stale import stale_text
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,6 +39,9 @@ def run_info(args: argparse.Namespace) -> int:
     print(f"  gps        {s['gps']['count']} fixes at {s['gps']['rate_hz']:g} Hz")
     prov = info["provenance"]
     print(f"  provenance {prov['kind']}: {prov['generator']} {json.dumps(prov['params'])}")
+    stale = stale_text(args.session)
+    al = "none saved (computed on first use)" if not info["alignment"]["saved"] else "saved, current"
+    print(f"  alignment  {'STALE: ' + stale if stale else al}")
     return 0
 
 

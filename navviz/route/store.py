@@ -26,6 +26,7 @@ from navviz.errors import NavvizError, SessionError
 from navviz.route.align import Alignment, AlignSettings, Pin
 from navviz.session import Session, atomic_write_bytes
 from navviz.session import layout as L
+from navviz.session.stale import clear_alignment_stale, stale_reasons
 
 SCHEMA = "navviz.alignment"
 SCHEMA_VERSION = 1
@@ -142,6 +143,7 @@ def _write(folder: Path, al: Alignment, expected_revision: int, previous: int) -
                 os.replace(path, path.with_name(f"{path.name}.corrupt-{int(time.time())}"))
         atomic_write_bytes(_history_path(folder, revision), data)
         atomic_write_bytes(path, data)
+        clear_alignment_stale(folder)  # solved against the current route and map
         _fsync_dir(folder)
         return revision
 
@@ -178,10 +180,25 @@ def load_alignment(folder: Path | str) -> tuple[Alignment, int]:
         al = align_session(session)
         return al, save_alignment(folder, al, expected_revision=0)
     al, rev = got
+    if stale_reasons(folder):
+        return resolve_stale(session, al), rev
     if al.num_frames != session.num_frames:
         raise SessionError(folder / L.ALIGNMENT, f"alignment has {al.num_frames} frames, "
                            f"the session {session.num_frames}; re-run navviz align")
     return al, rev
+
+
+def resolve_stale(session: Session, stale: Alignment) -> Alignment:
+    """A fresh solve for a session whose route or map changed since ``stale`` was saved,
+    keeping the pins that still fit (all of them if the aligner accepts them, else none)."""
+    from navviz.route.align import align_session, session_route_points
+
+    n_route = len(session_route_points(session, stale.settings))
+    pins = tuple(p for p in stale.pins if p.frame < session.num_frames and p.route_index < n_route)
+    try:
+        return align_session(session, pins, stale.settings)
+    except NavvizError:
+        return align_session(session, (), stale.settings)
 
 
 def load_revision(folder: Path | str, revision: int) -> Alignment:

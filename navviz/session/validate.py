@@ -10,6 +10,7 @@ import numpy as np
 from navviz.errors import SessionError
 from navviz.session import layout as L
 from navviz.session.reader import Session
+from navviz.session.stale import stale_reasons
 
 
 def _finite(path: Path, arr: np.ndarray, what: str) -> list[SessionError]:
@@ -106,4 +107,5 @@ def summary(s: Session) -> dict[str, Any]:
         },
         "provenance": m.provenance.to_dict(),
         "has_truth": m.has_truth,
+        "alignment": {"saved": (s.folder / L.ALIGNMENT).is_file(), "stale": stale_reasons(s.folder)},
     }

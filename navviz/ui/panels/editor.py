@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from navviz.errors import NavvizError
+from navviz.session.stale import stale_text
 from navviz.ui import editor
 from navviz.ui.panels.common import echo, from_user
 from navviz.ui.state import CLICK_MODES, AppState
@@ -107,7 +108,9 @@ def update(h: Handles, state: AppState) -> None:
         moved = (f"\n\nmoved frames {int(mf.min())}–{int(mf.max())} ({len(mf)}), by up to {mm.max():.1f} m "
                  f"(mean {mm.mean():.1f} m)")
     rev = "computed on open, not saved yet" if ctx.revision is None else f"revision {ctx.revision}"
+    stale = stale_text(ctx.session.folder)
     h.info.content = (
+        (f"**Stale:** {stale} · shown: a fresh solve with the pins that still fit\n\n" if stale else "") +
         f"frame {state.frame} → route point **{aligned}** (s = {float(ctx.alignment.s_m[state.frame]):.1f} m)\n\n"
         f"pins: {pins or 'none'}{' …' if len(e.pins) > 12 else ''}\n\n"
         f"{rev}{' · **unsaved edits**' if e.dirty else ''} · undo {len(e.undo)} / redo {len(e.redo)}\n\n"
