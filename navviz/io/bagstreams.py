@@ -15,7 +15,7 @@ from rosbags.highlevel import AnyReader
 
 from navviz.io.bagtopics import BAG_ERRORS, tf_topics, topic_types
 from navviz.io.errors import ImportInputError
-from navviz.io.rosmsgs import T_to_xyz_yaw, camera_info, pose_T, stamp_s, transform_T
+from navviz.io.rosmsgs import T_to_xyz_yaw, camera_info, odometry_fast, pose_T, quat_to_R, stamp_s, transform_T
 from navviz.io.tftree import TfTree
 from navviz.io.timematch import first_unsorted, interp_xyz_yaw
 from navviz.maps.geodesy import LocalFrame
@@ -67,6 +67,29 @@ def _fixes(path: Path, topic: str, rows: list[tuple[float, float, float, int]]) 
     return Fixes(a[:, 0], a[:, 1:], dropped)
 
 
+def _pose7_T(p: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = quat_to_R(*p[3:])
+    T[:3, 3] = p[:3]
+    return T
+
+
+def _odometry(reader: AnyReader, conn, raw: bytes, out: dict) -> tuple[float, np.ndarray]:  # noqa: ANN001
+    """(stamp_s, T_frame_child) of one Odometry: read in place after the first message has
+    confirmed the in-place reader against rosbags' deserialiser."""
+    if out.get("odom_fast", True) and out["odom_child"] is not None:
+        got = odometry_fast(raw, reader.is2)
+        if got is not None:
+            return got[0], _pose7_T(got[1])
+    msg = reader.deserialize(raw, conn.msgtype)
+    t, T = stamp_s(msg), pose_T(msg.pose.pose)
+    if out["odom_child"] is None:
+        out["odom_child"], out["odom_frame"] = msg.child_frame_id, msg.header.frame_id
+        got = odometry_fast(raw, reader.is2)
+        out["odom_fast"] = got is not None and abs(got[0] - t) < 1e-9 and np.allclose(_pose7_T(got[1]), T, atol=1e-12)
+    return t, T
+
+
 def _read_light(path: Path, reader: AnyReader, roles: dict[str, str]) -> dict:
     """One pass over the light topics; returns the raw rows per kind."""
     types = topic_types(reader)
@@ -82,6 +105,9 @@ def _read_light(path: Path, reader: AnyReader, roles: dict[str, str]) -> dict:
                 if out["info"] is None:
                     out["info"] = reader.deserialize(raw, conn.msgtype)
                 continue
+            if topic == roles.get("pose"):
+                out["odom"].append(_odometry(reader, conn, raw, out))
+                continue
             msg = reader.deserialize(raw, conn.msgtype)
             if topic in static_topics or topic in dyn_topics:
                 for tr in msg.transforms:
@@ -90,9 +116,6 @@ def _read_light(path: Path, reader: AnyReader, roles: dict[str, str]) -> dict:
                         out["tf"].add_static(tr.header.frame_id, tr.child_frame_id, T)
                     else:
                         out["tf"].add_moving(tr.header.frame_id, tr.child_frame_id, stamp_s(tr), T)
-            elif topic == roles.get("pose"):
-                out["odom"].append((stamp_s(msg), pose_T(msg.pose.pose)))
-                out["odom_child"], out["odom_frame"] = msg.child_frame_id, msg.header.frame_id
             else:
                 key = "gps" if topic == roles.get("gps") else "rtk"
                 out[key].append((stamp_s(msg), float(msg.latitude), float(msg.longitude), int(msg.status.status)))

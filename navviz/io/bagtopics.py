@@ -45,7 +45,9 @@ def open_bag(path: Path) -> Iterator[AnyReader]:
     if not path.exists():
         raise ImportInputError(path, "", "no such bag file or folder")
     try:
-        reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+        # a ROS 1 bag carries its message definitions; only ROS 2 bags may need the default store (~1 s to build)
+        default = None if path.suffix == ".bag" else get_typestore(Stores.ROS2_HUMBLE)
+        reader = AnyReader([path], default_typestore=default)
         reader.open()
     except BAG_ERRORS as exc:
         raise ImportInputError(path, "", f"not a readable bag: truncated or corrupt? ({exc})") from None

@@ -67,6 +67,7 @@ class _Pass2:
     roles: dict[str, str]
     light: LightStreams
     poses: np.ndarray  # (P, 4) in the session's world frame
+    poses_unwrapped: np.ndarray | None = None  # the same with yaw unwrapped (interpolation per frame)
     T_vehicle_laser: np.ndarray | None = None
     laser_frame: str = ""
     has_ring: bool = True
@@ -119,9 +120,12 @@ def _emit(st: _Pass2, wr: SessionWriter, t: float, img: DecodedImage, opts: Rosb
         raise ImportInputError(st.path, st.roles["laser"], f"the scan nearest the camera frame at t={t - pt[0]:.2f} s "
                                f"is {off:.3f} s away (limit {opts.max_scan_offset_s} s)")
     ts, cloud = st.scans[j]
-    p_frame, p_scan = interp_xyz_yaw(pt, st.poses, [t, ts])
+    if st.poses_unwrapped is None:
+        st.poses_unwrapped = np.c_[st.poses[:, :3], np.unwrap(st.poses[:, 3])]
+    p_frame, p_scan = interp_xyz_yaw(pt, st.poses_unwrapped, [t, ts], unwrapped=True)
     T = invert_T(T_world_vehicle(*p_frame)) @ T_world_vehicle(*p_scan) @ st.T_vehicle_laser
-    pts = (cloud.points_m @ T[:3, :3].T.astype(np.float32) + T[:3, 3].astype(np.float32)).astype(np.float32)
+    pts = cloud.points_m @ T[:3, :3].T.astype(np.float32)
+    pts += T[:3, 3].astype(np.float32)
     ring = cloud.ring if cloud.ring is not None else np.zeros(len(pts), np.uint8)
     st.has_ring = st.has_ring and cloud.ring is not None
     scan = LaserScan(pts, cloud.intensity, ring)

@@ -96,27 +96,27 @@ class CloudArrays:
     ring: np.ndarray | None
 
 
-def cloud_dtype(msg: object) -> np.dtype:
-    """The numpy record type of one point of a PointCloud2 (any field order, padding kept)."""
+def cloud_fields(msg: object) -> dict[str, tuple[int, np.dtype]]:
+    """name -> (byte offset, numpy dtype) of the scalar fields of a PointCloud2 (any order, padding ok)."""
     order = ">" if msg.is_bigendian else "<"
-    names, formats, offsets = [], [], []
+    out: dict[str, tuple[int, np.dtype]] = {}
     for f in msg.fields:
         if f.datatype not in POINTFIELD_DTYPES:
             raise ValueError(f"field {f.name!r} has unknown datatype {f.datatype}")
-        if int(f.count) != 1 or f.name in names:
-            continue
-        names.append(f.name)
-        formats.append(order + POINTFIELD_DTYPES[f.datatype])
-        offsets.append(int(f.offset))
-    return np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": int(msg.point_step)})
+        if int(f.count) == 1 and f.name not in out:
+            out[f.name] = (int(f.offset), np.dtype(order + POINTFIELD_DTYPES[f.datatype]))
+    return out
 
 
 def decode_cloud(msg: object) -> CloudArrays:
-    """sensor_msgs/PointCloud2 with x, y, z (float32 or float64), optional intensity and ring."""
-    dt = cloud_dtype(msg)
-    missing = [k for k in ("x", "y", "z") if k not in dt.names]
+    """sensor_msgs/PointCloud2 with x, y, z (float32 or float64), optional intensity and ring.
+
+    Each field is read as a strided view into the message bytes (no per-point records), which
+    keeps a 30k-point cloud well under a millisecond."""
+    fields = cloud_fields(msg)
+    missing = [k for k in ("x", "y", "z") if k not in fields]
     if missing:
-        raise ValueError(f"PointCloud2 has no field {', '.join(missing)} (fields: {', '.join(dt.names) or 'none'})")
+        raise ValueError(f"PointCloud2 has no field {', '.join(missing)} (fields: {', '.join(fields) or 'none'})")
     h, w, row, step = int(msg.height), int(msg.width), int(msg.row_step), int(msg.point_step)
     n = h * w
     buf = np.frombuffer(msg.data, np.uint8)
@@ -124,16 +124,32 @@ def decode_cloud(msg: object) -> CloudArrays:
         raise ValueError(f"PointCloud2 data has {len(buf)} bytes, too few for {n} points of {step} bytes")
     if h > 1 and row != w * step:  # padded rows: drop the padding
         buf = np.ascontiguousarray(buf[: h * row].reshape(h, row)[:, : w * step]).reshape(-1)
-    rec = np.frombuffer(buf[: n * step], dt, count=n)
-    xyz = np.stack([rec["x"], rec["y"], rec["z"]], 1).astype(np.float32)
-    keep = np.isfinite(xyz).all(1)
+    for name, (off, dt) in fields.items():
+        if off + dt.itemsize > step:
+            raise ValueError(f"field {name!r} at offset {off} does not fit a point of {step} bytes")
+
+    def col(name: str) -> np.ndarray:
+        off, dt = fields[name]
+        return np.ndarray((n,), dt, buffer=buf, offset=off, strides=(step,))
+
+    xyz = np.empty((n, 3), np.float32)
+    for k, name in enumerate(("x", "y", "z")):
+        xyz[:, k] = col(name)
     inten = np.zeros(n, np.uint8)
-    if "intensity" in dt.names:
-        v = rec["intensity"].astype(np.float32)
-        scale = 255.0 if v.dtype.kind == "f" and n and np.nanmax(v, initial=0) <= 1.0 else 1.0
-        inten = np.clip(np.nan_to_num(v * scale), 0, 255).astype(np.uint8)
-    ring = np.clip(rec["ring"], 0, 255).astype(np.uint8)[keep] if "ring" in dt.names else None
-    return CloudArrays(xyz[keep], inten[keep], ring)
+    if "intensity" in fields:
+        v = col("intensity").astype(np.float32)
+        if v.dtype.kind == "f" and n and np.nanmax(v) <= 1.0:
+            v *= 255.0  # reflectance in [0, 1]
+        np.clip(v, 0, 255, out=v)
+        inten = v.astype(np.uint8)
+    ring = None
+    if "ring" in fields:
+        r = col("ring")
+        ring = r.astype(np.uint8) if r.dtype.itemsize == 1 else np.minimum(r, 255).astype(np.uint8)
+    if np.isfinite(xyz.sum()):  # one reduction: the usual case of a cloud without invalid points
+        return CloudArrays(xyz, inten, ring)
+    keep = np.isfinite(xyz).all(1)
+    return CloudArrays(xyz[keep], inten[keep], None if ring is None else ring[keep])
 
 
 def camera_info(msg: object) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
@@ -180,6 +196,38 @@ def pose_T(pose: object) -> np.ndarray:
     T[:3, :3] = quat_to_R(o.x, o.y, o.z, o.w)
     T[:3, 3] = (p.x, p.y, p.z)
     return T
+
+
+def _string_end(raw: memoryview, pos: int, align: bool) -> int:
+    """Position after a serialised string at ``pos`` (CDR: 4-aligned length incl. NUL)."""
+    if align:
+        pos = (pos + 3) & ~3
+    return pos + 4 + int.from_bytes(raw[pos:pos + 4], "little")
+
+
+def odometry_fast(raw: bytes | memoryview, cdr: bool) -> tuple[float, np.ndarray] | None:
+    """(stamp_s, pose (7,) x y z qx qy qz qw) of a serialised nav_msgs/Odometry, read in place.
+
+    rosbags' generic deserialiser costs ~0.4 ms an Odometry; at 50-100 Hz that is most of an
+    import's time. ROS 1 and little-endian CDR layouts only; None for anything else (the caller
+    then deserialises as usual and checks this reader against it on the first message)."""
+    mv = memoryview(raw)
+    if cdr:
+        if len(mv) < 8 or mv[1] != 1:  # encapsulation: CDR little endian
+            return None
+        body = mv[4:]
+        sec, nsec = int.from_bytes(body[0:4], "little", signed=True), int.from_bytes(body[4:8], "little")
+        p = _string_end(body, 8, True)
+        p = _string_end(body, p, True)
+        p = (p + 7) & ~7
+    else:
+        body = mv
+        sec, nsec = int.from_bytes(body[4:8], "little"), int.from_bytes(body[8:12], "little")
+        p = _string_end(body, 12, False)
+        p = _string_end(body, p, False)
+    if p + 56 > len(body):
+        return None
+    return sec + 1e-9 * nsec, np.frombuffer(body[p:p + 56], "<f8").copy()
 
 
 def T_to_xyz_yaw(T: np.ndarray) -> np.ndarray:

@@ -16,13 +16,15 @@ def first_unsorted(stamp_s: np.ndarray) -> int | None:
     return int(bad[0]) + 1 if len(bad) else None
 
 
-def interp_xyz_yaw(pose_t: np.ndarray, xyz_yaw: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Poses ``(P, 4)`` at stamps ``pose_t (P,)`` linearly interpolated at ``t (n,)``; yaw unwrapped."""
+def interp_xyz_yaw(pose_t: np.ndarray, xyz_yaw: np.ndarray, t: np.ndarray, unwrapped: bool = False) -> np.ndarray:
+    """Poses ``(P, 4)`` at stamps ``pose_t (P,)`` linearly interpolated at ``t (n,)``; yaw is
+    unwrapped first (pass ``unwrapped=True`` when it already is, to skip that O(P) step)."""
     t = np.atleast_1d(np.asarray(t, np.float64))
     out = np.empty((len(t), 4))
     for k in range(3):
         out[:, k] = np.interp(t, pose_t, xyz_yaw[:, k])
-    out[:, 3] = (np.interp(t, pose_t, np.unwrap(xyz_yaw[:, 3])) + np.pi) % (2 * np.pi) - np.pi
+    yaw = xyz_yaw[:, 3] if unwrapped else np.unwrap(xyz_yaw[:, 3])
+    out[:, 3] = (np.interp(t, pose_t, yaw) + np.pi) % (2 * np.pi) - np.pi
     return out
 
 

@@ -71,7 +71,8 @@ class _StreamedArray:
         rows = np.ascontiguousarray(rows, dtype=self.dtype)
         if rows.shape[1:] != self.row_shape:
             raise ValueError(f"{self.path}: expected rows of shape {self.row_shape}, got {rows.shape[1:]}")
-        self._f.write(rows.tobytes())
+        if rows.size:
+            self._f.write(memoryview(rows).cast("B"))  # no copy of the rows
         self.rows += len(rows)
 
     def close(self) -> None:
