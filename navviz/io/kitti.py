@@ -31,7 +31,7 @@ from tqdm import tqdm
 from navviz.geometry import T_world_vehicle, invert_T, make_T
 from navviz.io.errors import ImportInputError
 from navviz.io.output import GpsNoise, ImportedStreams, MapSpec, finish_import, staged_folder
-from navviz.io.timematch import first_unsorted, interp_xyz_yaw, median_rate_hz
+from navviz.io.timematch import first_unsorted, interp_xyz_yaw, median_rate_hz, transform_points_fast
 from navviz.maps.geodesy import LocalFrame
 from navviz.session import Calibration, LaserScan, SessionWriter
 from navviz.session.manifest import ManifestError
@@ -216,7 +216,7 @@ def import_kitti(drive: Path | str, out: Path | str, opts: KittiOptions = KittiO
             pts = _read_scan(scans[j])
             p_cam, p_scan = interp_xyz_yaw(oxts_t, poses, [cam_t[i], velo_t[j]])
             T = invert_T(T_world_vehicle(*p_cam)) @ T_world_vehicle(*p_scan) @ T_vehicle_velo
-            xyz = (pts[:, :3].astype(np.float64) @ T[:3, :3].T + T[:3, 3]).astype(np.float32)
+            xyz = transform_points_fast(T, pts[:, :3])
             inten = np.clip(np.round(pts[:, 3] * 255.0), 0, 255).astype(np.uint8)
             scan = LaserScan(xyz, inten, ring_from_elevation(pts[:, :3]))
             wr.add_frame(float(cam_t[i]), _read_image(images[i], calib.image_hw, drive.parent), scan)

@@ -28,7 +28,14 @@ from navviz.io.bagtopics import BAG_ERRORS, assign_roles, open_bag, topic_types
 from navviz.io.errors import ImportInputError
 from navviz.io.output import GpsNoise, ImportedStreams, MapSpec, finish_import, staged_folder
 from navviz.io.rosmsgs import DecodedImage, decode_cloud, decode_compressed, decode_raw, stamp_s
-from navviz.io.timematch import first_unsorted, interp_xyz_yaw, median_rate_hz, nearest, pose_gap_at
+from navviz.io.timematch import (
+    first_unsorted,
+    interp_xyz_yaw,
+    median_rate_hz,
+    nearest,
+    pose_gap_at,
+    transform_points_fast,
+)
 from navviz.maps.geodesy import LocalFrame
 from navviz.session import Calibration, LaserScan, SessionWriter
 from navviz.session.manifest import ManifestError
@@ -124,8 +131,7 @@ def _emit(st: _Pass2, wr: SessionWriter, t: float, img: DecodedImage, opts: Rosb
         st.poses_unwrapped = np.c_[st.poses[:, :3], np.unwrap(st.poses[:, 3])]
     p_frame, p_scan = interp_xyz_yaw(pt, st.poses_unwrapped, [t, ts], unwrapped=True)
     T = invert_T(T_world_vehicle(*p_frame)) @ T_world_vehicle(*p_scan) @ st.T_vehicle_laser
-    pts = cloud.points_m @ T[:3, :3].T.astype(np.float32)
-    pts += T[:3, 3].astype(np.float32)
+    pts = transform_points_fast(T, cloud.points_m)
     ring = cloud.ring if cloud.ring is not None else np.zeros(len(pts), np.uint8)
     st.has_ring = st.has_ring and cloud.ring is not None
     scan = LaserScan(pts, cloud.intensity, ring)

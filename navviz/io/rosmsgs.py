@@ -132,9 +132,13 @@ def decode_cloud(msg: object) -> CloudArrays:
         off, dt = fields[name]
         return np.ndarray((n,), dt, buffer=buf, offset=off, strides=(step,))
 
-    xyz = np.empty((n, 3), np.float32)
-    for k, name in enumerate(("x", "y", "z")):
-        xyz[:, k] = col(name)
+    (ox, dx), (oy, dy), (oz, dz) = fields["x"], fields["y"], fields["z"]
+    if dx == dy == dz == np.dtype("<f4") and oy == ox + 4 and oz == ox + 8:  # the usual packed x, y, z: one copy
+        xyz = np.array(np.ndarray((n, 3), "<f4", buffer=buf, offset=ox, strides=(step, 4)), np.float32)
+    else:
+        xyz = np.empty((n, 3), np.float32)
+        for k, name in enumerate(("x", "y", "z")):
+            xyz[:, k] = col(name)
     inten = np.zeros(n, np.uint8)
     if "intensity" in fields:
         v = col("intensity").astype(np.float32)
