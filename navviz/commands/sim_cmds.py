@@ -37,6 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="camera image size (default 314 648)")
     p.add_argument("--out", required=True, help="session folder to write, e.g. sessions/demo")
     p.add_argument("--overwrite", action="store_true", help="replace an existing session at --out")
+    p.add_argument("--osm-out", default=None, metavar="FILE.osm",
+                   help="also write the campus as OpenStreetMap data (.osm XML or .osm.pbf), for navviz map --osm")
     p.set_defaults(func=run_simulate)
     p = sub.add_parser("preview", help="one frame as a PNG: camera with laser points beside the map with route",
                        description="Write one frame of a session as a PNG: the camera image with the laser "
@@ -54,9 +56,22 @@ def run_simulate(args: argparse.Namespace) -> int:
     cfg = SimConfig(world_seed=args.world_seed, route=args.route, drive_seed=args.drive_seed, frames=args.frames,
                     gps_bias_sigma_m=args.gps_bias_sigma, gps_noise_sigma_m=args.gps_noise_sigma,
                     route_error_m=args.route_error, image_hw=tuple(args.image_hw))
+    if args.osm_out is not None:
+        from navviz.maps.osm import check_osm_suffix
+
+        check_osm_suffix(Path(args.osm_out))  # before minutes of simulation, not after
     t0 = time.perf_counter()
     out = simulate(cfg, Path(args.out), overwrite=args.overwrite, progress=True)
     print(f"{out}: simulated in {time.perf_counter() - t0:.1f} s")
+    if args.osm_out is not None:
+        from navviz.session import Session
+        from navviz.sim.gps import enu_to_lat_lon
+        from navviz.sim.osmout import write_world_osm
+        from navviz.sim.world import build_world
+
+        origin = Session.open(out).manifest.georef.origin_lat_lon
+        osm = write_world_osm(build_world(cfg.world_seed), Path(args.osm_out), lambda xy: enu_to_lat_lon(xy, origin))
+        print(f"{osm}: the campus as OpenStreetMap data (origin {origin[0]:.6f}, {origin[1]:.6f})")
     return 0
 
 

@@ -4,8 +4,9 @@ As in the paper's Fig. 3: a square crop of ``extent_m`` metres around a position
 pose, GPS fix, or either plus an offset), turned so that the route heading at the aligned
 route point points up, with the route ahead drawn as a coloured line and the vehicle
 marked. Fake instructions (go straight / turn left / turn right) are drawn in the same
-style; a turn happens at the next junction ahead on the map's road mask when one is in
-view, else ``default_turn_m`` ahead.
+style; a turn happens at the next junction ahead when one is in view, else
+``default_turn_m`` ahead. Junctions come from the map's road graph where the session has one
+(``map/roadgraph.json``, an OpenStreetMap map), else from the road mask of the raster map.
 
 The crop is one ``cv2.warpAffine`` of the map (output pixel from map pixel, a 2x3 affine)
 plus a short polyline, so bulk rendering runs at thousands of frames a second.
@@ -20,8 +21,15 @@ import cv2
 import numpy as np
 
 from navviz.errors import NavvizError
+from navviz.maps.roadgraph import RoadGraph, load_road_graph
 from navviz.route.align import Alignment, AlignSettings, session_route_points
-from navviz.route.junctions import JunctionAhead, RoadColours, find_junction_ahead
+from navviz.route.junctions import (
+    GraphJunctions,
+    JunctionAhead,
+    RoadColours,
+    find_junction_ahead,
+    find_junction_on_graph,
+)
 from navviz.route.points import RoutePoints
 from navviz.session.manifest import Georef
 
@@ -113,18 +121,20 @@ class InstructionRenderer:
     """Renders instructions from one map and route (holds them; cheap per frame)."""
 
     def __init__(self, map_rgb: np.ndarray, georef: Georef, route: RoutePoints,
-                 config: InstructionConfig = InstructionConfig()) -> None:
+                 config: InstructionConfig = InstructionConfig(), road_graph: RoadGraph | None = None) -> None:
         if map_rgb.ndim != 3 or map_rgb.shape[2] != 3 or map_rgb.dtype != np.uint8:
             raise NavvizError(f"map: expected (H, W, 3) uint8 RGB, got {map_rgb.shape} {map_rgb.dtype}")
         self.map_rgb, self.georef, self.route, self.config = map_rgb, georef, route, config
         self._road_mask: np.ndarray | None = None  # (H, W) uint8 of the whole map, made on the first fake
+        self.graph_junctions = None if road_graph is None else GraphJunctions(
+            road_graph.junctions_xy_m, tuple(road_graph.arms_rad(j) for j in road_graph.junctions))
 
     @classmethod
     def for_session(cls, session: Session, settings: AlignSettings | None = None,
                     config: InstructionConfig = InstructionConfig()) -> InstructionRenderer:
         """A renderer over a session's map and route (route points at ``settings.spacing_m``)."""
         rp = session_route_points(session, settings or AlignSettings())
-        return cls(session.map_image, session.manifest.georef, rp, config)
+        return cls(session.map_image, session.manifest.georef, rp, config, load_road_graph(session.folder))
 
     def out_from_world(self, center_xy_m: np.ndarray, heading_rad: float) -> np.ndarray:
         """(2, 3) affine: output pixel (col, row) from world (x, y) metres."""
@@ -163,7 +173,15 @@ class InstructionRenderer:
         s = np.concatenate([[s0], rp.s_m[a:b], [s1]])
         return np.stack([np.interp(s, rp.s_m, rp.xy_m[:, 0]), np.interp(s, rp.s_m, rp.xy_m[:, 1])], 1)
 
-    def _fake_polyline(self, M: np.ndarray, start_px: np.ndarray, fake: str) -> tuple[np.ndarray, JunctionAhead | None]:
+    def junction_ahead(self, M: np.ndarray, heading_rad: float, col: float, row0: float) -> JunctionAhead | None:
+        """The junction a fake turn uses: on the road graph when there is one, else on the road mask."""
+        k = self.config.px_per_m
+        if self.graph_junctions is not None:
+            return find_junction_on_graph(self.graph_junctions, M, heading_rad, col, row0, k)
+        return find_junction_ahead(self.road_mask(M), col, row0, k)
+
+    def _fake_polyline(self, M: np.ndarray, heading_rad: float, start_px: np.ndarray,
+                       fake: str) -> tuple[np.ndarray, JunctionAhead | None]:
         """(3, 2) output pixels of a fake route from ``start_px`` and the junction it uses."""
         c = self.config
         size, k = c.size_px, c.px_per_m
@@ -171,7 +189,7 @@ class InstructionRenderer:
         row0 = float(np.clip(start_px[1], 0, size - 1))
         if fake == "straight":
             return np.array([[col, row0], [col, row0 - 2 * size]]), None
-        junction = find_junction_ahead(self.road_mask(M), col, row0, k)
+        junction = self.junction_ahead(M, heading_rad, col, row0)
         turn_row = junction.row if junction is not None else row0 - c.default_turn_m * k
         turn_row = max(turn_row, 0.08 * size)  # a junction centre beyond the top edge: turn in view
         side = -1.0 if fake == "left" else 1.0
@@ -190,7 +208,7 @@ class InstructionRenderer:
         route_px = self._route_ahead_xy(route_s_m) @ M[:, :2].T + M[:, 2]
         junction = None
         if fake is not None:
-            route_px, junction = self._fake_polyline(M, route_px[0], fake)
+            route_px, junction = self._fake_polyline(M, heading_rad, route_px[0], fake)
         shift = 4  # sub-pixel drawing: coordinates in 1/16 px
         pts = np.round(route_px * (1 << shift)).astype(np.int32)
         cv2.polylines(img, [pts], False, c.route_rgb, c.route_width_px, cv2.LINE_AA, shift)

@@ -115,3 +115,35 @@ def find_junction_ahead(road: np.ndarray, col: float, row_vehicle: float, px_per
         centre = float(rows[k]) - max(float(base_l + base_r), float(len(block))) / 2.0
     return JunctionAhead(centre, (row_vehicle - centre) / px_per_m, bool(wide_l[block].mean() > 0.5),
                          bool(wide_r[block].mean() > 0.5))
+
+
+@dataclass(frozen=True)
+class GraphJunctions:
+    """Junctions of a road graph: ``xy_m (J, 2)`` world metres and, for each, the world
+    directions ``arms_rad`` of the roads that leave it (ENU, CCW from x)."""
+
+    xy_m: np.ndarray
+    arms_rad: tuple[np.ndarray, ...]
+
+
+def find_junction_on_graph(junctions: GraphJunctions, out_from_world: np.ndarray, heading_rad: float, col: float,
+                           row_vehicle: float, px_per_m: float, min_ahead_m: float = 2.0,
+                           lateral_m: float = 6.0, side_deg: float = 30.0) -> JunctionAhead | None:
+    """The nearest graph junction ahead of ``row_vehicle`` in a heading-up crop.
+
+    A junction counts when it is in view, at least ``min_ahead_m`` ahead and within
+    ``lateral_m`` of the route's column ``col``; it offers left / right when one of its roads
+    leaves more than ``side_deg`` to that side of the heading (and not back the way we came).
+    """
+    if len(junctions.xy_m) == 0:
+        return None
+    uv = junctions.xy_m @ out_from_world[:, :2].T + out_from_world[:, 2]
+    ahead_m = (row_vehicle - uv[:, 1]) / px_per_m
+    ok = (uv[:, 1] >= 0) & (ahead_m >= min_ahead_m) & (np.abs(uv[:, 0] - col) <= lateral_m * px_per_m)
+    if not ok.any():
+        return None
+    k = int(np.flatnonzero(ok)[np.argmin(ahead_m[ok])])
+    rel = np.angle(np.exp(1j * (junctions.arms_rad[k] - heading_rad)))
+    lo, hi = np.radians(side_deg), np.pi - np.radians(side_deg)
+    return JunctionAhead(float(uv[k, 1]), float(ahead_m[k]), bool(np.any((rel > lo) & (rel < hi))),
+                         bool(np.any((rel < -lo) & (rel > -hi))))
