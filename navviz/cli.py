@@ -17,12 +17,13 @@ from navviz.commands import (
     map_cmds,
     model_cmds,
     route_cmds,
+    routefile_cmds,
     session_cmds,
     sim_cmds,
 )
 from navviz.errors import NavvizError
 
-COMMAND_MODULES = (session_cmds, sim_cmds, map_cmds, route_cmds, log_cmds, model_cmds, costmap_cmds, evaluate_cmds)
+COMMAND_MODULES = (session_cmds, sim_cmds, map_cmds, routefile_cmds, route_cmds, log_cmds, model_cmds, costmap_cmds, evaluate_cmds)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -16,3 +16,12 @@ class SessionError(NavvizError):
         self.path = Path(path)
         self.problem = problem
         super().__init__(f"{self.path}: {problem}")
+
+
+class MapError(NavvizError):
+    """A map or route file (OSM, GPX, GeoJSON, CSV, road graph) is unreadable or unusable."""
+
+    def __init__(self, path: Path | str, problem: str) -> None:
+        self.path = Path(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")

@@ -16,17 +16,11 @@ import numpy as np
 import osmium
 import osmium.osm.mutable as mut
 
-from navviz.errors import NavvizError
+from navviz.errors import MapError
+
+__all__ = ["MapError", "NewWay", "OsmData", "OsmWay", "check_osm_suffix", "read_osm", "write_osm"]
 
 SUFFIXES = (".osm", ".osm.pbf", ".pbf", ".osm.bz2", ".osm.gz")
-
-
-class MapError(NavvizError):
-    """A map file (OSM, road graph, route file) is unreadable or unusable; names the file."""
-
-    def __init__(self, path: Path | str, problem: str) -> None:
-        self.path, self.problem = Path(path), problem
-        super().__init__(f"{self.path}: {problem}")
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ import cv2
 import numpy as np
 
 from navviz.geometry import wrap_angle
+from navviz.maps.handdrawn import smooth_lateral_error as smooth_error
 from navviz.session import DrawnRoute, Georef, HeadingLabel
 from navviz.session import classes as C
 from navviz.sim.paths import LanePath
@@ -61,16 +62,6 @@ class RouteDrawing:
     def drawn_s_of(self, true_s_m: np.ndarray) -> np.ndarray:
         """Arc length along the drawn route for true-path arc lengths (the shared parameterisation)."""
         return np.interp(true_s_m, self.true_s_m, self.drawn_s_m)
-
-
-def smooth_error(s_m: np.ndarray, rms_m: float, rng: np.random.Generator) -> np.ndarray:
-    """A smooth lateral error along ``s_m``: random long waves scaled to ``rms_m``, clipped at 1.6 rms."""
-    e = np.zeros_like(s_m)
-    for _ in range(4):
-        wl = rng.uniform(40.0, 160.0)
-        e += rng.normal() * np.sin(2 * np.pi * s_m / wl + rng.uniform(0, 2 * np.pi))
-    e /= np.sqrt(np.mean(e**2)) + 1e-9
-    return np.clip(rms_m * e, -1.6 * rms_m, 1.6 * rms_m)
 
 
 def heading_labels(heading_rad: np.ndarray, s_m: np.ndarray, tol_rad: float = np.radians(6), min_len_m: float = 25.0) -> tuple[HeadingLabel, ...]:
