@@ -6,7 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
-from navviz.sim.config import ROUTE_NAMES, SimConfig
+from navviz.sim.config import LAYOUTS, ROUTE_NAMES, SimConfig
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -16,8 +16,12 @@ def register(sub: argparse._SubParsersAction) -> None:
             "Simulate a drive on the procedural campus (roads, junctions, buildings, trees, parked and "
             "moving cars, cyclists, pedestrians) with a camera, a VLP-16-like laser, precise poses and a "
             "drifting low-cost GPS, plus a web-map-style plan view with the route drawn on it by hand. "
-            "The same seeds give the same session (the world seed jitters the grid and places the objects; "
-            "the road topology, and so every route, is the same in every world). Routes: demo (55 s: "
+            "The same seeds give the same session. Two world layouts: grid-v1 (default; the legacy grid the "
+            "shipped weights were trained on: the world seed jitters it and places the objects, the topology "
+            "and the routes are the same in every world) and proc-v1 (the seed draws a whole road network "
+            "over more than 1 km^2: irregular and angled blocks, curves, T / X / Y junctions, dead ends, "
+            "roundabouts, three road widths; every named route is planned on that world's graph). "
+            "tour: a planned route with --decisions junction decisions (both layouts). Routes on grid-v1: demo (55 s: "
             "T-junctions and a crossroad; about 40 s of CPU to generate), train (a loop that only turns left; one lap per drive seed), "
             "train_cw / train_fig / train_zig (training tours that turn right, go straight through junctions that "
             "offer turns, and mix both), test (a longer tour that also turns right and uses the curved road)."
@@ -25,6 +29,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--world-seed", type=int, default=0, help="the campus layout (default 0)")
     p.add_argument("--route", choices=ROUTE_NAMES, default="demo", help="which route to drive (default demo)")
+    p.add_argument("--layout", choices=LAYOUTS, default=SimConfig.layout,
+                   help="world layout: grid-v1 (legacy, default) or proc-v1 (procedural road networks)")
+    p.add_argument("--decisions", type=int, default=SimConfig.decisions, metavar="N",
+                   help="junction decisions of --route tour (default %(default)s)")
     p.add_argument("--drive-seed", type=int, default=0, help="traffic, appearance, GPS noise, route drawing (default 0)")
     p.add_argument("--frames", type=int, default=None, help="cap on the number of 10 Hz frames (default: route's own)")
     p.add_argument("--gps-bias-sigma", type=float, default=SimConfig.gps_bias_sigma_m, metavar="M",
@@ -51,7 +59,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run_simulate(args: argparse.Namespace) -> int:
     from navviz.sim.simulate import simulate
 
-    cfg = SimConfig(world_seed=args.world_seed, route=args.route, drive_seed=args.drive_seed, frames=args.frames,
+    cfg = SimConfig(world_seed=args.world_seed, route=args.route, layout=args.layout, decisions=args.decisions,
+                    drive_seed=args.drive_seed, frames=args.frames,
                     gps_bias_sigma_m=args.gps_bias_sigma, gps_noise_sigma_m=args.gps_noise_sigma,
                     route_error_m=args.route_error, image_hw=tuple(args.image_hw))
     t0 = time.perf_counter()

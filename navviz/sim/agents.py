@@ -16,7 +16,7 @@ from navviz.sim.boxes import Boxes
 from navviz.sim.driver import Vehicle
 from navviz.sim.objects import CAR_RGB, BoxList, add_car
 from navviz.sim.paths import LanePath, junction_options, lane_path, offset_right, trim
-from navviz.sim.roads import CURB_M, LANE_OFFSET_M, ROAD_HALF_M, SIDEWALK_M, Node, RoadGraph
+from navviz.sim.roads import CURB_M, LANE_OFFSET_M, SIDEWALK_M, Node, RoadGraph
 
 CYCLIST_OFFSET_M = LANE_OFFSET_M + 0.9
 
@@ -117,6 +117,8 @@ def spawn_vehicles(graph: RoadGraph, ego: Vehicle, rng: np.random.Generator, n_c
             a, b = edges[int(rng.integers(len(edges)))]
             if rng.random() < 0.5:
                 a, b = b, a
+            if not graph.allowed(a, b):
+                a, b = b, a
             path = lane_path(graph, random_route(graph, rng, [a, b], 40), CYCLIST_OFFSET_M if cyclist else LANE_OFFSET_M)
             s = float(rng.uniform(12.0, 60.0))  # outside the start junction zone
             xy = path.at(s)[0]
@@ -134,12 +136,13 @@ def spawn_vehicles(graph: RoadGraph, ego: Vehicle, rng: np.random.Generator, n_c
 
 def spawn_pedestrians(graph: RoadGraph, rng: np.random.Generator, n: int, first_ident: int) -> list[Pedestrian]:
     """Pedestrians on random sidewalks, away from the junctions."""
-    edges = list(graph.edges.values())
+    keys = list(graph.edges)
     out = []
     for k in range(n):
-        e = edges[int(rng.integers(len(edges)))]
+        key = keys[int(rng.integers(len(keys)))]
+        e, half = graph.edges[key], graph.profile(key).half_m
         side = float(rng.choice([-1.0, 1.0]))
-        line = trim(offset_right(e, side * (ROAD_HALF_M + CURB_M + SIDEWALK_M * rng.uniform(0.3, 0.7))), 14.0, 14.0)
+        line = trim(offset_right(e, side * (half + CURB_M + SIDEWALK_M * rng.uniform(0.3, 0.7))), 14.0, 14.0)
         if len(line) < 8:
             continue
         out.append(Pedestrian(first_ident + k, line, float(rng.uniform(0, 0.25 * (len(line) - 1))),
@@ -149,11 +152,11 @@ def spawn_pedestrians(graph: RoadGraph, rng: np.random.Generator, n: int, first_
 
 def spawn_crossers(graph: RoadGraph, rng: np.random.Generator, n: int, first_ident: int) -> list[Crosser]:
     """Pedestrians who cross the road mid-block (at least 30 m from any junction)."""
-    edges = list(graph.edges.values())
+    keys = list(graph.edges)
     out = []
-    half = ROAD_HALF_M + CURB_M + 0.8
     for k in range(n):
-        e = edges[int(rng.integers(len(edges)))]
+        key = keys[int(rng.integers(len(keys)))]
+        e, half = graph.edges[key], graph.profile(key).half_m + CURB_M + 0.8
         i = int(rng.integers(30, max(len(e) - 30, 31)))
         if i >= len(e) - 1:
             continue

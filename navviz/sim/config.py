@@ -7,7 +7,8 @@ from typing import Any
 
 from navviz.errors import NavvizError
 
-ROUTE_NAMES = ("demo", "train", "train_cw", "train_fig", "train_zig", "test")
+ROUTE_NAMES = ("demo", "train", "train_cw", "train_fig", "train_zig", "test", "tour")
+LAYOUTS = ("grid-v1", "proc-v1")  # navviz.sim.layout: the legacy grid (default) and the procedural networks
 
 
 class SimConfigError(NavvizError):
@@ -18,8 +19,10 @@ class SimConfigError(NavvizError):
 class SimConfig:
     """Everything that decides a simulated drive; the same config gives the same bytes."""
 
-    world_seed: int = 0  # the campus: road layout jitter, buildings, trees, parked cars
-    route: str = "demo"  # demo (short, T-junction + crossroad), train (loop), test (longer, other turns)
+    world_seed: int = 0  # the campus: road layout (jitter in grid-v1, the whole network in proc-v1), objects
+    route: str = "demo"  # demo (short, T-junction + crossroad), train (loop), test (longer, other turns), tour
+    layout: str = "grid-v1"  # grid-v1: the legacy grid the shipped weights know; proc-v1: procedural networks
+    decisions: int = 10  # junction decisions of the planned ``tour`` route
     drive_seed: int = 0  # traffic, appearance, driver wander, GPS noise, route drawing
     frames: int | None = None  # cap on the number of frames (None: the route's default length)
     rate_hz: float = 10.0  # camera, laser and pose rate
@@ -54,6 +57,10 @@ class SimConfig:
     def __post_init__(self) -> None:
         if self.route not in ROUTE_NAMES:
             raise SimConfigError(f"route: expected one of {', '.join(ROUTE_NAMES)}, got {self.route!r}")
+        if self.layout not in LAYOUTS:
+            raise SimConfigError(f"layout: expected one of {', '.join(LAYOUTS)}, got {self.layout!r}")
+        if self.decisions < 1:
+            raise SimConfigError(f"decisions: need at least 1, got {self.decisions}")
         if self.frames is not None and self.frames < 2:
             raise SimConfigError(f"frames: need at least 2, got {self.frames}")
         h, w = self.image_hw

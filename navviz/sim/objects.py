@@ -14,7 +14,7 @@ import numpy as np
 from navviz.session import classes as C
 from navviz.sim.boxes import Boxes
 from navviz.sim.paths import offset_right, trim
-from navviz.sim.roads import CURB_M, PARKING_OFFSET_M, ROAD_HALF_M, SIDEWALK_M
+from navviz.sim.roads import CURB_M, SIDEWALK_M
 
 if TYPE_CHECKING:
     from navviz.sim.world import World
@@ -75,11 +75,15 @@ def _block(blocked: np.ndarray, world: World, xy: np.ndarray, pad_m: float) -> N
     blocked[max(lo[1], 0) : hi[1], max(lo[0], 0) : hi[0]] = True
 
 
-def place_buildings(world: World, rng: np.random.Generator, out: BoxList, blocked: np.ndarray, tries: int = 600) -> None:
-    """Rejection-sample buildings on open grass with 4 m clearance from everything."""
+def place_buildings(world: World, rng: np.random.Generator, out: BoxList, blocked: np.ndarray,
+                    tries: int | None = None) -> None:
+    """Rejection-sample buildings on open grass with 4 m clearance from everything
+    (``tries``: 600 in the legacy grid, about 600 per 0.2 km^2 in larger worlds)."""
     xa, ya = world.x0_y0
     h, w = world.ground_class.shape
     xb, yb = xa + w * world.res_m, ya + h * world.res_m
+    if tries is None:
+        tries = 600 if world.graph.layout == "grid-v1" else int(600 * (xb - xa) * (yb - ya) / 2e5)
     for _ in range(tries):
         hl, hw = rng.uniform(7, 22), rng.uniform(5, 12)
         c = rng.uniform([xa + 5, ya + 5], [xb - 5, yb - 5])
@@ -109,8 +113,9 @@ def _along(edge: np.ndarray, lateral_m: float, spacing: tuple[float, float], rng
 
 def place_roadside(world: World, rng: np.random.Generator, out: BoxList, blocked: np.ndarray) -> None:
     """Trees on the verge, poles by the curb, parked cars in the parking strips."""
-    verge = ROAD_HALF_M + CURB_M + SIDEWALK_M + 1.6
-    for edge in world.graph.edges.values():
+    for key, edge in world.graph.edges.items():
+        profile = world.graph.profile(key)
+        verge = profile.half_m + CURB_M + SIDEWALK_M + 1.6
         for side in (-1.0, 1.0):
             for xy, _ in _along(edge, side * verge, (9.0, 20.0), rng, 14.0):
                 if _free(world, blocked, xy[None]):
@@ -119,11 +124,11 @@ def place_roadside(world: World, rng: np.random.Generator, out: BoxList, blocked
                     r = rng.uniform(1.3, 2.1)
                     green = np.array([0.22, 0.42, 0.16]) * rng.uniform(0.7, 1.2)
                     out.add(xy, 2.0, rng.uniform(5.0, 7.5), r, r, rng.uniform(0, 1.5), C.TREE, inst, np.clip(green, 0, 1))
-            for xy, yaw in _along(edge, side * (ROAD_HALF_M + CURB_M + 0.35), (28.0, 45.0), rng, 12.0):
+            for xy, yaw in _along(edge, side * (profile.half_m + CURB_M + 0.35), (28.0, 45.0), rng, 12.0):
                 out.add(xy, 0.0, 5.5, 0.1, 0.1, yaw, C.POLE, out.new_instance(), POLE_RGB)
-            if rng.random() < 0.5:
+            if rng.random() < 0.5 or profile.parking_m is None:
                 continue
-            for xy, yaw in _along(edge, side * PARKING_OFFSET_M, (5.5, 9.0), rng, 20.0):
+            for xy, yaw in _along(edge, side * profile.parking_m, (5.5, 9.0), rng, 20.0):
                 if rng.random() < 0.65:
                     heading = yaw if side > 0 else yaw + np.pi
                     add_car(out, xy, heading + rng.normal(0, 0.02), C.PARKED_CAR, CAR_RGB[rng.integers(len(CAR_RGB))])

@@ -106,11 +106,12 @@ def _direction(xy: np.ndarray, from_start: bool, span_m: float = 12.0) -> float:
 
 
 def junction_options(graph: RoadGraph, prev: Node, node: Node) -> dict[str, Node]:
-    """The ways out of ``node`` for a vehicle arriving from ``prev`` (no U-turns)."""
+    """The ways out of ``node`` for a vehicle arriving from ``prev`` (no U-turns, no wrong way
+    into a one-way road)."""
     h_in = _direction(graph.centre_line(prev, node), from_start=False)
     out: dict[str, Node] = {}
     for nb in graph.neighbours(node):
-        if nb != prev:
+        if nb != prev and graph.allowed(node, nb):
             out[classify_turn(h_in, _direction(graph.centre_line(node, nb), from_start=True))] = nb
     return out
 

@@ -1,13 +1,16 @@
-"""The campus road network: a jittered grid of junctions joined by (mostly) straight roads.
+"""The campus road network: junctions joined by roads, as a graph of centre polylines.
 
-Nodes are keyed by grid index ``(i, j)`` (column east, row north); every edge carries a
-centre polyline in world metres sampled about every metre. Interior nodes are
-crossroads, border nodes T-junctions, corner nodes bends; two edges are bowed into curves.
+Nodes are keyed by ``(i, j)`` integer pairs; every edge carries a centre polyline in world
+metres sampled about every metre. ``build_road_graph`` is the legacy layout ``grid-v1``
+(the one the shipped weights were trained on): a jittered 4 x 3 grid, interior nodes
+crossroads, border nodes T-junctions, corner nodes bends, two edges bowed into curves.
+The procedural layout ``proc-v1`` lives in ``navviz.sim.layout``; it adds per-road
+cross-sections (``RoadProfile``) and one-way roads (roundabout rings).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -26,12 +29,44 @@ BOWED_EDGES: dict[tuple[Node, Node], float] = {((0, 0), (1, 0)): -9.0, ((3, 1), 
 
 
 @dataclass(frozen=True)
+class RoadProfile:
+    """Cross-section of one road, metres from its centre line (right-hand traffic)."""
+
+    half_m: float = ROAD_HALF_M  # asphalt ends here, the curb starts
+    edge_line_m: float = EDGE_LINE_M  # solid edge line
+    parking_m: float | None = PARKING_OFFSET_M  # centre of a parked car (None: no parking strip)
+
+    @classmethod
+    def of_half_width(cls, half_m: float) -> RoadProfile:
+        """A road of asphalt half width ``half_m``: parking strips from 5.5 m on, else a 0.9 m shoulder."""
+        if half_m >= ROAD_HALF_M:
+            return cls(half_m, half_m - (ROAD_HALF_M - EDGE_LINE_M), half_m - (ROAD_HALF_M - PARKING_OFFSET_M))
+        return cls(half_m, half_m - 0.9, None)
+
+
+LEGACY_PROFILE = RoadProfile()
+
+
+@dataclass(frozen=True)
 class RoadGraph:
     """Junction positions ``nodes[(i, j)] -> (2,) float64`` and edges ``(a, b) -> (n, 2)``
-    centre polylines from a to b (canonical order a < b; reverse it to drive b -> a)."""
+    centre polylines from a to b (canonical order a < b; reverse it to drive b -> a).
+    ``profiles``: cross-sections of the roads that differ from ``LEGACY_PROFILE``;
+    ``oneway``: (from, to) of roads driven only that way (the other direction is refused)."""
 
     nodes: dict[Node, np.ndarray]
     edges: dict[tuple[Node, Node], np.ndarray]
+    profiles: dict[tuple[Node, Node], RoadProfile] = field(default_factory=dict)
+    oneway: frozenset[tuple[Node, Node]] = frozenset()
+    layout: str = "grid-v1"
+
+    def profile(self, edge: tuple[Node, Node]) -> RoadProfile:
+        """The cross-section of the road ``edge`` (canonical key)."""
+        return self.profiles.get(edge, LEGACY_PROFILE)
+
+    def allowed(self, a: Node, b: Node) -> bool:
+        """May a vehicle drive the road from ``a`` to ``b``?"""
+        return (b, a) not in self.oneway
 
     def neighbours(self, n: Node) -> list[Node]:
         return sorted({b for a, b in self.edges if a == n} | {a for a, b in self.edges if b == n})

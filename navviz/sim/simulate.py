@@ -28,7 +28,7 @@ from navviz.sim.mapdraw import RouteDrawing, draw_map, draw_route
 from navviz.sim.objects import CAR_RGB
 from navviz.sim.paths import LanePath, lane_path
 from navviz.sim.render import cast_laser, render_camera
-from navviz.sim.routes import ROUTES
+from navviz.sim.planner import route_spec
 from navviz.sim.sensors import calibration, make_camera, make_laser
 from navviz.sim.world import World, build_world
 
@@ -53,7 +53,7 @@ class Drive:
 
 def drive(world: World, config: SimConfig, progress: bool = False) -> Drive:
     """Run the ego driver and the traffic over the config's route (no sensors yet)."""
-    spec = ROUTES[config.route]
+    spec = route_spec(world.graph, config.route, config.world_seed, config.decisions)
     path = lane_path(world.graph, spec.nodes)
     rng = np.random.default_rng([config.world_seed, config.drive_seed, 3])
     ego = Vehicle(0, path, spec.start_m, config.cruise_mps)
@@ -102,7 +102,7 @@ def simulate(config: SimConfig, out_folder: Path | str, overwrite: bool = False,
     out = Path(out_folder)
     if (out / L.MANIFEST).exists() and not overwrite:
         raise SessionError(out, "a session already exists here (use --overwrite to replace it)")
-    world = build_world(config.world_seed)
+    world = build_world(config.world_seed, config.layout)
     d = drive(world, config, progress)
     look = make_appearance(world, config.drive_seed, config.shadows)
     h, w = config.image_hw

@@ -12,13 +12,16 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from navviz.errors import NavvizError
 from navviz.session import classes as C
 from navviz.sim.boxes import Boxes
+from navviz.sim.layout import DEFAULT_LAYOUT, LAYOUTS, build_procedural_graph
 from navviz.sim.objects import place_static_objects
 from navviz.sim.paths import offset_right, trim
-from navviz.sim.roads import CURB_M, EDGE_LINE_M, ROAD_HALF_M, SIDEWALK_M, RoadGraph, build_road_graph
+from navviz.sim.roads import CURB_M, SIDEWALK_M, RoadGraph, build_road_graph
 
 RASTER_RES_M = 0.05
+PROC_RASTER_RES_M = 0.1  # the procedural worlds cover > 1 km^2: 0.1 m keeps the raster near 130 MB
 MARGIN_M = 45.0
 
 
@@ -53,15 +56,16 @@ def _px(xy: np.ndarray, x0: float, y0: float, res: float) -> np.ndarray:
 def paint_ground(graph: RoadGraph, x0: float, y0: float, shape: tuple[int, int], res: float) -> np.ndarray:
     """(H, W) uint8 class raster: sidewalk, curb and road bands along every edge, then markings."""
     g = np.full(shape, C.GRASS, np.uint8)
-    lines = [_px(e, x0, y0, res) for e in graph.edges.values()]
-    for half, cls in ((ROAD_HALF_M + CURB_M + SIDEWALK_M, C.SIDEWALK), (ROAD_HALF_M + CURB_M, C.CURB), (ROAD_HALF_M, C.ROAD)):
-        th = int(round(2 * half / res))
-        for ln in lines:
+    lines = [(_px(e, x0, y0, res), graph.profile(key).half_m) for key, e in graph.edges.items()]
+    for extra, cls in ((CURB_M + SIDEWALK_M, C.SIDEWALK), (CURB_M, C.CURB), (0.0, C.ROAD)):
+        for ln, road_half in lines:
+            th = int(round(2 * (road_half + extra) / res))
             cv2.polylines(g, [ln], False, int(cls), th, cv2.LINE_8, shift=4)
     marks = np.zeros(shape, np.uint8)
     th = int(round(0.2 / res)) + 1  # about 0.2-0.25 m wide lines
-    for e in graph.edges.values():
-        for side in (-EDGE_LINE_M, EDGE_LINE_M):
+    for key, e in graph.edges.items():
+        edge_line = graph.profile(key).edge_line_m
+        for side in (-edge_line, edge_line):
             cv2.polylines(marks, [_px(offset_right(e, side), x0, y0, res)], False, 1, th, cv2.LINE_8, shift=4)
         centre = trim(e, 0.0, 0.0)
         s = 0.25 * np.arange(len(centre))
@@ -76,11 +80,15 @@ def paint_ground(graph: RoadGraph, x0: float, y0: float, shape: tuple[int, int],
     return g
 
 
-def build_world(seed: int) -> World:
-    """The campus of ``seed``: roads, ground raster and static objects."""
-    graph = build_road_graph(seed)
+def build_world(seed: int, layout: str = DEFAULT_LAYOUT) -> World:
+    """The campus of ``seed`` in ``layout`` (see ``navviz.sim.layout.LAYOUTS``): roads,
+    ground raster and static objects."""
+    if layout not in LAYOUTS:
+        raise NavvizError(f"unknown world layout {layout!r}; choose one of {', '.join(LAYOUTS)}")
+    graph = build_road_graph(seed) if layout == "grid-v1" else build_procedural_graph(seed)
+    res = RASTER_RES_M if layout == "grid-v1" else PROC_RASTER_RES_M
     xa, ya, xb, yb = graph.bounds_m(MARGIN_M)
-    shape = (int(np.ceil((yb - ya) / RASTER_RES_M)), int(np.ceil((xb - xa) / RASTER_RES_M)))
-    ground = paint_ground(graph, xa, ya, shape, RASTER_RES_M)
-    bare = World(seed, graph, ground, (xa, ya), RASTER_RES_M, Boxes.empty())
-    return World(seed, graph, ground, (xa, ya), RASTER_RES_M, place_static_objects(bare, seed))
+    shape = (int(np.ceil((yb - ya) / res)), int(np.ceil((xb - xa) / res)))
+    ground = paint_ground(graph, xa, ya, shape, res)
+    bare = World(seed, graph, ground, (xa, ya), res, Boxes.empty())
+    return World(seed, graph, ground, (xa, ya), res, place_static_objects(bare, seed))
