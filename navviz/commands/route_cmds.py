@@ -72,7 +72,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                        epilog=_levels_text(cfg))
     p.add_argument("session", help="session folder")
     p.add_argument("--frame", type=int, required=True, metavar="K")
-    p.add_argument("--source", choices=("pose", "gps"), default="pose", help="crop centre: precise pose or GPS")
+    p.add_argument("--source", choices=("pose", "gps", "gps_only"), default="pose",
+                   help="crop centre: precise pose, GPS, or gps_only (the GPS fix and track heading, no alignment)")
+    p.add_argument("--style", choices=("ahead", "whole"), default=cfg.style,
+                   help="ahead: the route from the aligned point on (what the shipped weights know); whole: the "
+                   "whole route with start and goal, placed by the condition's pose only (default %(default)s)")
     p.add_argument("--offset", default=None, metavar="LAT,LON,YAW",
                    help="localization error: metres left, metres ahead, degrees CCW")
     p.add_argument("--level", choices=tuple(LEVELS), default=None, help="random offset of a paper level")
@@ -134,7 +138,7 @@ def _parse_offset(text: str) -> Offset:
 
 def run_instruction(args: argparse.Namespace) -> int:
     session = Session.open(args.session)
-    cfg = InstructionConfig(size_px=args.size, extent_m=args.extent)
+    cfg = InstructionConfig(size_px=args.size, extent_m=args.extent, style=args.style)
     if args.offset is not None and args.level is not None:
         raise NavvizError("give either --offset or --level, not both")
     offset = _parse_offset(args.offset) if args.offset else None

@@ -1,9 +1,17 @@
-"""Navigation instructions M: heading-up crops of the plan-view map with the route ahead.
+"""Navigation instructions M: heading-up crops of the plan-view map with the route drawn.
 
 As in the paper's Fig. 3: a square crop of ``extent_m`` metres around a position (precise
-pose, GPS fix, or either plus an offset), turned so that the route heading at the aligned
-route point points up, with the route ahead drawn as a coloured line and the vehicle
-marked. Fake instructions (go straight / turn left / turn right) are drawn in the same
+pose, GPS fix, or either plus an offset), turned to a heading, with the route drawn as a
+coloured line and the vehicle marked. Two styles (``InstructionConfig.style``):
+
+- ``ahead`` (the default, what the shipped weights were trained on): the route from the
+  DTW-aligned route point ``ahead_m`` onward, the crop turned to the aligned route heading.
+  The line starts where the vehicle really is along the route, whatever the offset.
+- ``whole``: the whole drawn route (behind and ahead, with start and goal marks), as a
+  map shows it; the crop is centred and turned by the position and heading the condition
+  provides (``frame_instruction``), so under an offset or GPS condition nothing derived
+  from the precise pose enters it.
+ Fake instructions (go straight / turn left / turn right) are drawn in the same
 style; a turn happens at the next junction ahead on the map's road mask when one is in
 view, else ``default_turn_m`` ahead.
 
@@ -32,6 +40,8 @@ Fake = Literal["straight", "left", "right"]
 FAKES: tuple[str, ...] = ("straight", "left", "right")
 # the paper's localization-error levels: offset as a fraction of the instruction image size
 LEVELS: dict[str, tuple[float, float]] = {"minor": (0.0, 0.06), "moderate": (0.06, 0.12), "hard": (0.12, 0.18)}
+STYLES = ("ahead", "whole")
+SOURCES = ("pose", "gps", "gps_only")
 
 
 @dataclass(frozen=True)
@@ -49,6 +59,9 @@ class InstructionConfig:
     vehicle_radius_px: int = 4  # 0: no vehicle marker
     outside_rgb: tuple[int, int, int] = (200, 200, 200)  # where the crop leaves the map
     default_turn_m: float = 8.0  # fake turn distance when no junction is in view
+    style: str = "ahead"  # "ahead": route from the aligned point on (legacy); "whole": the whole route, start/goal marked
+    start_rgb: tuple[int, int, int] = (20, 160, 60)  # whole style: start mark (filled circle)
+    goal_rgb: tuple[int, int, int] = (20, 20, 20)  # whole style: goal mark (ringed dot)
 
     def __post_init__(self) -> None:
         if not 16 <= self.size_px <= 4096:
@@ -59,6 +72,8 @@ class InstructionConfig:
             raise NavvizError(f"vehicle_row_frac must be in (0, 1), got {self.vehicle_row_frac}")
         if self.route_width_px < 1 or self.ahead_m <= 0 or self.default_turn_m <= 0:
             raise NavvizError("route_width_px, ahead_m and default_turn_m must be positive")
+        if self.style not in STYLES:
+            raise NavvizError(f"instruction style must be one of {', '.join(STYLES)}, got {self.style!r}")
 
     @property
     def px_per_m(self) -> float:
@@ -187,18 +202,34 @@ class InstructionRenderer:
         c = self.config
         M = self.out_from_world(center_xy_m, heading_rad)
         img = self._crop(M)
-        route_px = self._route_ahead_xy(route_s_m) @ M[:, :2].T + M[:, 2]
+        whole = c.style == "whole"
+        route_xy = self.route.xy_m if whole else self._route_ahead_xy(route_s_m)
+        route_px = route_xy @ M[:, :2].T + M[:, 2]
         junction = None
-        if fake is not None:
-            route_px, junction = self._fake_polyline(M, route_px[0], fake)
         shift = 4  # sub-pixel drawing: coordinates in 1/16 px
+        if fake is not None:
+            # a fake starts at the vehicle marker in the whole style (no aligned point), else at the aligned point
+            start = M @ np.array([*center_xy_m, 1.0]) if whole else route_px[0]
+            route_px, junction = self._fake_polyline(M, start, fake)
         pts = np.round(route_px * (1 << shift)).astype(np.int32)
         cv2.polylines(img, [pts], False, c.route_rgb, c.route_width_px, cv2.LINE_AA, shift)
+        if whole and fake is None:
+            self._draw_ends(img, route_px[0], route_px[-1], shift)
         if c.vehicle_radius_px > 0:
             centre = np.round(M @ np.array([*center_xy_m, 1.0]) * (1 << shift)).astype(np.int32)
             cv2.circle(img, (int(centre[0]), int(centre[1])), c.vehicle_radius_px << shift, c.vehicle_rgb, -1,
                        cv2.LINE_AA, shift)
         return Instruction(img, np.asarray(center_xy_m, np.float64).copy(), float(heading_rad), fake, M, junction)
+
+
+    def _draw_ends(self, img: np.ndarray, start_px: np.ndarray, goal_px: np.ndarray, shift: int) -> None:
+        """Start (filled circle) and goal (dark dot in a white ring) marks, where in view."""
+        r = max(3, int(round(1.2 * self.config.px_per_m)))
+        for p, rgb, ring in ((start_px, self.config.start_rgb, False), (goal_px, self.config.goal_rgb, True)):
+            c = tuple(int(v) for v in np.round(p * (1 << shift)))
+            if ring:
+                cv2.circle(img, c, (r + 2) << shift, (255, 255, 255), -1, cv2.LINE_AA, shift)
+            cv2.circle(img, c, r << shift, rgb, -1, cv2.LINE_AA, shift)
 
 
 def render_instruction(map_rgb: np.ndarray, georef: Georef, route: RoutePoints, center_xy_m: np.ndarray,
@@ -219,20 +250,47 @@ def apply_offset(center_xy_m: np.ndarray, heading_rad: float, offset: Offset | N
 
 
 def frame_instruction(session: Session, alignment: Alignment, frame: int,
-                      config: InstructionConfig = InstructionConfig(), source: Literal["pose", "gps"] = "pose",
+                      config: InstructionConfig = InstructionConfig(), source: str = "pose",
                       offset: Offset | None = None, fake: str | None = None,
                       renderer: InstructionRenderer | None = None) -> Instruction:
-    """The instruction of ``frame``: crop at the precise pose or GPS fix (plus ``offset``),
-    turned to the aligned route heading, route drawn from the aligned arc length.
+    """The instruction of ``frame`` under a localization condition.
+
+    ``source`` "pose" / "gps": the crop at the precise pose or the (interpolated) GPS fix plus
+    ``offset``. In the ``ahead`` style it is turned to the aligned route heading and the route
+    drawn from the aligned arc length (legacy). In the ``whole`` style it is turned to the
+    vehicle's yaw ("pose") or the GPS track's heading ("gps") plus the offset's yaw (the pose the condition gives) and the whole route is
+    drawn: the route does not move with the offset. ``source`` "gps_only": the crop at the
+    latest GPS fix, turned to the GPS track's heading (``navviz.route.localize``); the whole
+    route, or (ahead style) the route from the route point nearest the fix: no precise pose
+    and no alignment (``offset`` is refused).
     Pass a ``renderer`` (``InstructionRenderer.for_session``) when rendering many frames or
     fakes (it keeps the map's road mask); ``config`` is then the renderer's own."""
     if not 0 <= frame < alignment.num_frames:
         raise NavvizError(f"frame {frame} outside 0..{alignment.num_frames - 1}")
-    if source not in ("pose", "gps"):
-        raise NavvizError(f"source must be 'pose' or 'gps', got {source!r}")
+    if source not in SOURCES:
+        raise NavvizError(f"source must be one of {', '.join(SOURCES)}, got {source!r}")
     if renderer is None:
         renderer = InstructionRenderer.for_session(session, alignment.settings, config)
+    if source == "gps_only":
+        from navviz.route.localize import gps_only_pose, nearest_route_s
+
+        if offset is not None and offset != Offset():
+            raise NavvizError("the gps_only condition takes no offset (the GPS fix is the error)")
+        xy, heading = gps_only_pose(session, frame, renderer.route)
+        # ahead style: the route from the route point nearest the fix (no alignment)
+        s = float("nan") if renderer.config.style == "whole" else nearest_route_s(renderer.route, xy, heading)
+        return renderer.render(xy, heading, s, fake)
     frames = np.array([frame])
-    xy = session.pose_at_frames(frames)[0, :2] if source == "pose" else session.gps_at_frames(frames)[0]
+    pose = session.pose_at_frames(frames)[0]
+    xy = pose[:2] if source == "pose" else session.gps_at_frames(frames)[0]
+    if renderer.config.style == "whole":
+        if source == "gps":
+            from navviz.route.localize import gps_only_pose
+
+            yaw = gps_only_pose(session, frame, renderer.route)[1]
+        else:
+            yaw = float(pose[3])
+        centre, heading = apply_offset(xy, yaw, offset)
+        return renderer.render(centre, heading, float("nan"), fake)
     centre, heading = apply_offset(xy, float(alignment.heading_rad[frame]), offset)
     return renderer.render(centre, heading, float(alignment.s_m[frame]), fake)
