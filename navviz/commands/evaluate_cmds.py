@@ -24,6 +24,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--stride", type=int, default=10, help="evaluate every K-th frame (default 10)")
     p.add_argument("--max-frames", type=int, default=None, help="cap evaluated frames per session")
     p.add_argument("--seed", type=int, default=0, help="seed of the sampled offsets")
+    p.add_argument("--honest", action="store_true",
+                   help="add the GPS-only condition, the normalised likelihood nll_norm_5m / 10m and the trivial "
+                   "baselines all_path, blank_instruction, lane_keep (JSON: models, default_model)")
+    p.add_argument("--style", choices=("ahead", "whole"), default="ahead",
+                   help="instruction style: ahead (what the shipped weights know) or whole (the whole route)")
+    p.add_argument("--default-model", default=None, help="the model blank_instruction wraps (default: rand_navi)")
     p.add_argument("--json", action="store_true", help="print the tables as JSON")
     p.add_argument("--out", type=Path, default=None, help="write a Markdown report here (and .csv, .json beside)")
     p.add_argument("--rrd", type=Path, default=None, help="also log the evaluation to this Rerun .rrd file")
@@ -48,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     from navviz.evaluate.report import csv_text, markdown, tables
     from navviz.evaluate.run import EvalConfig, evaluate_sessions
 
-    cfg = EvalConfig(stride=args.stride, max_frames=args.max_frames, seed=args.seed)
+    cfg = EvalConfig(stride=args.stride, max_frames=args.max_frames, seed=args.seed, honest=args.honest,
+                     instruction_style=args.style, default_model=args.default_model)
     models = _load_models(args.weights, args.models)
     rec = evaluate_sessions([Path(s) for s in args.sessions], models, cfg)
     t = tables(rec, cfg)

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from navviz.evaluate import paper
+from navviz.evaluate.likelihood import CHANCE_NLL
 from navviz.evaluate.metrics import wilson_interval
 from navviz.evaluate.run import EvalConfig, Records
 
@@ -69,9 +70,26 @@ def tables(rec: Records, cfg: EvalConfig) -> dict[str, Any]:
     sizes = list(dict.fromkeys(r["input_hw"] for r in rec.ceiling))
     ceiling = {hw: _path_row([r for r in rec.ceiling if r["input_hw"] == hw]) for hw in sizes}
     frames = len({(r["frame"]) for r in rec.rows})
-    return {"frames": frames, "models": models, "table_I": t1, "ceiling": ceiling, "cover_misses": misses,
-            "table_II": t2, "table_III": t3, "table_III_gps": t3_gps, "iou_vs_gps_error": curve, "compliance": comp,
-            "config": {"stride": cfg.stride, "seed": cfg.seed, "threshold": cfg.threshold}}
+    out = {"frames": frames, "models": models, "table_I": t1, "ceiling": ceiling, "cover_misses": misses,
+           "table_II": t2, "table_III": t3, "table_III_gps": t3_gps, "iou_vs_gps_error": curve, "compliance": comp,
+           "config": {"stride": cfg.stride, "seed": cfg.seed, "threshold": cfg.threshold}}
+    if cfg.honest:
+        out.update(honest_tables(models, sel, rec.default_model, cfg))
+    return out
+
+
+def _norm_row(rows: list[dict]) -> dict[str, float]:
+    return {f"nll_norm_{d}": _mean(rows, f"nll_norm_{d}") for d in ("5m", "10m")}
+
+
+def honest_tables(models: list[str], sel: dict, default_model: str | None, cfg: EvalConfig) -> dict[str, Any]:
+    """The issue-18 additions: the GPS-only condition beside the precise pose, and Table III
+    normalised (``nll_norm_*``, chance = log 8) beside the paper's ``nll_*``."""
+    gps = {m: {**_path_row(sel[(m, "gps_only")]), **_nll_row(sel[(m, "gps_only")]), **_norm_row(sel[(m, "gps_only")])}
+           for m in models}
+    norm = {m: {c: {**_norm_row(sel[(m, c)]), **_nll_row(sel[(m, c)])} for c in ("precise", "gps_only")} for m in models}
+    return {"default_model": default_model, "instruction_style": cfg.instruction_style, "gps_only": gps,
+            "table_III_norm": norm, "chance_nll_norm": CHANCE_NLL}
 
 
 def _f(x: float | None, nd: int = 2) -> str:
@@ -140,7 +158,33 @@ def markdown(t: dict[str, Any]) -> str:
             L.append(f"| {m} | {_f(c['pct'], 1)} | {_f(lo, 0)}-{_f(hi, 0)} | {c['probes']} | {by} | {missed} |")
         L += ["", "The interval is Wilson's 95 % score interval of the rate: with this many probes, a",
               "model's true rate can lie that far from the one measured."]
+    if "gps_only" in t:
+        L += honest_markdown(t)
     return "\n".join(L) + "\n"
+
+
+def honest_markdown(t: dict[str, Any]) -> list[str]:
+    """Markdown of ``honest_tables``: GPS-only beside precise, and the normalised Table III."""
+    L = ["", f"## GPS-only localization (instruction style `{t['instruction_style']}`, default model "
+         f"`{t['default_model']}`)", "",
+         "The crop at the latest low-cost GPS fix, turned to the GPS track's heading; no precise pose and no",
+         "alignment. Precise-pose IOU beside it for the difference.", "",
+         "| model | IOU % | precise IOU % | cover_rate % | dyaw deg | nll_5m | nll_norm_5m | nll_norm_10m |",
+         "|---|---|---|---|---|---|---|---|"]
+    for m, r in t["gps_only"].items():
+        L.append(f"| {m} | {_f(r['iou_pct'])} | {_f(t['table_I'][m]['iou_pct'])} | {_f(r['cover_rate_pct'])} "
+                 f"| {_f(r['dyaw_deg'])} | {_f(r['nll_5m'], 3)} | {_f(r['nll_norm_5m'], 3)} | {_f(r['nll_norm_10m'], 3)} |")
+    L += ["", "## Table III normalised: per-step NLL among the 8 neighbouring cells", "",
+          f"Chance (a constant map) = log 8 = {t['chance_nll_norm']:.3f}; lower is better. Only steps into cells the",
+          "camera sees count, and unseen cells (the blind zone) take the prior, not the prediction. The paper's",
+          "unnormalised `nll_5m` / `nll_10m` (mean -log potential on the driven cells) beside it.", "",
+          "| model | nll_norm_5m | nll_norm_10m | nll_norm_5m GPS-only | nll_norm_10m GPS-only | nll_5m | nll_10m |",
+          "|---|---|---|---|---|---|---|"]
+    for m, by in t["table_III_norm"].items():
+        p, g = by["precise"], by["gps_only"]
+        L.append(f"| {m} | {_f(p['nll_norm_5m'], 3)} | {_f(p['nll_norm_10m'], 3)} | {_f(g['nll_norm_5m'], 3)} "
+                 f"| {_f(g['nll_norm_10m'], 3)} | {_f(p['nll_5m'], 3)} | {_f(p['nll_10m'], 3)} |")
+    return L
 
 
 def _missed(misses: list[dict], most: int = 8) -> str:

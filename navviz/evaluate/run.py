@@ -21,6 +21,7 @@ from tqdm import tqdm
 
 from navviz.costmap import CostMapBuilder, CostMapConfig, trajectory_nll
 from navviz.errors import NavvizError
+from navviz.evaluate.likelihood import step_nll
 from navviz.evaluate.metrics import (
     PATH_THRESHOLD,
     cover_misses,
@@ -33,6 +34,7 @@ from navviz.evaluate.metrics import (
 )
 from navviz.labels import LabelConfig, future_trajectory_vehicle, geometric_path_mask, weak_label
 from navviz.model import Predictor
+from navviz.model.baselines import trivial_predictors
 from navviz.route import (
     InstructionConfig,
     InstructionRenderer,
@@ -43,6 +45,7 @@ from navviz.route import (
     sample_offset,
     session_route_points,
 )
+from navviz.route.localize import nearest_route_s
 from navviz.session import Session
 
 GEOMETRIC = "geometric"
@@ -59,6 +62,11 @@ class EvalConfig:
     threshold: float = PATH_THRESHOLD  # path probability above which a pixel is path (then ``path_mask``)
     seed: int = 0  # offsets are sampled from this seed, so every model sees the same ones
     compliance: bool = True
+    # the honest-evaluation additions (issue 18), off by default so the legacy report reproduces:
+    # the gps_only condition, nll_norm_5m / nll_norm_10m, and the trivial baselines beside the models
+    honest: bool = False
+    instruction_style: str = "ahead"  # "ahead" (what the shipped weights know) or "whole" (navviz.route.instruction)
+    default_model: str | None = None  # the model blank_instruction wraps (None: navviz.model.DEFAULT_VARIANT if given)
 
     def __post_init__(self) -> None:
         if self.stride < 1:
@@ -71,9 +79,10 @@ class EvalConfig:
 class Condition:
     """One localization condition: a name, its group and the pose offset it applies."""
 
-    name: str  # e.g. "precise", "minor", "gps_2.5m"
-    group: str  # "precise" | "level" | "gps"
+    name: str  # e.g. "precise", "minor", "gps_2.5m", "gps_only"
+    group: str  # "precise" | "level" | "gps" | "gps_only"
     offset: Offset
+    source: str = "pose"  # where the crop is placed: the precise pose (+ offset) or "gps_only"
 
 
 @dataclass
@@ -83,6 +92,7 @@ class Records:
     rows: list[dict] = field(default_factory=list)
     compliance: list[dict] = field(default_factory=list)
     ceiling: list[dict] = field(default_factory=list)  # per frame and network input size: ``label_ceiling``'s metrics
+    default_model: str | None = None  # honest evaluation: the model the trivial baselines stand beside
 
 
 def conditions_for_frame(cfg: EvalConfig, rng: np.random.Generator) -> list[Condition]:
@@ -95,25 +105,35 @@ def conditions_for_frame(cfg: EvalConfig, rng: np.random.Generator) -> list[Cond
             continue
         a = rng.uniform(0, 2 * np.pi)
         out.append(Condition(f"gps_{e:g}m", "gps", Offset(e * np.cos(a), e * np.sin(a), 0.0)))
+    if cfg.honest:
+        out.append(Condition("gps_only", "gps_only", Offset(), "gps_only"))
     return out
 
 
 def geometric_path(session: Session, frame: int, route_xy_m: np.ndarray, s_m: float, offset: Offset,
-                   label_cfg: LabelConfig) -> np.ndarray:
+                   label_cfg: LabelConfig, pose_xy_yaw: tuple[np.ndarray, float] | None = None) -> np.ndarray:
     """The baseline of a precise-localization system: the drawn route ahead, placed with the
-    erroneous pose (true pose + ``offset``), swept to the vehicle width: (H, W) bool."""
-    x, y, _, yaw = session.pose_at_frames(np.array([frame]))[0]
-    xy, heading = apply_offset(np.array([x, y]), yaw, offset)
+    erroneous pose (true pose + ``offset``, or ``pose_xy_yaw`` when the condition gives its
+    own, e.g. the GPS fix and track heading), swept to the vehicle width: (H, W) bool."""
+    if pose_xy_yaw is None:
+        x, y, _, yaw = session.pose_at_frames(np.array([frame]))[0]
+        xy, heading = apply_offset(np.array([x, y]), yaw, offset)
+    else:
+        xy, heading = pose_xy_yaw
     return geometric_path_mask(route_xy_m, np.array([xy[0], xy[1], heading]), session.manifest.calibration,
                                label_cfg.vehicle_width_m, label_cfg.max_distance_m, near_s_m=s_m)
 
 
 def frame_metrics(pred: np.ndarray, real: np.ndarray, blocked: bool, cost_map, fut5: np.ndarray,
-                  fut10: np.ndarray, calib) -> dict:
+                  fut10: np.ndarray, calib, seen: np.ndarray | None = None) -> dict:
     """The path metrics of one prediction; ``blocked``: the weak label ends at a laser obstacle
-    (so a centre line beyond it runs into the obstacle), else at its length limit or the drive's end."""
+    (so a centre line beyond it runs into the obstacle), else at its length limit or the drive's end.
+    ``seen``: the cells the camera sees; given, the normalised likelihood ``nll_norm_*`` is added."""
     beyond, within = cover_misses(pred, real)
-    return {
+    extra = {} if seen is None else {
+        f"nll_norm_{d}": step_nll(cost_map.potential, seen, fut, cost_map.grid, cost_map.config.p_unknown,
+                                  cost_map.config.eps) for d, fut in (("5m", fut5), ("10m", fut10))}
+    return {**extra,
         "iou": iou(pred, real),
         "cover_rate": cover_rate(pred, real),
         "miss_beyond": beyond,
@@ -137,7 +157,7 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
         return [], []
     calib = session.manifest.calibration
     ceiling = []
-    for hw in sorted({tuple(m.input_hw) for m in models.values()}):
+    for hw in sorted({tuple(m.input_hw) for m in models.values() if m.input_hw is not None}):
         best = path_mask(label_ceiling(real, hw), cfg.threshold)
         ceiling.append({"session": session.name, "input_hw": f"{hw[0]}x{hw[1]}", "frame": frame, "iou": iou(best, real),
                         "cover_rate": cover_rate(best, real), "dyaw_deg": dyaw(best, real, calib)})
@@ -147,21 +167,24 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
     fut5 = future_trajectory_vehicle(session, frame, 5.0, spacing_m=cell_m)
     fut10 = future_trajectory_vehicle(session, frame, 10.0, spacing_m=cell_m)
     conds = conditions_for_frame(cfg, rng)
-    insts = [frame_instruction(session, alignment, frame, renderer.config, source="pose", offset=c.offset,
-                               renderer=renderer).image for c in conds]
+    insts = [frame_instruction(session, alignment, frame, renderer.config, source=c.source,
+                               offset=None if c.source == "gps_only" else c.offset, renderer=renderer) for c in conds]
+    seen = costmaps.projection.visible if cfg.honest else None  # nll_norm: the blind zone is not filled
     rows = []
     for name, model in models.items():
-        probs = model.predict_batch(np.repeat(image[None], len(conds), 0), np.stack(insts))
+        probs = model.predict_batch(np.repeat(image[None], len(conds), 0), np.stack([i.image for i in insts]))
         for c, prob in zip(conds, probs):
             cm = costmaps.build(prob, scan)
             rows.append({"session": session.name, "model": name, "condition": c.name, "group": c.group, "frame": frame,
-                         **frame_metrics(path_mask(prob, cfg.threshold), real, label.blocked, cm, fut5, fut10, calib)})
-    s_m = float(alignment.s_m[frame])
-    for c in conds:
-        geo = geometric_path(session, frame, rp.xy_m, s_m, c.offset, label_cfg)
+                         **frame_metrics(path_mask(prob, cfg.threshold), real, label.blocked, cm, fut5, fut10, calib,
+                                         seen)})
+    for c, inst in zip(conds, insts):
+        own = (inst.center_xy_m, inst.heading_rad) if c.source == "gps_only" else None
+        s_m = float(alignment.s_m[frame]) if own is None else nearest_route_s(rp, *own)
+        geo = geometric_path(session, frame, rp.xy_m, s_m, c.offset, label_cfg, own)
         cm = costmaps.build(geo.astype(np.float32), scan)
         rows.append({"session": session.name, "model": GEOMETRIC, "condition": c.name, "group": c.group, "frame": frame,
-                     **frame_metrics(geo, real, label.blocked, cm, fut5, fut10, calib)})
+                     **frame_metrics(geo, real, label.blocked, cm, fut5, fut10, calib, seen)})
     return rows, ceiling
 
 
@@ -187,10 +210,28 @@ def compliance_rows(session: Session, alignment, models: dict[str, Predictor],
     return rows
 
 
+def default_model_of(models: dict, cfg: EvalConfig) -> str | None:
+    """The model the trivial baselines stand beside (``blank_instruction`` wraps it)."""
+    from navviz.model import DEFAULT_VARIANT
+
+    name = cfg.default_model or (DEFAULT_VARIANT if DEFAULT_VARIANT in models else next(iter(models), None))
+    if name is not None and name not in models:
+        raise NavvizError(f"default model {name!r} is not among the evaluated models {sorted(models)}")
+    return name
+
+
+def honest_baselines(models: dict, cfg: EvalConfig, session: Session, inst_cfg: InstructionConfig) -> dict:
+    """The trivial baselines for one drive's camera (none unless ``cfg.honest``)."""
+    name = default_model_of(models, cfg)
+    if not cfg.honest or name is None:
+        return {}
+    return trivial_predictors(models[name], session.manifest.calibration, inst_cfg)
+
+
 def evaluate_sessions(folders: list[Path], models: dict[str, Predictor], cfg: EvalConfig = EvalConfig()) -> Records:
     """Run the whole evaluation over test sessions; returns the raw per-frame records."""
     rec = Records()
-    label_cfg, inst_cfg, cm_cfg = LabelConfig(), InstructionConfig(), CostMapConfig()
+    label_cfg, inst_cfg, cm_cfg = LabelConfig(), InstructionConfig(style=cfg.instruction_style), CostMapConfig()
     rng = np.random.default_rng(cfg.seed)
     for folder in folders:
         session = Session.open(folder)
@@ -198,15 +239,18 @@ def evaluate_sessions(folders: list[Path], models: dict[str, Predictor], cfg: Ev
         rp = session_route_points(session, alignment.settings)
         renderer = InstructionRenderer.for_session(session, alignment.settings, inst_cfg)
         costmaps = CostMapBuilder(session.manifest.calibration, cm_cfg)
+        session_models = {**models, **honest_baselines(models, cfg, session, inst_cfg)}
+        rec.default_model = default_model_of(models, cfg) if cfg.honest else None
         frames = list(range(0, session.num_frames, cfg.stride))
         if cfg.max_frames is not None:
             frames = frames[: cfg.max_frames]
         for f in tqdm(frames, desc=f"evaluate {session.name}", unit="frame"):
-            rows, ceiling = evaluate_frame(session, alignment, rp, f, models, cfg, rng, label_cfg, renderer, costmaps)
+            rows, ceiling = evaluate_frame(session, alignment, rp, f, session_models, cfg, rng, label_cfg, renderer,
+                                           costmaps)
             rec.rows += rows
             rec.ceiling += ceiling
         if cfg.compliance:
-            rec.compliance += compliance_rows(session, alignment, models, renderer, cfg.threshold)
+            rec.compliance += compliance_rows(session, alignment, session_models, renderer, cfg.threshold)
     if not rec.rows:
         raise NavvizError("evaluation found no frame with a path label; is the drive empty?")
     return rec

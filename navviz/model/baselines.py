@@ -23,6 +23,7 @@ from navviz.route.instruction import InstructionConfig
 from navviz.session import Calibration
 
 TRIVIAL = ("all_path", "blank_instruction", "lane_keep")
+DEFAULT_INSTRUCTION = InstructionConfig()
 ROAD_MIN_RGB = 246  # a crop pixel is road when every channel is at least this (the web map's white roads)
 
 
@@ -41,7 +42,7 @@ class AllPath:
 class BlankInstruction:
     """``predictor`` given a blank instruction (``blank_rgb`` everywhere) instead of the real one."""
 
-    def __init__(self, predictor, blank_rgb: tuple[int, int, int] = InstructionConfig().outside_rgb) -> None:
+    def __init__(self, predictor, blank_rgb: tuple[int, int, int] = (200, 200, 200)) -> None:
         self.predictor, self.blank_rgb = predictor, blank_rgb
 
     @property
@@ -64,7 +65,7 @@ class LaneKeep:
 
     input_hw = None
 
-    def __init__(self, calibration: Calibration, config: InstructionConfig = InstructionConfig(),
+    def __init__(self, calibration: Calibration, config: InstructionConfig = DEFAULT_INSTRUCTION,
                  max_distance_m: float = 30.0) -> None:
         self.config = config
         xy, _, hit = pixel_ground_xy(calibration)
@@ -105,7 +106,7 @@ class LaneKeep:
 
 
 def trivial_predictors(default_predictor, calibration: Calibration,
-                       config: InstructionConfig = InstructionConfig()) -> dict[str, object]:
+                       config: InstructionConfig = DEFAULT_INSTRUCTION) -> dict[str, object]:
     """The three trivial baselines for one camera, ``blank_instruction`` built on ``default_predictor``."""
     return {"all_path": AllPath(), "blank_instruction": BlankInstruction(default_predictor, config.outside_rgb),
             "lane_keep": LaneKeep(calibration, config)}

@@ -27,8 +27,8 @@ from navviz.sim.gps import enu_to_lat_lon, simulate_gps
 from navviz.sim.mapdraw import RouteDrawing, draw_map, draw_route
 from navviz.sim.objects import CAR_RGB
 from navviz.sim.paths import LanePath, lane_path
-from navviz.sim.render import cast_laser, render_camera
 from navviz.sim.planner import route_spec
+from navviz.sim.render import cast_laser, render_camera
 from navviz.sim.sensors import calibration, make_camera, make_laser
 from navviz.sim.world import World, build_world
 
