@@ -36,12 +36,12 @@ def default_cache_dir() -> Path:
     return Path(root) / "datasets"
 
 
-def _settings():
-    """The instruction and label settings (defaults of their stages) and the functions."""
+def _settings(style: str = "ahead"):
+    """The instruction (of ``style``) and label settings (defaults of their stages) and the functions."""
     from navviz.labels import LabelConfig, weak_label
     from navviz.route import InstructionConfig, frame_instruction, load_alignment
 
-    return InstructionConfig(), LabelConfig(), frame_instruction, weak_label, load_alignment
+    return InstructionConfig(style=style), LabelConfig(), frame_instruction, weak_label, load_alignment
 
 
 def _renderer(session, alignment, ins_cfg):
@@ -61,11 +61,12 @@ def cache_key(folder: Path, input_hw: tuple[int, int], frame_step: int, revision
 
 
 def build_session_samples(folder: Path | str, input_hw: tuple[int, int], frame_step: int = 1,
-                          progress: bool = True) -> tuple[SampleArrays, int]:
-    """Render the samples of one session; returns them and the alignment revision used."""
+                          progress: bool = True, style: str = "ahead") -> tuple[SampleArrays, int]:
+    """Render the samples of one session (instructions in ``style``); returns them and the
+    alignment revision used."""
     from navviz.session import Session
 
-    ins_cfg, lab_cfg, frame_instruction, weak_label, load_alignment = _settings()
+    ins_cfg, lab_cfg, frame_instruction, weak_label, load_alignment = _settings(style)
     session = Session.open(folder)
     alignment, revision = load_alignment(Path(folder))
     frames = range(0, session.num_frames, frame_step)
@@ -103,25 +104,26 @@ def _load(target: Path) -> SampleArrays | None:
 
 
 def session_samples(folder: Path | str, input_hw: tuple[int, int], frame_step: int = 1,
-                    cache_dir: Path | None = None, progress: bool = True) -> SampleArrays:
+                    cache_dir: Path | None = None, progress: bool = True, style: str = "ahead") -> SampleArrays:
     """The samples of one session, from the cache when it is current, else built and cached."""
     folder = Path(folder)
     from navviz.session import Session
 
     Session.open(folder)  # a clear SessionError before anything else
-    ins_cfg, lab_cfg, _, _, load_alignment = _settings()
+    ins_cfg, lab_cfg, _, _, load_alignment = _settings(style)
     _, revision = load_alignment(folder)
     key = cache_key(folder, input_hw, frame_step, revision, repr((ins_cfg, lab_cfg)))
     target = (cache_dir or default_cache_dir()) / f"{folder.name}-{key}"
     cached = _load(target)
     if cached is not None:
         return cached
-    samples, _ = build_session_samples(folder, input_hw, frame_step, progress)
+    samples, _ = build_session_samples(folder, input_hw, frame_step, progress, style)
     _save(samples, target)
     return _load(target) or samples
 
 
 def sessions_samples(folders: Sequence[Path | str], input_hw: tuple[int, int], frame_step: int = 1,
-                     cache_dir: Path | None = None, progress: bool = True) -> SampleArrays:
+                     cache_dir: Path | None = None, progress: bool = True, style: str = "ahead") -> SampleArrays:
     """The samples of several sessions joined (each cached on its own)."""
-    return SampleArrays.concat([session_samples(f, input_hw, frame_step, cache_dir, progress) for f in folders])
+    return SampleArrays.concat([session_samples(f, input_hw, frame_step, cache_dir, progress, style)
+                                for f in folders])

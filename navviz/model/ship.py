@@ -31,6 +31,7 @@ from navviz.model.checkpoint import load_networks, save_checkpoint
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig, TrainConfig
 from navviz.model.dataset import ground_row_weight, oversample_turns
 from navviz.model.train import CHECKPOINT_NAME, train
+from navviz.sim.layout import TRAIN_WORLDS
 
 
 @dataclass(frozen=True)
@@ -42,10 +43,12 @@ class Drive:
     drive_seed: int
     frames: int | None = None  # None: the whole route
     route: str = "train"
+    layout: str = "grid-v1"  # navviz.sim.layout: the legacy grid or the procedural networks
 
     def command(self, sessions_dir: Path) -> list[str]:
         cmd = [sys.executable, "-m", "navviz.cli", "simulate", "--world-seed", str(self.world_seed),
                "--route", self.route, "--drive-seed", str(self.drive_seed), "--out", str(sessions_dir / self.name)]
+        cmd += ["--layout", self.layout] if self.layout != "grid-v1" else []
         return cmd + (["--frames", str(self.frames)] if self.frames else [])
 
 
@@ -63,6 +66,11 @@ TRAIN_DRIVES = (Drive("train_0", 0, 1), Drive("train_1", 0, 2),
                 Drive("train_6", 3, 7, route="train_fig"), Drive("train_7", 3, 8, route="train_zig"),
                 Drive("train_8", 5, 9), Drive("train_9", 5, 10, route="train_fig"),
                 Drive("train_10", 6, 11, route="train_cw"), Drive("train_11", 6, 12, route="train_zig"))
+# The retrain on the procedural worlds (issue 18; not yet run, see docs/training.md): one
+# planned training tour (14 decisions) in each training world, worlds disjoint from the
+# validation and test worlds (navviz.sim.layout.TRAIN_WORLDS / VAL_WORLDS / TEST_WORLDS).
+PROC_TRAIN_DRIVES = tuple(Drive(f"proc_train_{k}", w, 500 + k, layout="proc-v1")
+                          for k, w in enumerate(TRAIN_WORLDS))
 # 128x256 (depth 7), same recipe and steps, was measured on val_4 and not adopted: rand_navi
 # followed 42.9 % of the probes vs 95.2 % (cover_rate 97.1 vs 95.9 %, IOU 82.3 vs 86.3 %), and
 # trains 3.4x slower (68 min on 2 threads).
@@ -128,6 +136,13 @@ def row_weight(folders: list[Path]) -> tuple[float, ...]:
 BASELINE_OF = {"l1_only": ("rand_per", "l1"),  # the paper's L1-only baseline (pix2pix's L1)
                "bce_only": ("basic", RECON_LOSS)}  # the GAN ablation under our loss: basic minus the GAN
 assert tuple(BASELINE_OF) == BASELINES
+# The paper's own recipe, registered explicitly (trainable, not shipped until the retrain):
+# pix2pix's objective cGAN + lambda L1 (lambda 100) at lr 2e-4, on basic's data, with a
+# uniform loss over the rows (no ground-distance weights), at basic's step budget; so the
+# deviations above are measured against the paper's objective, not only against each other.
+PAPER_RECIPES = {"paper": TrainConfig(variant="basic", gan_weight=1.0, recon_loss="l1", lambda_l1=100.0, lr=2e-4,
+                                      flip_prob=FLIP_PROB, epochs=EPOCHS, epochs_decay=EPOCHS_DECAY)}
+TRAINABLE = (*SHIPPED, *PAPER_RECIPES)
 
 
 def model_config(name: str, epochs: int | None = None, epochs_decay: int | None = None,
@@ -135,6 +150,12 @@ def model_config(name: str, epochs: int | None = None, epochs_decay: int | None 
     """The training settings of shipped model ``name``: its own epochs (``epochs_of``) unless
     given; ``weights``: the loss's row weights; ``seed``: 0 for every shipped model."""
     own = epochs_of(name)
+    if name in PAPER_RECIPES:
+        from dataclasses import replace
+
+        paper = PAPER_RECIPES[name]
+        return replace(paper, epochs=paper.epochs if epochs is None else epochs,
+                       epochs_decay=paper.epochs_decay if epochs_decay is None else epochs_decay, seed=seed)
     variant, recon = BASELINE_OF.get(name, (name, RECON_LOSS))
     return TrainConfig(variant=variant, gan_weight=0.0 if name in BASELINE_OF else 1.0, recon_loss=recon, lr=LR,
                        flip_prob=FLIP_PROB,
@@ -143,10 +164,10 @@ def model_config(name: str, epochs: int | None = None, epochs_decay: int | None 
                        seed=seed)
 
 
-def simulate_missing(sessions_dir: Path) -> list[Path]:
+def simulate_missing(sessions_dir: Path, drives: tuple[Drive, ...] = TRAIN_DRIVES) -> list[Path]:
     """Simulate every training drive whose folder is not there yet; returns all drive folders."""
     folders = []
-    for d in TRAIN_DRIVES:
+    for d in drives:
         folder = sessions_dir / d.name
         if not (folder / "manifest.json").is_file():
             print(" ".join(d.command(sessions_dir)), flush=True)
@@ -156,12 +177,16 @@ def simulate_missing(sessions_dir: Path) -> list[Path]:
 
 
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
-             epochs_decay: int | None = None, seed: int = 0) -> Path:
-    """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given), then export it."""
-    cfg = model_config(name, epochs, epochs_decay, row_weight(folders), seed)
-    samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP), TURN_OVERSAMPLE)
+             epochs_decay: int | None = None, seed: int = 0, style: str = "ahead", max_steps: int = 0) -> Path:
+    """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given; instructions in
+    ``style``; ``max_steps`` > 0 stops early, for a smoke test), then export it."""
+    from dataclasses import replace
+
+    cfg = model_config(name, epochs, epochs_decay, () if name in PAPER_RECIPES else row_weight(folders), seed)
+    cfg = replace(cfg, max_steps=max_steps) if max_steps else cfg
+    samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP, style=style), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
-             "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads()}
+             "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads(), "instruction_style": style}
     res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR, extra=extra)
     print(f"{name}: {res.steps} steps in {res.wall_s:.0f} s", flush=True)
     return export_one(name, work_dir, out_dir, res.epoch_losses)
@@ -193,7 +218,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sessions-dir", default="sessions", help="where the training drives are (or go)")
     ap.add_argument("--work-dir", default="artifacts/ship", help="full checkpoints (not shipped)")
     ap.add_argument("--out", default=str(WEIGHTS_DIR), help="where the shipped weights go")
-    ap.add_argument("--only", nargs="+", choices=SHIPPED, default=list(SHIPPED))
+    ap.add_argument("--only", nargs="+", choices=TRAINABLE, default=list(SHIPPED),
+                    help="models to train (default: the shipped five; 'paper' = cGAN + 100 L1 at lr 2e-4)")
+    ap.add_argument("--layout", choices=("grid-v1", "proc-v1"), default="grid-v1",
+                    help="training worlds: grid-v1 (the shipped weights' drives) or proc-v1 (the procedural "
+                    "training worlds, PROC_TRAIN_DRIVES)")
+    ap.add_argument("--style", choices=("ahead", "whole"), default="ahead",
+                    help="instruction style of the training samples (shipped weights: ahead)")
+    ap.add_argument("--max-steps", type=int, default=0, help="stop each training after this many steps (smoke test)")
     ap.add_argument("--jobs", type=int, default=1, help="train this many models at once (one process each)")
     ap.add_argument("--threads", type=int, default=0, help="torch threads per training (0: torch's default)")
     ap.add_argument("--epochs", type=int, default=None,
@@ -214,13 +246,14 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.threads:
         torch.set_num_threads(args.threads)
-    folders = simulate_missing(Path(args.sessions_dir))
+    folders = simulate_missing(Path(args.sessions_dir), PROC_TRAIN_DRIVES if args.layout == "proc-v1" else TRAIN_DRIVES)
     for f in folders:  # build the sample caches once, before any parallel training reads them
-        sessions_samples([f], GENERATOR.input_hw, FRAME_STEP)
+        sessions_samples([f], GENERATOR.input_hw, FRAME_STEP, style=args.style)
     if args.jobs > 1 and len(args.only) > 1:
         return _parallel(args)
     for name in args.only:
-        ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay, args.seed)
+        ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay, args.seed,
+                 args.style, args.max_steps)
     return 0
 
 
@@ -235,6 +268,7 @@ def _parallel(args: argparse.Namespace) -> int:
             cmd += [] if args.epochs is None else ["--epochs", str(args.epochs)]
             cmd += [] if args.epochs_decay is None else ["--epochs-decay", str(args.epochs_decay)]
             cmd += ["--seed", str(args.seed)] if args.seed else []
+            cmd += ["--layout", args.layout, "--style", args.style, "--max-steps", str(args.max_steps)]
             running.append((name, subprocess.Popen(cmd)))
         time.sleep(2.0)
         for name, proc in list(running):

@@ -23,6 +23,11 @@ from navviz.sim.roads import Node, RoadGraph, RoadProfile
 
 DEFAULT_LAYOUT = "grid-v1"
 
+# Disjoint world seeds of the procedural layout: training, validation (decisions), test (the report only).
+TRAIN_WORLDS = tuple(range(1000, 1012))
+VAL_WORLDS = (2000, 2001, 2002)
+TEST_WORLDS = (3000, 3001, 3002)
+
 N_COLS, N_ROWS = 6, 6  # lattice nodes
 SPACING_M = (155.0, 215.0)  # block side range
 HALF_WIDTHS_M = (4.5, 5.5, 7.0)  # narrow, standard, wide asphalt half widths
@@ -121,24 +126,28 @@ def _add_connectors(rng, nodes, edges, polylines, count: int) -> None:
 
 
 def _add_spurs(rng, nodes, edges, count: int) -> None:
-    """Cul-de-sacs: 50-80 m roads leading out of the lattice from border nodes."""
+    """Cul-de-sacs: 50-80 m roads out of border nodes, along the bisector of the widest gap
+    between the node's roads (so the spur is a way of its own class, not a twin of another)."""
     border = sorted(n for n in nodes if n[0] < 100 and (n[0] in (0, N_COLS - 1) or n[1] in (0, N_ROWS - 1)))
-    centre = np.mean([nodes[n] for n in nodes], 0)
     for k, n in enumerate(rng.permutation(len(border))[:count]):
         b = border[int(n)]
-        out = nodes[b] - centre
-        out = out / np.linalg.norm(out)
-        twist = rng.uniform(-0.5, 0.5)
-        d = np.array([np.cos(twist) * out[0] - np.sin(twist) * out[1], np.sin(twist) * out[0] + np.cos(twist) * out[1]])
+        ang = sorted(float(np.arctan2(*(nodes[m] - nodes[b])[::-1])) for e in edges if b in e
+                     for m in e if m != b)
+        gaps = np.diff(ang + [ang[0] + 2 * np.pi])
+        k_gap = int(np.argmax(gaps))
+        a = ang[k_gap] + 0.5 * gaps[k_gap] + rng.uniform(-0.15, 0.15)
         end = (200 + k, 0)
-        nodes[end] = nodes[b] + rng.uniform(50.0, 80.0) * d
+        nodes[end] = nodes[b] + rng.uniform(50.0, 80.0) * np.array([np.cos(a), np.sin(a)])
         edges.add(_key(b, end))
 
 
 def _add_roundabouts(rng, nodes, edges, polylines, oneway, count: int) -> list[tuple[Node, Node]]:
     """Replace ``count`` interior crossroads by rings (one-way, counter-clockwise); returns the ring edges."""
+    def lattice_only(n: Node) -> bool:  # no connector node on its roads (the ring would cut into them)
+        return all(m[0] < 100 for e in edges if n in e for m in e)
+
     inner = [n for n in sorted(nodes) if n[0] < 100 and 0 < n[0] < N_COLS - 1 and 0 < n[1] < N_ROWS - 1
-             and sum(n in e for e in edges) == 4]
+             and sum(n in e for e in edges) == 4 and lattice_only(n)]
     rng.shuffle(inner)
     ring_edges: list[tuple[Node, Node]] = []
     chosen: list[Node] = []
@@ -210,7 +219,7 @@ def build_procedural_graph(seed: int) -> RoadGraph:
         length = float(np.linalg.norm(nodes[e[1]] - nodes[e[0]]))
         if not spur and e[0][0] < 100 and e[1][0] < 100 and rng.random() < 0.35:
             bows[e] = float(rng.choice([-1.0, 1.0]) * rng.uniform(0.05, 0.12) * length)
-    for _ in range(4):  # straighten the roads at junctions whose ways out cannot be told apart
+    for attempt in range(6):  # straighten the roads (then drop the spurs) at junctions whose ways look alike
         for e in edges - ring:
             polylines[e] = _polyline(nodes[e[0]], nodes[e[1]], bows.get(e, 0.0))
         graph = RoadGraph(dict(sorted(nodes.items())), dict(sorted(polylines.items())), profiles, frozenset(oneway),
@@ -219,7 +228,12 @@ def build_procedural_graph(seed: int) -> RoadGraph:
         if not bad:
             break
         bows = {e: b for e, b in bows.items() if not (set(e) & bad)}
+        if attempt >= 3:
+            for e in [e for e in edges if set(e) & bad and max(e[0][0], e[1][0]) >= 200]:
+                edges.discard(e)
+                polylines.pop(e, None)
+                nodes.pop(e[0] if e[0][0] >= 200 else e[1])
     return graph
 
 
-__all__ = ["DEFAULT_LAYOUT", "LAYOUTS", "build_procedural_graph"]
+__all__ = ["DEFAULT_LAYOUT", "LAYOUTS", "TEST_WORLDS", "TRAIN_WORLDS", "VAL_WORLDS", "build_procedural_graph"]
