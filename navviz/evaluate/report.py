@@ -175,9 +175,10 @@ def honest_markdown(t: dict[str, Any]) -> list[str]:
         L.append(f"| {m} | {_f(r['iou_pct'])} | {_f(t['table_I'][m]['iou_pct'])} | {_f(r['cover_rate_pct'])} "
                  f"| {_f(r['dyaw_deg'])} | {_f(r['nll_5m'], 3)} | {_f(r['nll_norm_5m'], 3)} | {_f(r['nll_norm_10m'], 3)} |")
     L += ["", "## Table III normalised: per-step NLL among the 8 neighbouring cells", "",
-          f"Chance (a constant map) = log 8 = {t['chance_nll_norm']:.3f}; lower is better. Only steps into cells the",
-          "camera sees count, and unseen cells (the blind zone) take the prior, not the prediction. The paper's",
-          "unnormalised `nll_5m` / `nll_10m` (mean -log potential on the driven cells) beside it.", "",
+          f"Chance (a constant map) = log 8 = {t['chance_nll_norm']:.3f}; lower is better. Only steps from cells whose 8",
+          "neighbours the camera sees count: the blind zone in front of the bumper, which the cost map fills from the",
+          "prediction, never enters. Beside it the paper's unnormalised `nll_5m` / `nll_10m` (the mean -log potential",
+          "of the cells driven through, blind zone filled): a map that calls every cell path scores about 0 there.", "",
           "| model | nll_norm_5m | nll_norm_10m | nll_norm_5m GPS-only | nll_norm_10m GPS-only | nll_5m | nll_10m |",
           "|---|---|---|---|---|---|---|"]
     for m, by in t["table_III_norm"].items():

@@ -131,8 +131,8 @@ def frame_metrics(pred: np.ndarray, real: np.ndarray, blocked: bool, cost_map, f
     ``seen``: the cells the camera sees; given, the normalised likelihood ``nll_norm_*`` is added."""
     beyond, within = cover_misses(pred, real)
     extra = {} if seen is None else {
-        f"nll_norm_{d}": step_nll(cost_map.potential, seen, fut, cost_map.grid, cost_map.config.p_unknown,
-                                  cost_map.config.eps) for d, fut in (("5m", fut5), ("10m", fut10))}
+        f"nll_norm_{d}": step_nll(cost_map.potential, seen, fut, cost_map.grid, cost_map.config.eps)
+        for d, fut in (("5m", fut5), ("10m", fut10))}
     return {**extra,
         "iou": iou(pred, real),
         "cover_rate": cover_rate(pred, real),
