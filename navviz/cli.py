@@ -15,16 +15,17 @@ from navviz.commands import (
     evaluate_cmds,
     import_cmds,
     log_cmds,
-    maps_cmds,
+    map_cmds,
     model_cmds,
     route_cmds,
+    routefile_cmds,
     session_cmds,
     sim_cmds,
 )
 from navviz.errors import NavvizError
 
-COMMAND_MODULES = (session_cmds, sim_cmds, import_cmds, maps_cmds, route_cmds, log_cmds, model_cmds, costmap_cmds,
-                   evaluate_cmds)
+COMMAND_MODULES = (session_cmds, sim_cmds, import_cmds, map_cmds, routefile_cmds, route_cmds, log_cmds, model_cmds,
+                   costmap_cmds, evaluate_cmds)
 
 
 def build_parser() -> argparse.ArgumentParser:

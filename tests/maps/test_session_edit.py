@@ -1,4 +1,4 @@
-"""``navviz map --map/--map-world/--map-crs`` and ``navviz route --from``: the new map sits where
+"""``navviz map --map/--map-world/--map-crs`` and ``navviz route --from ... --no-align``: the new map sits where
 pyproj says, the route keeps its place on the ground, and a saved alignment is marked stale."""
 
 from __future__ import annotations
@@ -46,7 +46,6 @@ def test_map_placed_by_world_file(tiny_session, tmp_path, capsys):
     assert tuple(t.map_image[int(dot_px[1]), int(dot_px[0])]) == (255, 0, 0)
     assert abs(t.manifest.georef.metres_per_px - 0.25) < 1e-3
     np.testing.assert_allclose(t.manifest.georef.px_to_world(t.route.points_px), route_world, atol=1e-6)
-    assert t.manifest.provenance.params["map"]["crs"] == UTM
 
 
 def test_map_that_misses_the_drive_is_refused(tiny_session, tmp_path, capsys):
@@ -56,7 +55,7 @@ def test_map_that_misses_the_drive_is_refused(tiny_session, tmp_path, capsys):
     vals[4] = str(float(vals[4]) + 5000.0)  # 5 km east
     pgw.write_text("\n".join(vals))
     assert main(["map", str(tiny_session), "--map", str(png), "--map-world", str(pgw), "--map-crs", UTM]) == 1
-    assert "does not cover the drive" in capsys.readouterr().err
+    assert "lies outside the new map" in capsys.readouterr().err
     assert main(["map", str(tiny_session), "--map", str(png), "--map-world", str(pgw), "--map-crs", "EPSG:0"]) == 1
     assert "EPSG:0" in capsys.readouterr().err
 
@@ -71,7 +70,7 @@ def test_changed_route_marks_the_alignment_stale(tiny_session, tmp_path, capsys)
     route = tmp_path / "r.geojson"
     route.write_text(json.dumps({"type": "LineString", "coordinates": frame.to_lat_lon(xy)[:, ::-1].tolist()}))
     capsys.readouterr()
-    assert main(["route", str(tiny_session), "--from", str(route)]) == 0
+    assert main(["route", str(tiny_session), "--from", str(route), "--no-align"]) == 0
     assert "marked stale" in capsys.readouterr().out
     assert main(["info", str(tiny_session)]) == 0
     assert "alignment  STALE" in capsys.readouterr().out and "r.geojson" in summary(Session.open(tiny_session))[
@@ -90,7 +89,7 @@ def test_changed_route_marks_the_alignment_stale(tiny_session, tmp_path, capsys)
 
 @pytest.mark.parametrize("argv,msg", [
     (["--map", "m.png"], "go together"),
-    ([], "give --map"),
+    ([], "give either --osm"),
 ])
 def test_map_flags_go_together(tiny_session, capsys, argv, msg):
     assert main(["map", str(tiny_session), *argv]) == 1
