@@ -131,7 +131,14 @@ def run_rosbag(args: argparse.Namespace) -> int:
         print(f"  {role:<12} {topic}")
     if got["dropped_no_pose"] or got["dropped_no_scan"]:
         print(f"  dropped {got['dropped_no_pose']} frames outside the poses, {got['dropped_no_scan']} outside the laser")
+    _route_note(args)
     return 0
+
+
+def _route_note(args: argparse.Namespace) -> None:
+    if args.route is None:
+        print(f"  route: a placeholder along the driven trajectory; give the drawn one with "
+              f"navviz route {args.out} --from FILE.gpx")
 
 
 def run_kitti(args: argparse.Namespace) -> int:
@@ -142,4 +149,5 @@ def run_kitti(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     n = import_kitti(args.drive, args.out, opts, overwrite=args.overwrite, progress=True)
     print(f"{args.out}: {n} frames imported from {args.drive} in {time.perf_counter() - t0:.1f} s")
+    _route_note(args)
     return 0
