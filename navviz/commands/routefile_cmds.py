@@ -8,10 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from navviz.errors import MapError, NavvizError
+from navviz.maps.routeio import route_xy_from_file
 from navviz.session import Session
 from navviz.session import layout as L
-
-ROUTE_SUFFIXES = (".gpx", ".geojson", ".json", ".csv")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -31,28 +30,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--to", default=None, metavar="FILE", help="export the (new) route as .gpx or .geojson")
     p.add_argument("--no-align", action="store_true", help="do not re-align after changing the route")
     p.set_defaults(func=run_route)
-
-
-def _to_enu(session: Session):  # noqa: ANN202
-    from navviz.sim.gps import lat_lon_to_enu
-
-    origin = session.manifest.georef.origin_lat_lon
-    return lambda ll: lat_lon_to_enu(ll, origin)
-
-
-def route_xy_from_file(session: Session, path: Path) -> np.ndarray:
-    """(K, 2) world metres of the route in ``path`` (GPX / GeoJSON / CSV)."""
-    suffix = path.suffix.lower()
-    if suffix not in ROUTE_SUFFIXES:
-        raise MapError(path, f"unknown route file type {suffix!r}; expected {', '.join(ROUTE_SUFFIXES)}")
-    if suffix == ".csv":
-        from navviz.maps.routeio import read_route_csv
-
-        coords = read_route_csv(path)
-        return coords.xy_m if coords.xy_m is not None else _to_enu(session)(coords.lat_lon)
-    from navviz.maps.routefile import read_route_file
-
-    return _to_enu(session)(np.asarray(read_route_file(path).lat_lon, np.float64))
 
 
 def _set_route(session: Session, xy_m: np.ndarray, source: str, align: bool) -> None:
@@ -91,7 +68,8 @@ def run_route(args: argparse.Namespace) -> int:
         raise MapError(args.to, "route export: expected a .gpx or .geojson file name")
     if args.from_file is not None:
         path = Path(args.from_file)
-        _set_route(session, route_xy_from_file(session, path), str(path), not args.no_align)
+        _set_route(session, route_xy_from_file(path, session.manifest.georef.origin_lat_lon), str(path),
+                   not args.no_align)
     elif args.from_trajectory:
         from navviz.maps.handdrawn import route_from_trajectory
 

@@ -117,3 +117,23 @@ def write_route_file(path: Path | str, lat_lon: np.ndarray, name: str = "navviz 
         raise MapError(path, "route export: expected a .gpx or .geojson file name")
     atomic_write_bytes(path, text.encode())
     return path
+
+
+ROUTE_SUFFIXES = (".gpx", ".geojson", ".json", ".csv")
+
+
+def route_xy_from_file(path: Path, origin_lat_lon: tuple[float, float]) -> np.ndarray:
+    """(K, 2) local ENU metres of the route in ``path`` (GPX / GeoJSON / CSV) for a session
+    whose world origin is ``origin_lat_lon``."""
+    from navviz.sim.gps import lat_lon_to_enu
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in ROUTE_SUFFIXES:
+        raise MapError(path, f"unknown route file type {suffix!r}; expected {', '.join(ROUTE_SUFFIXES)}")
+    if suffix == ".csv":
+        coords = read_route_csv(path)
+        return coords.xy_m if coords.xy_m is not None else lat_lon_to_enu(coords.lat_lon, origin_lat_lon)
+    from navviz.maps.routefile import read_route_file
+
+    return lat_lon_to_enu(np.asarray(read_route_file(path).lat_lon, np.float64), origin_lat_lon)

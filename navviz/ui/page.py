@@ -30,11 +30,12 @@ import numpy as np
 
 from navviz.errors import NavvizError
 from navviz.session import Session
-from navviz.ui import editor
+from navviz.ui import editor, route_edit
 from navviz.ui.labelcache import LabelCache
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels import editor as editor_panel
 from navviz.ui.panels import probing, record, scene, sessions, timeline, views
+from navviz.ui.panels import route_editor as route_panel
 from navviz.ui.panels.common import Shown
 from navviz.ui.pipeline import (
     DriveContext,
@@ -59,6 +60,7 @@ class PanelHandles:
     scene: scene.Handles
     editor: editor_panel.Handles
     record: record.Handles
+    route_editor: route_panel.Handles | None = None
 
 
 class Page:
@@ -86,6 +88,7 @@ class Page:
         self.prefetch_hits = 0
         self._closed = False
         self._draw_lock = threading.Lock()
+        self.route_draft: route_edit.RouteDraft | None = None  # the route editor's draft of the open session
         if session_name:
             self.open_session(self.state, session_name, notify=False)
         rng = np.random.default_rng()
@@ -98,6 +101,8 @@ class Page:
             editor_panel.build(client, self.state),
             record.build(client, self.state, self.live),
         )
+        self.h.route_editor = route_panel.build(client, self.state, route_panel.Hooks(lambda: self.route_draft,
+                                                self.reopen_after_route_save), self.on_ground_click)
         client.camera.up_direction = (0.0, 0.0, 1.0)
         client.camera.position = (-14.0, 0.0, 11.0)
         client.camera.look_at = (10.0, 0.0, 0.0)
@@ -123,6 +128,7 @@ class Page:
             if self.labels is not None:
                 self.labels.stop()
             self.canvas, self.labels = canvas, labels
+            self.route_draft = _carry_draft_settings(self.route_draft, route_edit.RouteDraft.of_session(ctx.session))
             with self._cache_lock:
                 self._inputs.clear()
                 self._results.clear()
@@ -135,8 +141,26 @@ class Page:
             self.state.set()
 
     def on_ground_click(self, x_m: float, y_m: float) -> None:
-        """A click on the ground map (vehicle frame metres): select a frame or pin."""
+        """A click on the ground map (vehicle frame metres): edit the route while the route
+        editor is on, else select a frame or pin."""
+        draft = self.route_draft
+        if draft is not None and draft.enabled:
+            route_panel.ground_click(self.state, draft, x_m, y_m)
+            return
         editor.ground_click(self.state, x_m, y_m, self.client)
+
+    def reopen_after_route_save(self) -> None:
+        """A new route was saved and aligned: open the session again (new route points,
+        map layers, alignment), on the same frame."""
+        with self.state.lock:
+            frame, name = self.state.frame, self.state.session_name
+            message = self.route_draft.message if self.route_draft is not None else ""
+        self.open_session(self.state, name)
+        with self.state.lock:
+            if self.route_draft is not None:
+                self.route_draft.message = message
+            n = self.state.ctx.session.num_frames if self.state.ctx is not None else 1
+            self.state.set(frame=min(frame, n - 1))
 
     def camera_rate_hz(self) -> float:
         ctx = self.state.ctx
@@ -263,6 +287,8 @@ class Page:
                     timeline.update(self.h.timeline, state)
                     probing.update(self.h.probing, state)
                     editor_panel.update(self.h.editor, state)
+                    if self.h.route_editor is not None:
+                        route_panel.update(self.client, self.h.route_editor, state, self.route_draft)
                     lap("panels")
                     if res is not None and self.canvas is not None:
                         views.update(self.h.views, state, res, self.canvas, self.shown)
@@ -288,3 +314,10 @@ class Page:
             self.labels.stop()
         if self.h.record.recorder is not None:
             self.h.record.recorder.close()
+
+
+def _carry_draft_settings(old: route_edit.RouteDraft | None, new: route_edit.RouteDraft) -> route_edit.RouteDraft:
+    """A fresh draft keeps the editor's switches (editing on, mode, snapping) across a reopen."""
+    if old is not None:
+        new.enabled, new.mode, new.snap = old.enabled, old.mode, old.snap
+    return new
