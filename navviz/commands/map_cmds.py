@@ -26,11 +26,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_map(args: argparse.Namespace) -> int:
+    from navviz.maps.geodesy import lat_lon_to_enu
     from navviz.maps.install import install_map
     from navviz.maps.osm import read_osm
     from navviz.maps.osmmap import osm_map
     from navviz.session import Session
-    from navviz.sim.gps import lat_lon_to_enu
 
     session = Session.open(args.session)
     osm = read_osm(Path(args.osm))

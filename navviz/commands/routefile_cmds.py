@@ -77,8 +77,8 @@ def run_route(args: argparse.Namespace) -> int:
                                    np.random.default_rng(args.seed))
         _set_route(session, xy, f"trajectory, noise {args.noise:g} m, seed {args.seed}", not args.no_align)
     if args.to is not None:
+        from navviz.maps.geodesy import enu_to_lat_lon
         from navviz.maps.routeio import write_route_file
-        from navviz.sim.gps import enu_to_lat_lon
 
         s = Session.open(session.folder)
         xy = s.manifest.georef.px_to_world(s.route.points_px)

@@ -73,8 +73,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     out = simulate(cfg, Path(args.out), overwrite=args.overwrite, progress=True)
     print(f"{out}: simulated in {time.perf_counter() - t0:.1f} s")
     if args.osm_out is not None:
+        from navviz.maps.geodesy import enu_to_lat_lon
         from navviz.session import Session
-        from navviz.sim.gps import enu_to_lat_lon
         from navviz.sim.osmout import write_world_osm
         from navviz.sim.world import build_world
 

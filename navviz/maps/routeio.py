@@ -125,7 +125,7 @@ ROUTE_SUFFIXES = (".gpx", ".geojson", ".json", ".csv")
 def route_xy_from_file(path: Path, origin_lat_lon: tuple[float, float]) -> np.ndarray:
     """(K, 2) local ENU metres of the route in ``path`` (GPX / GeoJSON / CSV) for a session
     whose world origin is ``origin_lat_lon``."""
-    from navviz.sim.gps import lat_lon_to_enu
+    from navviz.maps.geodesy import lat_lon_to_enu
 
     path = Path(path)
     suffix = path.suffix.lower()

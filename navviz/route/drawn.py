@@ -22,9 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from navviz.errors import MapError, NavvizError, SessionError
+from navviz.maps.routefile import straight_runs
 from navviz.route.align import Alignment, AlignSettings, Pin, align_session, session_route_points
 from navviz.route.points import RoutePoints
-from navviz.session import DrawnRoute, Georef, HeadingLabel, Session, atomic_write_bytes
+from navviz.session import DrawnRoute, Georef, Session, atomic_write_bytes
 from navviz.session import layout as L
 
 HISTORY_DIR = "route.history"
@@ -37,24 +38,6 @@ class RouteConflict(NavvizError):
     def __init__(self, path: Path, expected: int, found: int) -> None:
         self.expected, self.found = expected, found
         super().__init__(f"{path}: revision is {found}, expected {expected}; reload and redo the edit")
-
-
-def heading_labels_of(xy_m: np.ndarray, tol_rad: float = np.radians(6.0), min_len_m: float = 25.0) -> tuple[HeadingLabel, ...]:
-    """Labels on near-straight runs: consecutive segments whose direction stays within
-    ``tol_rad`` of the run's first for at least ``min_len_m``; each carries the run's mean
-    direction (length-weighted)."""
-    d = np.diff(np.asarray(xy_m, np.float64), axis=0)
-    seg_len = np.linalg.norm(d, axis=1)
-    ang = np.arctan2(d[:, 1], d[:, 0])
-    out, start = [], 0
-    for k in range(1, len(ang) + 1):
-        if k == len(ang) or abs(np.angle(np.exp(1j * (ang[k] - ang[start])))) > tol_rad:
-            if seg_len[start:k].sum() >= min_len_m:
-                w = seg_len[start:k]
-                mean = float(np.arctan2((w * np.sin(ang[start:k])).sum(), (w * np.cos(ang[start:k])).sum()))
-                out.append(HeadingLabel(start, k, mean))
-            start = k
-    return tuple(out)
 
 
 def drawn_route_from_world(xy_m: np.ndarray, georef: Georef, map_hw: tuple[int, int], source: Path | str) -> DrawnRoute:
@@ -74,7 +57,7 @@ def drawn_route_from_world(xy_m: np.ndarray, georef: Georef, map_hw: tuple[int, 
         raise MapError(source, f"{int(out.sum())} of {len(xy)} route points lie outside the map "
                        f"({w} x {h} px, {w * georef.metres_per_px:.0f} x {h * georef.metres_per_px:.0f} m); "
                        "wrong file, or a map that does not cover the route?")
-    return DrawnRoute(px, heading_labels_of(xy))
+    return DrawnRoute(px, straight_runs(xy))
 
 
 def _history_path(folder: Path, revision: int) -> Path:

@@ -20,10 +20,11 @@ import numpy as np
 
 from navviz.errors import MapError
 from navviz.maps.roadgraph import RoadGraph, load_road_graph
+from navviz.maps.routefile import straight_runs
 from navviz.maps.routeio import route_xy_from_file
 from navviz.route import current_revision, save_alignment, session_route_points
 from navviz.route.align import AlignSettings, Pin
-from navviz.route.drawn import Realigned, drawn_route_from_world, heading_labels_of, realign, route_revision, save_route
+from navviz.route.drawn import Realigned, drawn_route_from_world, realign, route_revision, save_route
 from navviz.session import Session
 
 MODES: tuple[str, ...] = ("add at end", "insert", "select", "move selected", "delete nearest")
@@ -115,7 +116,7 @@ class RouteDraft:
         """The heading labels the draft would get, one line each (degrees, compass)."""
         if len(self.points_xy_m) < 2:
             return "heading labels: none (fewer than 2 points)"
-        labs = heading_labels_of(self.points_xy_m)
+        labs = straight_runs(self.points_xy_m)
         parts = [f"{h.start}–{h.end}: {compass(h.heading_rad)}" for h in labs]
         return "heading labels: " + (", ".join(parts) if parts else "none (no straight run of 25 m)")
 

@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 
 from navviz.errors import MapError
 from navviz.maps.handdrawn import route_from_trajectory
+from navviz.maps.routefile import straight_runs
 from navviz.maps.routeio import gpx_text, parse_route_csv, write_route_file
-from navviz.route.drawn import heading_labels_of
 
 lat = st.floats(-89.9, 89.9, allow_nan=False)
 lon = st.floats(-179.9, 179.9, allow_nan=False)
@@ -111,6 +111,6 @@ def test_hand_drawn_route_stays_near_the_drive_with_the_noise_asked_for(noise):
 
 def test_heading_labels_cover_the_straight_runs():
     pts = np.array([[0, 0], [30, 0.5], [60, 0], [100, 0], [100, 20], [100, 40], [100.5, 70]], float)
-    labs = heading_labels_of(pts)
+    labs = straight_runs(pts)
     assert [(h.start, h.end) for h in labs] == [(0, 3), (3, 6)]
     np.testing.assert_allclose(np.degrees([h.heading_rad for h in labs]), [0.0, 90.0], atol=1.0)

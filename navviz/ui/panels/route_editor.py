@@ -18,10 +18,11 @@ import numpy as np
 
 from navviz.errors import NavvizError
 from navviz.geometry import T_world_vehicle
+from navviz.maps.geodesy import enu_to_lat_lon
+from navviz.maps.routefile import straight_runs
 from navviz.maps.routeio import gpx_text
-from navviz.route.drawn import RouteConflict, heading_labels_of
+from navviz.route.drawn import RouteConflict
 from navviz.session import Session
-from navviz.sim.gps import enu_to_lat_lon
 from navviz.ui import route_edit
 from navviz.ui.panels.common import from_user
 from navviz.ui.panels.scene import GROUND_Z
@@ -262,7 +263,7 @@ def _draw_draft(client: Any, h: Handles, draft: route_edit.RouteDraft) -> None:
         lab.remove()
     h.labels = []
     if len(pts) >= 2:
-        for k, lab in enumerate(heading_labels_of(pts)):
+        for k, lab in enumerate(straight_runs(pts)):
             mid = pts[lab.start:lab.end + 1].mean(axis=0)
             h.labels.append(client.scene.add_label(f"/route_edit/heading_{k}", route_edit.compass(lab.heading_rad),
                                                    position=(float(mid[0]), float(mid[1]), 1.5)))
