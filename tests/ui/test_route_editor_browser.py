@@ -56,13 +56,14 @@ def test_draw_move_undo_save_reload(app, browser, root) -> None:  # noqa: ANN001
     pg.get_by_role("button", name="View from above (2D map)").click()
     pg.evaluate("() => new Promise(r => setTimeout(() => requestAnimationFrame(r), 1500))")
 
-    # add two points: clicks up the screen are ahead of the vehicle (east), right is south
+    # add two points: clicks up the screen are ahead of the vehicle (east), left is north
+    # (the right of the view is under the control panel)
     click_map(pg, 0, -150)
     wait_for(lambda: len(page.route_draft.points_xy_m) == k0 + 1)
-    click_map(pg, 120, -220)
+    click_map(pg, -120, -220)
     wait_for(lambda: len(page.route_draft.points_xy_m) == k0 + 2)
     a, b = page.route_draft.points_xy_m[-2:]
-    assert b[0] > a[0] and b[1] < a[1]  # further east and further south, as clicked
+    assert b[0] > a[0] and b[1] > a[1]  # further east and further north, as clicked
     pg.get_by_text(f"{k0 + 2} points", exact=False).first.wait_for()
 
     # move the last point (it is selected), then undo the move
@@ -70,7 +71,7 @@ def test_draw_move_undo_save_reload(app, browser, root) -> None:  # noqa: ANN001
 
     choose(pg, "Route click", "move selected")
     wait_for(lambda: page.route_draft.mode == "move selected")
-    click_map(pg, -100, -100)
+    click_map(pg, -200, -60)
     wait_for(lambda: page.route_draft.message.startswith("moved point"))
     moved = page.route_draft.points_xy_m[-1].copy()
     assert len(page.route_draft.points_xy_m) == k0 + 2 and np.linalg.norm(moved - b) > 1.0
