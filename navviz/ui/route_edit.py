@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from navviz.errors import MapError
+from navviz.errors import MapError, NavvizError
 from navviz.maps.roadgraph import RoadGraph, load_road_graph
 from navviz.maps.routefile import straight_runs
 from navviz.maps.routeio import route_xy_from_file
@@ -129,8 +129,8 @@ class RouteDraft:
             try:
                 xy = route_xy_from_file(path, session.manifest.georef.origin_lat_lon)
                 drawn_route_from_world(xy, session.manifest.georef, session.map_image.shape[:2], name)
-            except MapError as exc:
-                raise MapError(name, exc.problem) from None
+            except NavvizError as exc:  # name the uploaded file, not the temporary copy
+                raise MapError(name, str(exc).removeprefix(f"{path}: ").replace(str(path), name)) from None
         self._change(np.asarray(xy, np.float64), f"imported {len(xy)} points from {name} (not saved yet)", None)
         return self.message
 
