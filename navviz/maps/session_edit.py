@@ -17,6 +17,7 @@ import numpy as np
 from navviz.errors import SessionError
 from navviz.maps.geodesy import LocalFrame
 from navviz.maps.placement import MapPlacementError, place_world_file
+from navviz.maps.roadgraph import ROAD_GRAPH
 from navviz.maps.routefile import route_from_file
 from navviz.session import DrawnRoute, Manifest, Session, atomic_write_bytes
 from navviz.session import layout as L
@@ -46,6 +47,7 @@ def set_map_from_world_file(folder: Path | str, image: Path, world_file: Path, c
     if not ok:
         raise SessionError(session.folder / L.MAP_IMAGE, "could not encode the map as PNG")
     atomic_write_bytes(session.folder / L.MAP_IMAGE, png.tobytes())
+    (session.folder / ROAD_GRAPH).unlink(missing_ok=True)  # an OSM map's road graph does not describe this image
     atomic_write_bytes(session.folder / L.ROUTE, route.to_json().encode())
     _write_manifest(session.folder, dataclasses.replace(session.manifest, georef=georef), "map",
                     {"image": str(image), "world_file": str(world_file), "crs": crs})
