@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-
 from factories import tiny_calibration
+
 from navviz.labels import pixel_ground_xy
 from navviz.model import GeneratorConfig, Predictor, build_generator
 from navviz.model.baselines import AllPath, BlankInstruction, LaneKeep, trivial_predictors
