@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench demo weights evaluate clean-demo
+.PHONY: run test lint bench demo weights weights-proc evaluate evaluate-honest evaluate-proc clean-demo
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -33,12 +33,34 @@ lint: $(STAMP)
 weights: $(STAMP)
 	$(BIN)/python -m navviz.model.ship --jobs 4 --threads 1
 
+# The retrain on the procedural worlds with whole-route instructions, plus the paper's recipe
+# (docs/training.md); written beside, not over, the shipped weights.
+weights-proc: $(STAMP)
+	$(BIN)/python -m navviz.model.ship --layout proc-v1 --style whole --jobs 4 --threads 1 \
+		--only basic rand_navi rand_per l1_only bce_only paper --sessions-dir sessions/proc \
+		--work-dir artifacts/ship-proc --out artifacts/weights-proc
+
 sessions/test_0/manifest.json: | $(STAMP)
 	$(BIN)/navviz simulate --route test --world-seed 0 --drive-seed 100 --out sessions/test_0
 
 # The paper's tables on the held-out test drive (reports/test_0.md, .csv, .json).
 evaluate: $(STAMP) sessions/test_0/manifest.json
 	$(BIN)/navviz evaluate --sessions sessions/test_0 --stride 10 --out reports/test_0.md
+
+# The honest evaluation (docs/evaluation.md) of the shipped weights on the legacy test drive.
+evaluate-honest: $(STAMP) sessions/test_0/manifest.json
+	$(BIN)/navviz evaluate --sessions sessions/test_0 --stride 10 --honest --out reports/test_0_honest.md
+
+PROC_TEST := sessions/proc_test_3000 sessions/proc_test_3001 sessions/proc_test_3002
+sessions/proc_test_%/manifest.json: | $(STAMP)
+	$(BIN)/navviz simulate --layout proc-v1 --route test --world-seed $* --drive-seed 100 --out sessions/proc_test_$*
+
+# The procedural test worlds (report only; STYLE=whole and WEIGHTS=artifacts/weights-proc after the retrain).
+STYLE ?= ahead
+WEIGHTS ?=
+evaluate-proc: $(STAMP) $(addsuffix /manifest.json,$(PROC_TEST))
+	$(BIN)/navviz evaluate --sessions $(PROC_TEST) --stride 10 --honest --style $(STYLE) \
+		$(if $(WEIGHTS),--weights $(WEIGHTS)) --out reports/proc_test_$(STYLE).md
 
 bench: $(STAMP)
 	$(BIN)/python -m bench

@@ -164,6 +164,15 @@ def model_config(name: str, epochs: int | None = None, epochs_decay: int | None 
                        seed=seed)
 
 
+def training_drives(layout: str = "grid-v1", first: int = 0, frames: int = 0) -> tuple[Drive, ...]:
+    """The training drives of ``layout`` (only the ``first`` N and capped at ``frames`` when > 0)."""
+    from dataclasses import replace
+
+    drives = PROC_TRAIN_DRIVES if layout == "proc-v1" else TRAIN_DRIVES
+    drives = drives[:first] if first > 0 else drives
+    return tuple(replace(d, frames=frames) for d in drives) if frames > 0 else drives
+
+
 def simulate_missing(sessions_dir: Path, drives: tuple[Drive, ...] = TRAIN_DRIVES) -> list[Path]:
     """Simulate every training drive whose folder is not there yet; returns all drive folders."""
     folders = []
@@ -226,6 +235,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--style", choices=("ahead", "whole"), default="ahead",
                     help="instruction style of the training samples (shipped weights: ahead)")
     ap.add_argument("--max-steps", type=int, default=0, help="stop each training after this many steps (smoke test)")
+    ap.add_argument("--drives", type=int, default=0, help="use only the first N training drives (smoke test; 0: all)")
+    ap.add_argument("--drive-frames", type=int, default=0, help="cap every training drive at F frames (smoke test)")
     ap.add_argument("--jobs", type=int, default=1, help="train this many models at once (one process each)")
     ap.add_argument("--threads", type=int, default=0, help="torch threads per training (0: torch's default)")
     ap.add_argument("--epochs", type=int, default=None,
@@ -246,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.threads:
         torch.set_num_threads(args.threads)
-    folders = simulate_missing(Path(args.sessions_dir), PROC_TRAIN_DRIVES if args.layout == "proc-v1" else TRAIN_DRIVES)
+    folders = simulate_missing(Path(args.sessions_dir), training_drives(args.layout, args.drives, args.drive_frames))
     for f in folders:  # build the sample caches once, before any parallel training reads them
         sessions_samples([f], GENERATOR.input_hw, FRAME_STEP, style=args.style)
     if args.jobs > 1 and len(args.only) > 1:
@@ -268,7 +279,8 @@ def _parallel(args: argparse.Namespace) -> int:
             cmd += [] if args.epochs is None else ["--epochs", str(args.epochs)]
             cmd += [] if args.epochs_decay is None else ["--epochs-decay", str(args.epochs_decay)]
             cmd += ["--seed", str(args.seed)] if args.seed else []
-            cmd += ["--layout", args.layout, "--style", args.style, "--max-steps", str(args.max_steps)]
+            cmd += ["--layout", args.layout, "--style", args.style, "--max-steps", str(args.max_steps),
+                    "--drives", str(args.drives), "--drive-frames", str(args.drive_frames)]
             running.append((name, subprocess.Popen(cmd)))
         time.sleep(2.0)
         for name, proc in list(running):
