@@ -30,6 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--style", choices=("ahead", "whole"), default="ahead",
                    help="instruction style: ahead (what the shipped weights know) or whole (the whole route)")
     p.add_argument("--default-model", default=None, help="the model blank_instruction wraps (default: rand_navi)")
+    p.add_argument("--geometric-route-error", type=float, default=None, metavar="M",
+                   help="the geometric baseline's route: the driven path redrawn with this RMS error, metres "
+                   "(default: the drive's own drawn route, the same one the instruction shows)")
     p.add_argument("--json", action="store_true", help="print the tables as JSON")
     p.add_argument("--out", type=Path, default=None, help="write a Markdown report here (and .csv, .json beside)")
     p.add_argument("--rrd", type=Path, default=None, help="also log the evaluation to this Rerun .rrd file")
@@ -55,7 +58,8 @@ def run(args: argparse.Namespace) -> int:
     from navviz.evaluate.run import EvalConfig, evaluate_sessions
 
     cfg = EvalConfig(stride=args.stride, max_frames=args.max_frames, seed=args.seed, honest=args.honest,
-                     instruction_style=args.style, default_model=args.default_model)
+                     instruction_style=args.style, default_model=args.default_model,
+                     geometric_route_error_m=args.geometric_route_error)
     models = _load_models(args.weights, args.models)
     rec = evaluate_sessions([Path(s) for s in args.sessions], models, cfg)
     t = tables(rec, cfg)

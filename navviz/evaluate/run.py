@@ -67,6 +67,9 @@ class EvalConfig:
     honest: bool = False
     instruction_style: str = "ahead"  # "ahead" (what the shipped weights know) or "whole" (navviz.route.instruction)
     default_model: str | None = None  # the model blank_instruction wraps (None: navviz.model.DEFAULT_VARIANT if given)
+    # the geometric baseline's route: None = the session's drawn route (the instruction's, with the
+    # drawing error the drive was simulated with); a number = the driven path redrawn with that RMS error
+    geometric_route_error_m: float | None = None
 
     def __post_init__(self) -> None:
         if self.stride < 1:
@@ -110,7 +113,7 @@ def conditions_for_frame(cfg: EvalConfig, rng: np.random.Generator) -> list[Cond
     return out
 
 
-def geometric_path(session: Session, frame: int, route_xy_m: np.ndarray, s_m: float, offset: Offset,
+def geometric_path(session: Session, frame: int, route_xy_m: np.ndarray, s_m: float | None, offset: Offset,
                    label_cfg: LabelConfig, pose_xy_yaw: tuple[np.ndarray, float] | None = None) -> np.ndarray:
     """The baseline of a precise-localization system: the drawn route ahead, placed with the
     erroneous pose (true pose + ``offset``, or ``pose_xy_yaw`` when the condition gives its
@@ -122,6 +125,19 @@ def geometric_path(session: Session, frame: int, route_xy_m: np.ndarray, s_m: fl
         xy, heading = pose_xy_yaw
     return geometric_path_mask(route_xy_m, np.array([xy[0], xy[1], heading]), session.manifest.calibration,
                                label_cfg.vehicle_width_m, label_cfg.max_distance_m, near_s_m=s_m)
+
+
+def geometric_route(session: Session, error_m: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """A route for the geometric baseline drawn with a chosen error: the driven path (precise
+    poses) displaced sideways by a smooth error of RMS ``error_m`` (the simulator's drawing
+    model, ``navviz.sim.mapdraw.smooth_error``); ``(xy (N, 2), arc length at each frame (N,))``."""
+    from navviz.sim.mapdraw import smooth_error
+
+    pose = session.pose_at_frames()
+    xy = pose[:, :2]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+    off = smooth_error(s, error_m, np.random.default_rng([seed, 23])) if error_m > 0 else np.zeros_like(s)
+    return xy + off[:, None] * np.stack([-np.sin(pose[:, 3]), np.cos(pose[:, 3])], 1), s
 
 
 def frame_metrics(pred: np.ndarray, real: np.ndarray, blocked: bool, cost_map, fut5: np.ndarray,
@@ -148,9 +164,11 @@ def frame_metrics(pred: np.ndarray, real: np.ndarray, blocked: bool, cost_map, f
 
 def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str, Predictor], cfg: EvalConfig,
                    rng: np.random.Generator, label_cfg: LabelConfig, renderer: InstructionRenderer,
-                   costmaps: CostMapBuilder) -> tuple[list[dict], list[dict]]:
+                   costmaps: CostMapBuilder, geo_route: tuple[np.ndarray, np.ndarray] | None = None,
+                   ) -> tuple[list[dict], list[dict]]:
     """All rows of one frame: every model and the geometric baseline under every condition;
-    and the resolution ceiling of each network input size among the models."""
+    and the resolution ceiling of each network input size among the models. ``geo_route``:
+    the geometric baseline's own route (``geometric_route``), else the drawn one."""
     label = weak_label(session, frame, label_cfg)
     real = label.path_mask
     if not real.any():
@@ -180,8 +198,12 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
                                          seen)})
     for c, inst in zip(conds, insts):
         own = (inst.center_xy_m, inst.heading_rad) if c.source == "gps_only" else None
-        s_m = float(alignment.s_m[frame]) if own is None else nearest_route_s(rp, *own)
-        geo = geometric_path(session, frame, rp.xy_m, s_m, c.offset, label_cfg, own)
+        if geo_route is not None:  # its own route; under gps_only the nearest pass (no alignment)
+            route_xy, s_m = geo_route[0], None if own is not None else float(geo_route[1][frame])
+        else:
+            route_xy = rp.xy_m
+            s_m = float(alignment.s_m[frame]) if own is None else nearest_route_s(rp, *own)
+        geo = geometric_path(session, frame, route_xy, s_m, c.offset, label_cfg, own)
         cm = costmaps.build(geo.astype(np.float32), scan)
         rows.append({"session": session.name, "model": GEOMETRIC, "condition": c.name, "group": c.group, "frame": frame,
                      **frame_metrics(geo, real, label.blocked, cm, fut5, fut10, calib, seen)})
@@ -240,13 +262,15 @@ def evaluate_sessions(folders: list[Path], models: dict[str, Predictor], cfg: Ev
         renderer = InstructionRenderer.for_session(session, alignment.settings, inst_cfg)
         costmaps = CostMapBuilder(session.manifest.calibration, cm_cfg)
         session_models = {**models, **honest_baselines(models, cfg, session, inst_cfg)}
+        geo = None if cfg.geometric_route_error_m is None else geometric_route(session, cfg.geometric_route_error_m,
+                                                                                cfg.seed)
         rec.default_model = default_model_of(models, cfg) if cfg.honest else None
         frames = list(range(0, session.num_frames, cfg.stride))
         if cfg.max_frames is not None:
             frames = frames[: cfg.max_frames]
         for f in tqdm(frames, desc=f"evaluate {session.name}", unit="frame"):
             rows, ceiling = evaluate_frame(session, alignment, rp, f, session_models, cfg, rng, label_cfg, renderer,
-                                           costmaps)
+                                           costmaps, geo)
             rec.rows += rows
             rec.ceiling += ceiling
         if cfg.compliance:

@@ -78,3 +78,17 @@ def test_the_cli_names_the_models_and_the_default(tiny_drive: Path, tmp_path: Pa
     assert t["default_model"] == "rand_navi"
     assert set(t["models"]) == {"rand_navi", GEOMETRIC} | TRIVIAL
     assert math.isfinite(t["chance_nll_norm"])
+
+
+def test_the_geometric_route_error_is_the_users(tiny_drive: Path) -> None:
+    """Redrawn without error the geometric baseline lies on the driven path; the drive's own
+    drawn route (2 m RMS) lies beside it, and a 6 m redraw further still."""
+    iou = {}
+    for err in (None, 0.0, 6.0):
+        cfg = EvalConfig(stride=25, gps_errors_m=(0.0,), curve_errors_m=(0.0,), compliance=False,
+                         geometric_route_error_m=err)
+        t = tables(evaluate_sessions([tiny_drive], {"tiny": _tiny_model()}, cfg), cfg)
+        iou[err] = t["table_I"][GEOMETRIC]["iou_pct"]
+    assert iou[0.0] > 50.0
+    assert iou[0.0] > iou[None] + 5.0
+    assert iou[6.0] < iou[0.0] - 5.0
