@@ -12,10 +12,12 @@ from navviz.errors import NavvizError
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "evaluate", help="Tables I-III, IOU vs GPS error and junction compliance on test drives",
-        description="Evaluate every shipped variant, the L1-only baseline and the geometric baseline "
+        description="Evaluate every shipped variant, the GAN-less ablations (l1_only: L1 alone; bce_only) and "
+        "the geometric baseline "
         "(the drawn route placed with the erroneous pose) on held-out drives: Table I (precise pose), "
         "Table II (minor/moderate/hard offsets), Table III (trajectory NLL over 5 m / 10 m, also at GPS "
-        "errors 0-8 m), IOU vs GPS error, and instruction compliance at junctions.")
+        "errors 0-8 m), IOU vs GPS error, and instruction compliance at junctions. --honest adds the GPS-only "
+        "condition, the normalised likelihood nll_norm and the trivial baselines (docs/evaluation.md).")
     p.add_argument("--sessions", nargs="+", required=True, help="test session folders")
     p.add_argument("--weights", type=Path, default=None, help="folder of <variant>.safetensors (default: shipped)")
     p.add_argument("--models", nargs="+", default=None,

@@ -43,8 +43,13 @@ def __getattr__(name: str) -> Any:
 
 WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
 # The shipped models: the three variants and two baselines without the GAN term
-# (l1_only: the paper's L1 on rand_per data; bce_only: basic's settings).
+# (l1_only: L1 alone, no GAN term, on rand_per data -- an ablation of the paper's cGAN + L1, not
+# the paper's recipe; bce_only: basic's settings without the GAN term).
 BASELINES = ("l1_only", "bce_only")  # generators without the GAN (navviz.model.ship.BASELINE_OF says how)
+# The paper's own recipe (cGAN + 100 L1 at lr 2e-4), trainable (navviz.model.ship.PAPER_RECIPES), not shipped yet.
+RECIPES = ("paper",)
+# Trivial baselines: predictors that need no weights (navviz.model.baselines), beside every model.
+TRIVIAL_BASELINES = ("all_path", "blank_instruction", "lane_keep")
 SHIPPED = ("basic", "rand_navi", "rand_per", *BASELINES)
 # The variant the UI opens with: the one that holds up best under localization error.
 # Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 84.5 % at the hard
@@ -67,7 +72,7 @@ def shipped_weights(variant: str = DEFAULT_VARIANT) -> Path:
 
 
 __all__ = [
-    "BASELINES", "DEFAULT_VARIANT", "SHIPPED", "VARIANTS", "VARIANT_OFFSETS", "WEIGHTS_DIR", "CheckpointError",
+    "BASELINES", "DEFAULT_VARIANT", "RECIPES", "TRIVIAL_BASELINES", "SHIPPED", "VARIANTS", "VARIANT_OFFSETS", "WEIGHTS_DIR", "CheckpointError",
     "CheckpointInfo", "DiscriminatorConfig", "GeneratorConfig", "InputError", "ModelConfigError", "PathDataset",
     "Predictor", "Sample", "SampleArrays", "TrainConfig", "TrainResult", "Variant", "build_discriminator",
     "build_generator", "count_parameters", "load_networks", "read_info", "save_checkpoint", "shipped_weights",

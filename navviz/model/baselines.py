@@ -22,7 +22,7 @@ from navviz.labels import pixel_ground_xy
 from navviz.route.instruction import InstructionConfig
 from navviz.session import Calibration
 
-TRIVIAL = ("all_path", "blank_instruction", "lane_keep")
+TRIVIAL = ("all_path", "blank_instruction", "lane_keep")  # = navviz.model.TRIVIAL_BASELINES
 DEFAULT_INSTRUCTION = InstructionConfig()
 ROAD_MIN_RGB = 246  # a crop pixel is road when every channel is at least this (the web map's white roads)
 

@@ -5,8 +5,8 @@
 
 Writes ``navviz/weights/<name>.safetensors`` (generator only, float16, configs inside) and
 ``<name>.json`` (how it was made: drives, settings, epochs, losses, wall time) for the
-three variants and two baselines without the adversarial term: ``l1_only`` (the paper's
-L1, ``rand_per`` data) and ``bce_only`` (``basic``'s settings, so it isolates the GAN). The
+three variants and two baselines without the adversarial term: ``l1_only`` (L1 alone on
+``rand_per`` data: an ablation, not the paper's cGAN + L1, which is the ``paper`` recipe) and ``bce_only`` (``basic``'s settings, so it isolates the GAN). The
 architecture and schedule below were chosen for the UI's latency budget and for training
 on a 2-core CPU in about 10-40 minutes per model; see the numbers in ``<name>.json``.
 """
@@ -133,7 +133,7 @@ def row_weight(folders: list[Path]) -> tuple[float, ...]:
 
 
 # The baselines train a variant's data without the adversarial term: name -> (variant, recon loss).
-BASELINE_OF = {"l1_only": ("rand_per", "l1"),  # the paper's L1-only baseline (pix2pix's L1)
+BASELINE_OF = {"l1_only": ("rand_per", "l1"),  # L1 alone (pix2pix's L1 term without its GAN term)
                "bce_only": ("basic", RECON_LOSS)}  # the GAN ablation under our loss: basic minus the GAN
 assert tuple(BASELINE_OF) == BASELINES
 # The paper's own recipe, registered explicitly (trainable, not shipped until the retrain):

@@ -1,0 +1,31 @@
+"""The paper's recipe is a registered, trainable variant, and the retrain's drives stay in the training worlds."""
+
+from __future__ import annotations
+
+from navviz.model import RECIPES, SHIPPED
+from navviz.model.ship import BASELINE_OF, LR, PAPER_RECIPES, TRAINABLE, model_config, training_drives
+from navviz.sim.layout import TEST_WORLDS, TRAIN_WORLDS, VAL_WORLDS
+
+
+def test_the_papers_recipe_is_cgan_plus_l1_at_its_learning_rate() -> None:
+    assert tuple(PAPER_RECIPES) == RECIPES and set(TRAINABLE) == set(SHIPPED) | set(RECIPES)
+    cfg = model_config("paper")
+    assert (cfg.gan_weight, cfg.recon_loss, cfg.lambda_l1, cfg.lr) == (1.0, "l1", 100.0, 2e-4)
+    assert cfg.row_weight == ()  # uniform loss over the rows, as pix2pix
+    basic = model_config("basic")
+    assert (cfg.variant, cfg.epochs, cfg.epochs_decay) == (basic.variant, basic.epochs, basic.epochs_decay)  # same budget
+    assert basic.lr == LR != cfg.lr
+    l1 = model_config("l1_only")  # what l1_only is: L1 without the GAN term
+    assert (l1.gan_weight, l1.recon_loss, l1.variant) == (0.0, "l1", BASELINE_OF["l1_only"][0])
+    assert model_config("paper", seed=3).seed == 3
+
+
+def test_the_procedural_training_drives_never_visit_validation_or_test_worlds() -> None:
+    drives = training_drives("proc-v1")
+    assert len(drives) == len(TRAIN_WORLDS) and {d.layout for d in drives} == {"proc-v1"}
+    worlds = {d.world_seed for d in drives}
+    assert worlds <= set(TRAIN_WORLDS) and not worlds & (set(VAL_WORLDS) | set(TEST_WORLDS))
+    smoke = training_drives("proc-v1", first=1, frames=60)
+    assert len(smoke) == 1 and smoke[0].frames == 60
+    assert "--layout" in smoke[0].command(__import__("pathlib").Path("s"))
+    assert training_drives("grid-v1")[0].layout == "grid-v1"
