@@ -186,7 +186,8 @@ def simulate_missing(sessions_dir: Path, drives: tuple[Drive, ...] = TRAIN_DRIVE
 
 
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
-             epochs_decay: int | None = None, seed: int = 0, style: str = "ahead", max_steps: int = 0) -> Path:
+             epochs_decay: int | None = None, seed: int = 0, style: str = "ahead", max_steps: int = 0,
+             layout: str = "grid-v1") -> Path:
     """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given; instructions in
     ``style``; ``max_steps`` > 0 stops early, for a smoke test), then export it."""
     from dataclasses import replace
@@ -195,7 +196,8 @@ def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epoc
     cfg = replace(cfg, max_steps=max_steps) if max_steps else cfg
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP, style=style), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
-             "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads(), "instruction_style": style}
+             "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads(), "instruction_style": style,
+             "layout": layout}
     res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR, extra=extra)
     print(f"{name}: {res.steps} steps in {res.wall_s:.0f} s", flush=True)
     return export_one(name, work_dir, out_dir, res.epoch_losses)
@@ -207,7 +209,10 @@ def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | No
     cfg = info.train
     prov = {"model": name, "train_config": cfg.to_dict(), "generator_config": info.generator.to_dict(),
             "discriminator_config": info.discriminator.to_dict() if info.discriminator else None,
-            "drives": [d.__dict__ for d in TRAIN_DRIVES], "frame_step": FRAME_STEP,
+            "drives": [d.__dict__ for d in training_drives(info.extra.get("layout", "grid-v1"))
+                       if d.name in info.extra.get("sessions", [d.name])], "frame_step": FRAME_STEP,
+            "instruction_style": info.extra.get("instruction_style", "ahead"),
+            "layout": info.extra.get("layout", "grid-v1"),
             "turn_oversample": info.extra.get("turn_oversample", 1),
             "samples": info.extra.get("samples"), "epochs_done": info.epoch, "epochs_planned": cfg.total_epochs,
             "steps": info.step, "train_wall_s": round(float(info.extra.get("wall_s", 0.0)), 1),
@@ -264,7 +269,7 @@ def main(argv: list[str] | None = None) -> int:
         return _parallel(args)
     for name in args.only:
         ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay, args.seed,
-                 args.style, args.max_steps)
+                 args.style, args.max_steps, args.layout)
     return 0
 
 
