@@ -35,7 +35,7 @@ def imported_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
     route = tmp / "route.geojson"
     route.write_text(json.dumps({"type": "LineString",
                                  "coordinates": LocalFrame(*s.manifest.georef.origin_lat_lon).to_lat_lon(xy)[:, ::-1].tolist()}))
-    assert main(["route", str(root / "drive"), "--from", str(route), "--no-align"]) == 0  # marks it stale
+    assert main(["route", str(root / "drive"), "--from", str(route)]) == 0  # marks the alignment stale
     return root
 
 
@@ -54,5 +54,5 @@ def test_imported_session_opens_and_says_stale(imported_app, browser) -> None:  
         time.sleep(0.05)
     assert page.last_result is not None and page.last_result.frame == 0
     pg.get_by_text("Stale:", exact=False).first.wait_for()
-    assert pg.get_by_text("route replaced (route.geojson)", exact=False).count() >= 1
+    assert pg.get_by_text("route replaced by route.geojson", exact=False).count() >= 1
     pg.close()
