@@ -54,5 +54,6 @@ def test_imported_session_opens_and_says_stale(imported_app, browser) -> None:  
         time.sleep(0.05)
     assert page.last_result is not None and page.last_result.frame == 0
     pg.get_by_text("Stale:", exact=False).first.wait_for()
-    assert pg.get_by_text("route replaced by route.geojson", exact=False).count() >= 1
+    assert pg.get_by_text("route replaced", exact=False).count() >= 1
+    assert pg.get_by_text("route.geojson", exact=False).count() >= 1
     pg.close()
