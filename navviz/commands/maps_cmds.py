@@ -92,7 +92,7 @@ def _route_xy(session: Session, args: argparse.Namespace) -> tuple[np.ndarray, s
         from navviz.maps.handdrawn import route_from_trajectory
 
         xy = route_from_trajectory(np.asarray(session.poses_xyz_yaw[:, :2]), args.noise, np.random.default_rng(args.seed))
-        return xy, f"trajectory, noise {args.noise:g} m, seed {args.seed}"
+        return xy, f"the drive (hand-drawing noise {args.noise:g} m, seed {args.seed})"
     from navviz.maps.routefile import resample_polyline
     from navviz.maps.routeio import route_xy_from_file
 
@@ -120,7 +120,7 @@ def _set_route(session: Session, xy_m: np.ndarray, source: str, align: bool) -> 
     print(f"{folder / L.ROUTE}: {len(route.points_px)} points, {len(route.heading_labels)} heading labels, "
           f"revision {new_rev} (from {source})")
     if not align:
-        if mark_alignment_stale(folder, f"route replaced ({source})"):
+        if mark_alignment_stale(folder, f"route replaced by {Path(source).name if Path(source).exists() else source}"):
             print("  the saved alignment is now marked stale (navviz align, or --align, re-solves it)")
         return
     if saved:

@@ -83,7 +83,7 @@ def build(client: Any, state: AppState, hooks: Hooks, on_click_world: Callable[[
         undo = gui.add_button("Undo route edit")
         redo = gui.add_button("Redo route edit")
         save = gui.add_button("Save route + re-align")
-        reload = gui.add_button("Reload saved route")
+        reload = gui.add_button("Re-read the saved route")
         up = gui.add_upload_button("Import GPX / GeoJSON", mime_type="*/*")
         dl_route = gui.add_button("Download route (GPX)")
         dl_al = gui.add_button("Download alignment (JSON)")
