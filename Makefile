@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench demo weights evaluate clean-demo
+.PHONY: run test lint typecheck readme check bench demo weights evaluate clean-demo
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -28,6 +28,17 @@ test: $(STAMP)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
+
+# mypy on navviz/ (settings in pyproject.toml's [tool.mypy])
+typecheck: $(STAMP)
+	$(BIN)/mypy
+
+# Regenerate the README's figure blocks from reports/*.json (a test checks that they agree).
+readme: $(STAMP)
+	$(BIN)/python -m tools.readme_figures --write
+
+# What CI runs: lint, type check, tests.
+check: lint typecheck test
 
 # Reproduce the shipped models (simulates sessions/train_0 .. train_11 if missing).
 weights: $(STAMP)
