@@ -6,6 +6,8 @@ Conventions (DESIGN.md): world ENU metres; vehicle x forward, y left, z up; came
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
 
 # Rotation taking camera-frame vectors (x right, y down, z forward) into the vehicle frame.
@@ -14,8 +16,12 @@ R_VEHICLE_CAMERA_NOMINAL = np.array(
 )
 
 
+@overload
+def wrap_angle(a: float) -> float: ...
+@overload
+def wrap_angle(a: np.ndarray) -> np.ndarray: ...
 def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
-    """Wrap radians to [-pi, pi)."""
+    """Wrap radians to [-pi, pi) (a float for a float: numpy's float64 is one)."""
     return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
 
 

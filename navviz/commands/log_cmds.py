@@ -84,7 +84,7 @@ def run_export(args: argparse.Namespace) -> int:
         return _serve(args, config)
     res = export_session(args.session, args.out, config, progress=True)
     _report(res)
-    if args.summary:
+    if args.summary and res.path is not None:
         from navviz.log.readback import entity_tree, read_rrd
 
         print(entity_tree(read_rrd(res.path)))

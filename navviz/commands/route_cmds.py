@@ -6,6 +6,7 @@ import argparse
 import json
 import time
 from pathlib import Path
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -29,7 +30,7 @@ from navviz.route import (
 from navviz.session import Session
 
 
-def _pin(kind: str):  # noqa: ANN202
+def _pin(kind: Literal["pin", "break"]):  # noqa: ANN202
     def parse(text: str) -> Pin:
         try:
             i, j = (int(v) for v in text.split(":"))
@@ -106,7 +107,7 @@ def run_align(args: argparse.Namespace) -> int:
     al = align_session(session, tuple(pins), settings)
     solve_s = time.perf_counter() - t0
     new_rev = None if args.dry_run else save_alignment(session.folder, al, expected_revision=revision)
-    out = {"session": str(session.folder), "frames": al.num_frames, "pins": [p.to_dict() for p in al.pins],
+    out: dict[str, Any] = {"session": str(session.folder), "frames": al.num_frames, "pins": [p.to_dict() for p in al.pins],
            "settings": settings.to_dict(), "cost_m": al.cost_m, "solve_s": round(solve_s, 4),
            "revision": new_rev, "quality": quality_of(session, al)}
     if args.json:

@@ -95,6 +95,7 @@ class GroundProjection:
             layer = cv2.warpPerspective(img, self.warp, (Y, X), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                                         borderMode=cv2.BORDER_REPLICATE)
         else:
+            assert self.map_uv is not None  # no warp: the distorted camera's pixel map
             layer = cv2.remap(img, self.map_uv[..., 0], self.map_uv[..., 1], cv2.INTER_LINEAR,
                               borderMode=cv2.BORDER_REPLICATE)
         layer[~self.visible] = 0.0
@@ -113,7 +114,7 @@ def near_cells(visible: np.ndarray, grid: GridConfig, near_fill_m: float) -> tup
     if near_fill_m <= 0:
         return near, src[near]
     first = np.argmax(visible, axis=0)  # (Y,) first visible ix of each column
-    has = visible.any(axis=0)
+    has = np.asarray(visible.any(axis=0))
     ix = np.arange(X)[:, None]
     x, _ = grid.centres()
     reach = int(np.floor(near_fill_m / grid.cell_m + 1e-9))
@@ -131,7 +132,7 @@ def ground_projection(calibration: Calibration, grid: GridConfig, max_range_m: f
     idx = (uv - np.float32(PIXEL_CENTRE)).astype(np.float32)
     distorted = has_distortion(calibration)
     warp = None if distorted else _to_index(grid_to_image_matrix(calibration, grid))
-    return GroundProjection(tuple(calibration.image_hw), grid, warp, idx if distorted else None, visible, near, source)
+    return GroundProjection((calibration.image_hw[0], calibration.image_hw[1]), grid, warp, idx if distorted else None, visible, near, source)
 
 
 def visible_cells(calibration: Calibration, grid: GridConfig, max_range_m: float) -> np.ndarray:

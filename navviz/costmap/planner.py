@@ -149,7 +149,7 @@ def plan_path(cost_map: CostMap, direction: Direction | None = None, config: Pla
     if not ok_dir.any():
         raise NavvizError(f"planner: no candidate turns {direction}; widen PlannerConfig.curvatures_1pm")
     cand = np.nonzero(ok_dir)[0]
-    cells = lat.cells if lat.grid == cost_map.grid else flat_cells(cost_map.grid, lat.xy_m)
+    cells = lat.cells if lat.cells is not None and lat.grid == cost_map.grid else flat_cells(cost_map.grid, lat.xy_m)
     if len(cand) < len(cells):
         cells = cells[cand]
     # flat layers with one padding cell at the end for "off the grid"

@@ -42,6 +42,8 @@ def check_labels(session: Session, frames: Iterable[int], config: LabelConfig | 
     for k, i in enumerate(frames):
         mask = weak_label(session, int(i), config).path_mask
         truth = session.truth_classes(int(i))
+        if truth is None:
+            raise NavvizError(f"{session.folder}: frame {int(i)} has no truth class image")
         ok = drivable_mask(truth)[mask]
         path_px += int(mask.sum())
         drivable_px += int(ok.sum())

@@ -238,7 +238,7 @@ def log_vehicle_pose(rec: rr.RecordingStream, pose_xyz_yaw: np.ndarray, georef: 
     x, y, z, yaw = (float(v) for v in pose_xyz_yaw)
     rec.log(VEHICLE, rr.Transform3D(translation=[x, y, z], quaternion=_quat_yaw(yaw)))
     if georef is not None:
-        rec.log(GEO_VEHICLE, rr.GeoPoints(lat_lon=enu_to_lat_lon([[x, y]], georef.origin_lat_lon),
+        rec.log(GEO_VEHICLE, rr.GeoPoints(lat_lon=enu_to_lat_lon(np.array([[x, y]]), georef.origin_lat_lon),
                                           colors=[(40, 200, 40)], radii=rr.Radius.ui_points(6.0)))
 
 

@@ -9,10 +9,14 @@ and the default ``DiscriminatorConfig`` 2,769,729, the reference counts.
 
 from __future__ import annotations
 
+from typing import TypeVar
+
 import torch
 from torch import nn
 
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig
+
+ModuleT = TypeVar("ModuleT", bound=nn.Module)
 
 
 class UnetBlock(nn.Module):
@@ -32,12 +36,14 @@ class UnetBlock(nn.Module):
         downrelu = nn.LeakyReLU(0.2, True)
         uprelu = nn.ReLU(True)
         if outermost:
+            assert submodule is not None  # every block but the innermost wraps one
             upconv = nn.ConvTranspose2d(inner_nc * 2, outer_nc, kernel_size=4, stride=2, padding=1)
             layers = [downconv, submodule, uprelu, upconv, nn.Tanh()]
         elif innermost:
             upconv = nn.ConvTranspose2d(inner_nc, outer_nc, kernel_size=4, stride=2, padding=1, bias=False)
             layers = [downrelu, downconv, uprelu, upconv, nn.BatchNorm2d(outer_nc)]
         else:
+            assert submodule is not None
             upconv = nn.ConvTranspose2d(inner_nc * 2, outer_nc, kernel_size=4, stride=2, padding=1, bias=False)
             layers = [downrelu, downconv, nn.BatchNorm2d(inner_nc), submodule, uprelu, upconv,
                       nn.BatchNorm2d(outer_nc)]
@@ -92,7 +98,7 @@ class PatchDiscriminator(nn.Module):
         return self.model(x)
 
 
-def init_weights(net: nn.Module, gain: float = 0.02) -> nn.Module:
+def init_weights(net: ModuleT, gain: float = 0.02) -> ModuleT:
     """pix2pix 'normal' init: conv weights N(0, gain), BatchNorm weights N(1, gain), biases 0."""
     for m in net.modules():
         if isinstance(m, nn.Conv2d | nn.ConvTranspose2d):

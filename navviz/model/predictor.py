@@ -51,6 +51,7 @@ def fold_batchnorm(generator: nn.Module) -> nn.Module:
                 continue
             if conv.groups != 1 or not bn.track_running_stats:
                 continue
+            assert bn.running_var is not None and bn.running_mean is not None  # tracked running stats
             with torch.no_grad():
                 g = bn.weight / torch.sqrt(bn.running_var + bn.eps)
                 shape = (-1, 1, 1, 1) if isinstance(conv, nn.Conv2d) else (1, -1, 1, 1)
@@ -76,7 +77,8 @@ class Predictor:
             if isinstance(m, nn.Dropout):
                 m.train(use_dropout)
         # the inference copy (BatchNorm folded, channels-last); dropout keeps its mode
-        self._net = fold_batchnorm(generator).to(memory_format=torch.channels_last)
+        # (torch's stubs of Module.to leave out memory_format, which it takes)
+        self._net = fold_batchnorm(generator).to(memory_format=torch.channels_last)  # type: ignore[call-overload]
         for m in self._net.modules():
             if isinstance(m, nn.Dropout):
                 m.train(use_dropout)

@@ -36,7 +36,7 @@ def resize_rgb(image: np.ndarray, hw: tuple[int, int]) -> np.ndarray:
 
 def resize_mask(mask: np.ndarray, hw: tuple[int, int]) -> np.ndarray:
     """(h, w) bool/uint8 -> (H, W) uint8 in {0, 1}: pixels more than half covered by the mask."""
-    m = (np.asarray(mask) > 0).astype(np.float32)
+    m: np.ndarray = (np.asarray(mask) > 0).astype(np.float32)
     if m.shape != tuple(hw):
         m = cv2.resize(m, (hw[1], hw[0]), interpolation=cv2.INTER_AREA)
     return (m >= 0.5).astype(np.uint8)

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import torch
 
+from navviz.errors import NavvizError
 from navviz.model import BASELINES, SHIPPED, WEIGHTS_DIR
 from navviz.model.cache import sessions_samples
 from navviz.model.checkpoint import load_networks, save_checkpoint
@@ -171,6 +172,8 @@ def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | No
     """Write the generator of ``<work_dir>/<name>/checkpoint.safetensors`` as float16 weights + json."""
     gen, _, info = load_networks(work_dir / name / CHECKPOINT_NAME)
     cfg = info.train
+    if cfg is None:
+        raise NavvizError(f"{work_dir / name / CHECKPOINT_NAME}: a training checkpoint without its train config")
     prov = {"model": name, "train_config": cfg.to_dict(), "generator_config": info.generator.to_dict(),
             "discriminator_config": info.discriminator.to_dict() if info.discriminator else None,
             "drives": [d.__dict__ for d in TRAIN_DRIVES], "frame_step": FRAME_STEP,
@@ -226,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _parallel(args: argparse.Namespace) -> int:
     """Run one ``--only NAME`` process per model, at most ``--jobs`` at a time."""
-    pending, running = list(args.only), []
+    pending, running = list(args.only), list[tuple[str, subprocess.Popen]]()
     while pending or running:
         while pending and len(running) < args.jobs:
             name = pending.pop(0)

@@ -28,13 +28,13 @@ import torch
 import torch.distributed as dist
 from torch import nn
 from torch.nn.parallel import DistributedDataParallel
-from torch.utils.data import DataLoader, DistributedSampler, RandomSampler
+from torch.utils.data import DataLoader, DistributedSampler, RandomSampler, Sampler
 from tqdm import tqdm
 
 from navviz.model.checkpoint import load_networks, load_train_state, read_info, save_checkpoint
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig, ModelConfigError, TrainConfig
 from navviz.model.dataset import PathDataset, SampleArrays
-from navviz.model.networks import build_discriminator, build_generator
+from navviz.model.networks import PatchDiscriminator, UnetGenerator, build_discriminator, build_generator
 
 CHECKPOINT_NAME = "checkpoint.safetensors"  # G + D + configs, rewritten after every epoch
 GENERATOR_NAME = "generator.safetensors"  # G + configs, written at the end
@@ -127,6 +127,7 @@ def _step(nets: _Nets, x: torch.Tensor, y: torch.Tensor, cfg: TrainConfig) -> di
     fake = torch.tanh(z)
     losses: dict[str, float] = {}
     if nets.D is not None:
+        assert nets.opt_D is not None  # a discriminator always comes with its optimizer
         nets.opt_D.zero_grad(set_to_none=True)
         # each D forward is followed by its own backward (DDP-safe); sum = pix2pix's 0.5 (fake + real)
         pred_fake = nets.D(torch.cat([x, fake.detach()], 1))
@@ -164,6 +165,7 @@ def _loader(ds: PathDataset, cfg: TrainConfig, epoch: int, rank: int, world: int
     """This rank's batches of ``epoch``, in an order fixed by (seed, epoch)."""
     per_rank = cfg.batch_size // world
     drop_last = len(ds) >= cfg.batch_size
+    sampler: Sampler[int]
     if world > 1:
         sampler = DistributedSampler(ds, num_replicas=world, rank=rank, shuffle=True, seed=cfg.seed,
                                      drop_last=drop_last)
@@ -187,6 +189,7 @@ def _save(path: Path, nets: _Nets, gen_only: bool, cfg: TrainConfig, epoch: int,
           extra: dict[str, Any]) -> Path:
     G = nets.raw(nets.G)
     D = None if gen_only or nets.D is None else nets.raw(nets.D)
+    assert isinstance(G, UnetGenerator) and (D is None or isinstance(D, PatchDiscriminator))
     state = None
     if not gen_only:
         state = {"opt_G": nets.opt_G.state_dict()}

@@ -109,10 +109,12 @@ class BlockSolver:
         rmin, cmin = self.row_min[b.r0:b.r1], self.col_min[b.c0:b.c1 + 1]
         fwd = dtw(a, rt, (b.start[0] - b.c0, b.start[1] - b.c0), (b.end[0] - b.c0, b.end[1] - b.c0),
                   self.max_cells, rmin, cmin, keep=True, margin_frac=_MARGIN_FRAC)
+        assert fwd.store is not None  # keep=True keeps the pass
         # the optimum is known now: the backward pass keeps what lies within the margin of it
         ub = min(fwd.store.ub, fwd.cost * (1 + 1e-9) + _MARGIN_FRAC * float(rmin.sum()))
         bwd = dtw(a[::-1], rt[::-1], (b.c1 - b.end[1], b.c1 - b.end[0]), (b.c1 - b.start[1], b.c1 - b.start[0]),
                   self.max_cells, rmin[::-1], cmin[::-1], keep=True, ub=ub)
+        assert bwd.store is not None
         self._keep_store(self._fwd, (b.r0, b.c0, b.start[0]), (fwd.store, b.r1, b.c1, b.start[1]))
         self._keep_store(self._bwd, (b.r1, b.c1, b.end[1]), (bwd.store, b.r0, b.c0, b.end[0]))
         return BlockResult(fwd.cost, fwd.col_lo + b.c0, fwd.col_hi + b.c0, "dp")

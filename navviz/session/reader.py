@@ -14,6 +14,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+import numpy.typing as npt
 
 from navviz.errors import SessionError
 from navviz.session import layout as L
@@ -21,7 +22,7 @@ from navviz.session.layout import DrawnRoute, LaserScan
 from navviz.session.manifest import Manifest, ManifestError
 
 
-def _load_npy(path: Path, dtype: np.dtype, shape: tuple[int | None, ...]) -> np.ndarray:
+def _load_npy(path: Path, dtype: npt.DTypeLike, shape: tuple[int | None, ...]) -> np.ndarray:
     """Memory-map ``path`` and check dtype and shape (None matches any length)."""
     if not path.is_file():
         raise SessionError(path, "missing file")

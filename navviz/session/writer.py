@@ -19,6 +19,7 @@ from typing import BinaryIO
 
 import cv2
 import numpy as np
+import numpy.typing as npt
 
 from navviz.errors import SessionError
 from navviz.session import layout as L
@@ -61,7 +62,7 @@ def save_npy(path: Path, arr: np.ndarray) -> None:
 class _StreamedArray:
     """Rows appended to a .npy file whose header is rewritten with the final shape."""
 
-    def __init__(self, path: Path, dtype: np.dtype, row_shape: tuple[int, ...]) -> None:
+    def __init__(self, path: Path, dtype: npt.DTypeLike, row_shape: tuple[int, ...]) -> None:
         self.path, self.dtype, self.row_shape, self.rows = path, np.dtype(dtype), row_shape, 0
         path.parent.mkdir(parents=True, exist_ok=True)
         self._f: BinaryIO = open(path, "wb")

@@ -60,9 +60,9 @@ def make_appearance(world: World, drive_seed: int, shadows: bool = True) -> Appe
     sun = np.array([np.cos(elev) * np.cos(az), np.cos(elev) * np.sin(az), np.sin(elev)])
     h, w = world.ground_class.shape
     sh_shape = (int(h * world.res_m / SHADOW_CELL_M) + 2, int(w * world.res_m / SHADOW_CELL_M) + 2)
-    shadow = np.ones(sh_shape, np.float32)
+    shadow: np.ndarray = np.ones(sh_shape, np.float32)
     if shadows:
-        field = cv2.GaussianBlur(rng.normal(0, 1, sh_shape).astype(np.float32), (0, 0), rng.uniform(2.0, 5.0))
+        field: np.ndarray = cv2.GaussianBlur(rng.normal(0, 1, sh_shape).astype(np.float32), (0, 0), rng.uniform(2.0, 5.0))
         field /= field.std() + 1e-6
         depth = rng.uniform(0.35, 0.65)
         shadow = np.where(field > rng.uniform(0.6, 1.4), 1.0 - depth, 1.0).astype(np.float32)

@@ -130,7 +130,7 @@ class Traffic:
             if v.front_s < s_in - ASK_AHEAD_M:
                 break
             holder, queue = self.holder.get(j), self.queue.get(j, {})
-            if holder is None and queue and min(queue, key=queue.get) == v.ident:
+            if holder is None and queue and min(queue, key=lambda i: queue[i]) == v.ident:
                 self.holder[j] = (v.ident, s_in)
                 del queue[v.ident]
             elif self.holder.get(j) != (v.ident, s_in):
@@ -142,7 +142,8 @@ class Traffic:
         gap = min(corridor_gap(v, pts, 1.0, max(15.0, 3.0 * v.v_mps + 10.0)), self._junction_gap(v))
         v_obst = np.sqrt(2 * BRAKE_MPS2 * max(gap - STOP_GAP_M, 0.0)) if np.isfinite(gap) else np.inf
         v_curve = float(np.interp(v.front_s, v.path.s_m, v.v_limit)) if v.v_limit is not None else v.cruise_mps
-        target = min(v_curve, v_obst, float(np.interp(v.s_m, v.path.s_m, v.v_limit)))
+        v_here = float(np.interp(v.s_m, v.path.s_m, v.v_limit)) if v.v_limit is not None else v.cruise_mps
+        target = min(v_curve, v_obst, v_here)
         if target >= v.v_mps:
             v.v_mps = min(target, v.v_mps + 1.5 * dt)
         else:

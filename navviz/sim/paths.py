@@ -7,7 +7,7 @@ path each junction is, which ways it offers and which way the route takes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -40,6 +40,7 @@ class LanePath:
     curvature: np.ndarray
     nodes: tuple[Node, ...]
     junctions: tuple[JunctionPass, ...]
+    _heading_unwrapped: np.ndarray = field(init=False, repr=False, compare=False)  # set in __post_init__
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_heading_unwrapped", np.unwrap(self.heading_rad))
@@ -50,7 +51,7 @@ class LanePath:
 
     def at(self, s_m: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Interpolated position (..., 2) and heading (...) at arc length ``s_m`` (clamped)."""
-        s = min(max(s_m, 0.0), self.length_m) if np.isscalar(s_m) else np.clip(s_m, 0.0, self.length_m)
+        s = np.clip(s_m, 0.0, self.length_m) if isinstance(s_m, np.ndarray) else min(max(float(s_m), 0.0), self.length_m)
         x = np.interp(s, self.s_m, self.xy_m[:, 0])
         y = np.interp(s, self.s_m, self.xy_m[:, 1])
         h = np.interp(s, self.s_m, self._heading_unwrapped)

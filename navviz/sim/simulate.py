@@ -18,7 +18,7 @@ from navviz.errors import SessionError
 from navviz.geometry import T_world_vehicle
 from navviz.session import LaserScan, Provenance, SessionWriter, atomic_write_bytes
 from navviz.session import layout as L
-from navviz.sim.agents import moving_boxes, spawn_crossers, spawn_pedestrians, spawn_vehicles
+from navviz.sim.agents import Crosser, Pedestrian, moving_boxes, spawn_crossers, spawn_pedestrians, spawn_vehicles
 from navviz.sim.appearance import make_appearance
 from navviz.sim.boxes import Boxes
 from navviz.sim.config import SimConfig
@@ -58,7 +58,7 @@ def drive(world: World, config: SimConfig, progress: bool = False) -> Drive:
     rng = np.random.default_rng([config.world_seed, config.drive_seed, 3])
     ego = Vehicle(0, path, spec.start_m, config.cruise_mps)
     vehicles = spawn_vehicles(world.graph, ego, rng, config.cars, config.cyclists)
-    peds = spawn_pedestrians(world.graph, rng, config.pedestrians, len(vehicles))
+    peds: list[Pedestrian | Crosser] = [*spawn_pedestrians(world.graph, rng, config.pedestrians, len(vehicles))]
     peds += spawn_crossers(world.graph, rng, config.crossers, len(vehicles) + len(peds))
     junction_xy = np.array([world.graph.nodes[n] for n in world.graph.nodes if world.graph.degree(n) >= 3])
     traffic = Traffic(vehicles, junction_xy, peds, np.random.default_rng([config.drive_seed, 5]),
