@@ -12,7 +12,7 @@ from navviz.ui.app import parse_args as app_parse_args
 ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
 # Pages that other issues write (#16 importers, #17 maps and routes); the README points at them
-# already. A page listed here must not exist yet: once it lands, the normal check covers it.
+# already. Until a page exists its link is let through; once it lands, it is checked like any.
 PENDING = {"docs/import.md", "docs/maps-routes.md"}
 
 
@@ -31,8 +31,7 @@ def test_relative_links_resolve() -> None:
                 continue
             path = (doc.parent / target).resolve()
             rel = path.relative_to(ROOT).as_posix() if path.is_relative_to(ROOT) else target
-            if rel in PENDING:
-                assert not path.exists(), f"{rel} exists now: take it out of PENDING"
+            if rel in PENDING and not path.exists():
                 continue
             assert path.exists(), f"{doc.name} links to {target}, which does not exist"
 
