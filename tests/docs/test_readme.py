@@ -48,6 +48,10 @@ def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentP
     return dict(action.choices)
 
 
+def _has_subparsers(parser: argparse.ArgumentParser) -> bool:
+    return any(isinstance(a, argparse._SubParsersAction) for a in parser._actions)
+
+
 def _shown_commands(text: str) -> list[str]:
     """Every inline-code span of the README that starts with ``navviz `` or ``python app.py``."""
     spans = re.findall(r"`([^`\n]+)`", re.sub(r"```.*?```", "", text, flags=re.S))
@@ -77,5 +81,12 @@ def test_every_command_shown_exists_with_its_options() -> None:
             assert set(flags) <= set(build_parser()._option_string_actions) | {"--help"}
             continue
         assert words[1] in subs, f"README shows `{span}`: no subcommand {words[1]!r}"
-        for flag in flags:
-            assert flag in subs[words[1]]._option_string_actions, f"README shows `{span}`: no option {flag}"
+        parsers = [subs[words[1]]]
+        nested = _subparsers(parsers[0]) if _has_subparsers(parsers[0]) else {}
+        if nested:  # `navviz import rosbag ...`, or `navviz import {rosbag,kitti} ...`: each named one
+            names = words[2].strip("{}").split(",")
+            assert all(n in nested for n in names), f"README shows `{span}`: no {words[1]} {words[2]}"
+            parsers = [nested[n] for n in names]
+        for parser in parsers:
+            for flag in flags:
+                assert flag in parser._option_string_actions, f"README shows `{span}`: no option {flag}"
