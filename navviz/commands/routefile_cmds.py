@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from navviz.errors import MapError, NavvizError
 from navviz.session import Session
 from navviz.session import layout as L
+
+if TYPE_CHECKING:
+    from navviz.route import Pin
 
 ROUTE_SUFFIXES = (".gpx", ".geojson", ".json", ".csv")
 
@@ -70,7 +75,9 @@ def _set_route(session: Session, xy_m: np.ndarray, source: str, align: bool) -> 
           f"revision {new_rev} (from {source})")
     if not align:
         return
-    r = realign(folder, saved[0].pins if saved else (), old_route, settings) if saved else None
+    r = realign(folder, saved[0].pins, old_route, settings) if saved and old_route is not None else None
+    kept: Sequence[Pin]
+    dropped: Sequence[Pin]
     if r is None:
         from navviz.route import align_session
 

@@ -15,7 +15,7 @@ from rosbags.highlevel import AnyReader
 
 from navviz.io.bagtopics import BAG_ERRORS, tf_topics, topic_types
 from navviz.io.errors import ImportInputError
-from navviz.io.rosmsgs import T_to_xyz_yaw, camera_info, pose_T, stamp_s, transform_T
+from navviz.io.rosmsgs import RosMsg, T_to_xyz_yaw, camera_info, pose_T, stamp_s, transform_T
 from navviz.io.tftree import TfTree
 from navviz.io.timematch import first_unsorted, interp_xyz_yaw
 from navviz.maps.geodesy import LocalFrame
@@ -82,7 +82,7 @@ def _read_light(path: Path, reader: AnyReader, roles: dict[str, str]) -> dict:
                 if out["info"] is None:
                     out["info"] = reader.deserialize(raw, conn.msgtype)
                 continue
-            msg = reader.deserialize(raw, conn.msgtype)
+            msg: RosMsg = reader.deserialize(raw, conn.msgtype)
             if topic in static_topics or topic in dyn_topics:
                 for tr in msg.transforms:
                     T = transform_T(tr.transform)
@@ -103,12 +103,13 @@ def _read_light(path: Path, reader: AnyReader, roles: dict[str, str]) -> dict:
 
 def _odometry_poses(path: Path, topic: str, rows: list, child: str, tf: TfTree,
                     vehicle_frame: str) -> tuple[np.ndarray, np.ndarray]:
-    T_child_vehicle = np.eye(4)
+    T_child_vehicle: np.ndarray | None = np.eye(4)
     if child.lstrip("/") != vehicle_frame:
         T_child_vehicle = tf.static(child, vehicle_frame)
         if T_child_vehicle is None:
             raise ImportInputError(path, topic, f"odometry child frame {child!r} has no /tf_static link to "
                                    f"the vehicle frame {vehicle_frame!r} (set --vehicle-frame?)")
+    assert T_child_vehicle is not None
     t = np.array([r[0] for r in rows])
     poses = np.array([T_to_xyz_yaw(r[1] @ T_child_vehicle) for r in rows])
     return t, poses
@@ -119,7 +120,7 @@ def _tf_poses(path: Path, tf: TfTree, vehicle_frame: str) -> tuple[np.ndarray, n
         for (_, child) in list(tf.moving):
             T_child_vehicle = np.eye(4) if child == vehicle_frame else tf.static(child, vehicle_frame)
             got = tf.dynamic_chain(root, child) if T_child_vehicle is not None else None
-            if got is not None:
+            if got is not None and T_child_vehicle is not None:
                 t, xyz_yaw = got
                 c, s = np.cos(xyz_yaw[:, 3]), np.sin(xyz_yaw[:, 3])
                 off = T_child_vehicle[:3, 3]

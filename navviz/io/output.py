@@ -116,6 +116,7 @@ def map_and_route(streams: ImportedStreams, map_spec: MapSpec | None,
         extent = xy if route_ll is None else np.concatenate([xy, frame.to_enu(route_ll)])
         map_rgb, georef = blank_map(extent, frame)
         map_src = {"image": "blank"}
+    route_src: dict[str, Any]
     if route_ll is not None:
         route, route_src = drawn_route(route_ll, frame, georef), {"file": str(route_file)}
     else:

@@ -27,7 +27,7 @@ from navviz.io.bagstreams import LightStreams, fit_pose_frame, read_light_stream
 from navviz.io.bagtopics import BAG_ERRORS, assign_roles, open_bag, topic_types
 from navviz.io.errors import ImportInputError
 from navviz.io.output import GpsNoise, ImportedStreams, MapSpec, finish_import, staged_folder
-from navviz.io.rosmsgs import DecodedImage, decode_cloud, decode_compressed, decode_raw, stamp_s
+from navviz.io.rosmsgs import DecodedImage, RosMsg, decode_cloud, decode_compressed, decode_raw, stamp_s
 from navviz.io.timematch import first_unsorted, interp_xyz_yaw, median_rate_hz, nearest, pose_gap_at
 from navviz.maps.geodesy import LocalFrame
 from navviz.session import Calibration, LaserScan, SessionWriter
@@ -129,6 +129,7 @@ def _emit(st: _Pass2, wr: SessionWriter, t: float, img: DecodedImage, opts: Rosb
         if img.jpeg is not None:
             wr.add_frame_jpeg(t, img.jpeg, img.image_hw, scan)
         else:
+            assert img.rgb is not None  # a DecodedImage holds a JPEG or RGB pixels
             wr.add_frame(t, img.rgb, scan)
     except ValueError as exc:
         raise ImportInputError(st.path, st.roles["camera"], f"frame at {t:.3f}: {exc}") from None
@@ -136,7 +137,8 @@ def _emit(st: _Pass2, wr: SessionWriter, t: float, img: DecodedImage, opts: Rosb
 
 def _flush(st: _Pass2, wr: SessionWriter, opts: RosbagOptions, final: bool = False) -> None:
     while st.pending and (final or (st.scans and st.scans[-1][0] >= st.pending[0][0])):
-        _emit(st, wr, *st.pending.popleft(), opts)
+        t, img = st.pending.popleft()
+        _emit(st, wr, t, img, opts)
 
 
 def _camera_laser_pass(st: _Pass2, reader: AnyReader, wr: SessionWriter, opts: RosbagOptions, progress: bool) -> int:
@@ -151,7 +153,7 @@ def _camera_laser_pass(st: _Pass2, reader: AnyReader, wr: SessionWriter, opts: R
     try:
         for conn, _, raw in reader.messages(connections=conns):
             topic = conn.topic
-            msg = reader.deserialize(raw, conn.msgtype)
+            msg: RosMsg = reader.deserialize(raw, conn.msgtype)
             t = stamp_s(msg)
             if topic == las:
                 if st.scans and t <= st.scans[-1][0]:
@@ -212,6 +214,8 @@ def _calibration(path: Path, roles: dict[str, str], light: LightStreams, st: _Pa
     if T_vc is None:
         raise ImportInputError(path, roles["camera_info"], f"no /tf_static transform from {vehicle!r} to the camera "
                                f"frame {cam_frame!r} (missing tf_static?)")
+    if st.T_vehicle_laser is None:
+        raise ImportInputError(path, roles["laser"], "no laser scan was read, so the laser's mount is unknown")
     try:
         return Calibration(light.K, light.dist, light.info_hw, T_vc, st.T_vehicle_laser)
     except ManifestError as exc:

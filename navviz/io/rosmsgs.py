@@ -8,9 +8,13 @@ importer adds the file and topic.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
+
+# A message as rosbags deserialises it: a generated dataclass per type, its fields read by name.
+RosMsg = Any
 
 # sensor_msgs/PointField datatypes -> numpy scalar types (the byte order is added per message)
 POINTFIELD_DTYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8"}
@@ -18,7 +22,7 @@ _BAYER = {"bayer_rggb8": cv2.COLOR_BayerBG2RGB, "bayer_bggr8": cv2.COLOR_BayerRG
           "bayer_gbrg8": cv2.COLOR_BayerGR2RGB, "bayer_grbg8": cv2.COLOR_BayerGB2RGB}
 
 
-def stamp_s(msg: object) -> float:
+def stamp_s(msg: RosMsg) -> float:
     """The header stamp of a message, seconds (ROS 1 and ROS 2 both as sec + nanosec here)."""
     st = msg.header.stamp
     return float(st.sec) + 1e-9 * float(st.nanosec)
@@ -53,7 +57,7 @@ def jpeg_size(data: bytes) -> tuple[int, int] | None:
     return None
 
 
-def decode_compressed(msg: object) -> DecodedImage:
+def decode_compressed(msg: RosMsg) -> DecodedImage:
     """sensor_msgs/CompressedImage: JPEG passes through, PNG (or anything cv2 reads) is decoded."""
     data = bytes(msg.data)
     hw = jpeg_size(data)
@@ -65,7 +69,7 @@ def decode_compressed(msg: object) -> DecodedImage:
     return DecodedImage(img.shape[:2], rgb=img[:, :, ::-1].copy())
 
 
-def decode_raw(msg: object) -> DecodedImage:
+def decode_raw(msg: RosMsg) -> DecodedImage:
     """sensor_msgs/Image in rgb8, bgr8, mono8, bgra8/rgba8 or bayer_*8 to RGB."""
     h, w, enc, step = int(msg.height), int(msg.width), str(msg.encoding).lower(), int(msg.step)
     ch = {"rgb8": 3, "bgr8": 3, "mono8": 1, "8uc1": 1, "8uc3": 3, "rgba8": 4, "bgra8": 4, **dict.fromkeys(_BAYER, 1)}
@@ -96,7 +100,7 @@ class CloudArrays:
     ring: np.ndarray | None
 
 
-def cloud_dtype(msg: object) -> np.dtype:
+def cloud_dtype(msg: RosMsg) -> np.dtype:
     """The numpy record type of one point of a PointCloud2 (any field order, padding kept)."""
     order = ">" if msg.is_bigendian else "<"
     names, formats, offsets = [], [], []
@@ -108,15 +112,17 @@ def cloud_dtype(msg: object) -> np.dtype:
         names.append(f.name)
         formats.append(order + POINTFIELD_DTYPES[f.datatype])
         offsets.append(int(f.offset))
-    return np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": int(msg.point_step)})
+    spec: Any = {"names": names, "formats": formats, "offsets": offsets, "itemsize": int(msg.point_step)}
+    return np.dtype(spec)
 
 
-def decode_cloud(msg: object) -> CloudArrays:
+def decode_cloud(msg: RosMsg) -> CloudArrays:
     """sensor_msgs/PointCloud2 with x, y, z (float32 or float64), optional intensity and ring."""
     dt = cloud_dtype(msg)
-    missing = [k for k in ("x", "y", "z") if k not in dt.names]
+    names = dt.names or ()
+    missing = [k for k in ("x", "y", "z") if k not in names]
     if missing:
-        raise ValueError(f"PointCloud2 has no field {', '.join(missing)} (fields: {', '.join(dt.names) or 'none'})")
+        raise ValueError(f"PointCloud2 has no field {', '.join(missing)} (fields: {', '.join(names) or 'none'})")
     h, w, row, step = int(msg.height), int(msg.width), int(msg.row_step), int(msg.point_step)
     n = h * w
     buf = np.frombuffer(msg.data, np.uint8)
@@ -128,15 +134,15 @@ def decode_cloud(msg: object) -> CloudArrays:
     xyz = np.stack([rec["x"], rec["y"], rec["z"]], 1).astype(np.float32)
     keep = np.isfinite(xyz).all(1)
     inten = np.zeros(n, np.uint8)
-    if "intensity" in dt.names:
+    if "intensity" in names:
         v = rec["intensity"].astype(np.float32)
         scale = 255.0 if v.dtype.kind == "f" and n and np.nanmax(v, initial=0) <= 1.0 else 1.0
         inten = np.clip(np.nan_to_num(v * scale), 0, 255).astype(np.uint8)
-    ring = np.clip(rec["ring"], 0, 255).astype(np.uint8)[keep] if "ring" in dt.names else None
+    ring = np.clip(rec["ring"], 0, 255).astype(np.uint8)[keep] if "ring" in names else None
     return CloudArrays(xyz[keep], inten[keep], ring)
 
 
-def camera_info(msg: object) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
+def camera_info(msg: RosMsg) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
     """sensor_msgs/CameraInfo -> ``K (3, 3)``, ``dist (5,)`` OpenCV k1 k2 p1 p2 k3, ``(H, W)``."""
     k = np.asarray(getattr(msg, "k", None) if hasattr(msg, "k") else msg.K, np.float64)
     d = np.asarray(getattr(msg, "d", None) if hasattr(msg, "d") else msg.D, np.float64).reshape(-1)
@@ -164,7 +170,7 @@ def quat_to_R(x: float, y: float, z: float, w: float) -> np.ndarray:
     ])
 
 
-def transform_T(tf: object) -> np.ndarray:
+def transform_T(tf: RosMsg) -> np.ndarray:
     """geometry_msgs/Transform -> (4, 4) T_parent_child."""
     r, t = tf.rotation, tf.translation
     T = np.eye(4)
@@ -173,7 +179,7 @@ def transform_T(tf: object) -> np.ndarray:
     return T
 
 
-def pose_T(pose: object) -> np.ndarray:
+def pose_T(pose: RosMsg) -> np.ndarray:
     """geometry_msgs/Pose -> (4, 4) T_frame_child."""
     o, p = pose.orientation, pose.position
     T = np.eye(4)

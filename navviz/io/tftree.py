@@ -61,7 +61,8 @@ class TfTree:
     def moving_path(self, root: str, child: str) -> list[tuple[str, str]] | None:
         """The moving edges (parent, child) from ``root`` down to ``child``, or None."""
         by_child = {c: p for (p, c) in self.moving}
-        path, cur = [], child.lstrip("/")
+        path: list[tuple[str, str]] = []
+        cur = child.lstrip("/")
         while cur != root.lstrip("/"):
             if cur not in by_child or len(path) > 16:
                 return None

@@ -8,6 +8,7 @@ than ``max_pose_gap_s`` apart). Frames before the first or after the last pose a
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 
 def first_unsorted(stamp_s: np.ndarray) -> int | None:
@@ -16,7 +17,7 @@ def first_unsorted(stamp_s: np.ndarray) -> int | None:
     return int(bad[0]) + 1 if len(bad) else None
 
 
-def interp_xyz_yaw(pose_t: np.ndarray, xyz_yaw: np.ndarray, t: np.ndarray) -> np.ndarray:
+def interp_xyz_yaw(pose_t: np.ndarray, xyz_yaw: np.ndarray, t: npt.ArrayLike) -> np.ndarray:
     """Poses ``(P, 4)`` at stamps ``pose_t (P,)`` linearly interpolated at ``t (n,)``; yaw unwrapped."""
     t = np.atleast_1d(np.asarray(t, np.float64))
     out = np.empty((len(t), 4))

@@ -76,7 +76,7 @@ def read_osm(path: Path | str) -> OsmData:
     ways: list[OsmWay] = []
     try:
         for obj in osmium.FileProcessor(str(path), osmium.osm.NODE | osmium.osm.WAY).with_locations():
-            if obj.is_way():
+            if isinstance(obj, osmium.osm.Way):
                 w = _way_of(obj)
                 if w is not None:
                     ways.append(w)

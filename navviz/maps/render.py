@@ -171,8 +171,7 @@ def render_map(osm: OsmData, project: Project, canvas: MapCanvas, style: Style =
         fw = footway_width_m(w.tags)
         if fw is not None:
             _line(img, p, pal.footway, fw * k)
-    roads = [(road_width_m(w.tags), p) for w, p in layers]
-    roads = [(rw, p) for rw, p in roads if rw is not None]
+    roads = [(rw, p) for rw, p in [(road_width_m(w.tags), p) for w, p in layers] if rw is not None]
     casing_px = max(1.0, 0.6 * k)  # the outline: about 0.6 m (at least a pixel) each side
     for rw, p in roads:
         _line(img, p, pal.casing, rw * k + 2 * casing_px)

@@ -151,7 +151,8 @@ class Realigned:
 def carry_pins(pins: tuple[Pin, ...], old: RoutePoints, new: RoutePoints, tol_m: float = 4.0) -> tuple[list[Pin], list[Pin]]:
     """Pins moved to the new route point nearest their old one's position (kept when within
     ``tol_m``); a pin that would then go backwards along the route is dropped too."""
-    kept, dropped = [], []
+    kept: list[Pin] = []
+    dropped: list[Pin] = []
     for p in sorted(pins):
         if p.route_index >= len(old):
             dropped.append(p)

@@ -139,7 +139,7 @@ class SessionWriter:
         stream): stored as it is, no decode and re-encode."""
         if len(jpeg) < 4 or jpeg[:2] != b"\xff\xd8" or jpeg[-2:] != b"\xff\xd9":
             raise ValueError("image: not a complete JPEG")
-        self._check_frame(stamp_s, tuple(image_hw))
+        self._check_frame(stamp_s, (image_hw[0], image_hw[1]))
         self._append(stamp_s, jpeg, scan, None, None)
 
     def _check_frame(self, stamp_s: float, image_hw: tuple[int, int]) -> None:

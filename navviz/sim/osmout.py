@@ -28,7 +28,8 @@ class _Ids:
     """Node ids handed out in order, with their (lat, lon)."""
 
     def __init__(self, to_lat_lon: ToLatLon) -> None:
-        self.to_lat_lon, self.lat_lon, self.next = to_lat_lon, {}, 1
+        self.to_lat_lon, self.next = to_lat_lon, 1
+        self.lat_lon: dict[int, tuple[float, float]] = {}
 
     def add(self, xy_m: np.ndarray) -> list[int]:
         ll = self.to_lat_lon(np.asarray(xy_m, np.float64).reshape(-1, 2))
@@ -51,8 +52,8 @@ def world_ways(world: World, to_lat_lon: ToLatLon) -> tuple[dict[int, tuple[floa
         for side in (-SIDEWALK_CENTRE_M, SIDEWALK_CENTRE_M):
             walk = offset_right(line, side)[::2]
             ways.append(NewWay(ids.add(walk), {"highway": "footway", "width": f"{SIDEWALK_M:g}"}))
-    b = world.static
-    for corners in b.corners_xy()[b.cls == C.BUILDING]:
+    boxes = world.static
+    for corners in boxes.corners_xy()[boxes.cls == C.BUILDING]:
         ring = ids.add(corners)
         ways.append(NewWay([*ring, ring[0]], {"building": "yes"}))
     xa, ya, xb, yb = g.bounds_m(MARGIN_M)
