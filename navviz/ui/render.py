@@ -62,7 +62,7 @@ def tint(image: np.ndarray, prob: np.ndarray, rgb: tuple[int, int, int], strengt
     blending the masked pixels through NumPy fancy indexing)."""
     _, a = cv2.threshold(np.ascontiguousarray(prob, np.float32), floor, 0.0, cv2.THRESH_TOZERO)  # 0 where <= floor
     a = cv2.min(a, 1.0)
-    a *= np.float32(strength)
+    np.multiply(a, np.float32(strength), out=a)
     return cv2.blendLinear(_plane(image.shape, rgb), np.ascontiguousarray(image), a, np.float32(1.0) - a)
 
 
