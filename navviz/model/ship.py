@@ -5,8 +5,8 @@
 
 Writes ``navviz/weights/<name>.safetensors`` (generator only, float16, configs inside) and
 ``<name>.json`` (how it was made: drives, settings, epochs, losses, wall time) for the
-three variants and two baselines without the adversarial term: ``l1_only`` (the paper's
-L1, ``rand_per`` data) and ``bce_only`` (``basic``'s settings, so it isolates the GAN). The
+three variants and two baselines without the adversarial term: ``l1_only`` (L1 alone on
+``rand_per`` data: an ablation, not the paper's cGAN + L1, which is the ``paper`` recipe) and ``bce_only`` (``basic``'s settings, so it isolates the GAN). The
 architecture and schedule below were chosen for the UI's latency budget and for training
 on a 2-core CPU in about 10-40 minutes per model; see the numbers in ``<name>.json``.
 """
@@ -134,7 +134,7 @@ def row_weight(folders: list[Path]) -> tuple[float, ...]:
 
 
 # The baselines train a variant's data without the adversarial term: name -> (variant, recon loss).
-BASELINE_OF = {"l1_only": ("rand_per", "l1"),  # the paper's L1-only baseline (pix2pix's L1)
+BASELINE_OF = {"l1_only": ("rand_per", "l1"),  # L1 alone (pix2pix's L1 term without its GAN term)
                "bce_only": ("basic", RECON_LOSS)}  # the GAN ablation under our loss: basic minus the GAN
 assert tuple(BASELINE_OF) == BASELINES
 # The paper's own recipe, registered explicitly (trainable, not shipped until the retrain):
@@ -165,6 +165,15 @@ def model_config(name: str, epochs: int | None = None, epochs_decay: int | None 
                        seed=seed)
 
 
+def training_drives(layout: str = "grid-v1", first: int = 0, frames: int = 0) -> tuple[Drive, ...]:
+    """The training drives of ``layout`` (only the ``first`` N and capped at ``frames`` when > 0)."""
+    from dataclasses import replace
+
+    drives = PROC_TRAIN_DRIVES if layout == "proc-v1" else TRAIN_DRIVES
+    drives = drives[:first] if first > 0 else drives
+    return tuple(replace(d, frames=frames) for d in drives) if frames > 0 else drives
+
+
 def simulate_missing(sessions_dir: Path, drives: tuple[Drive, ...] = TRAIN_DRIVES) -> list[Path]:
     """Simulate every training drive whose folder is not there yet; returns all drive folders."""
     folders = []
@@ -178,7 +187,8 @@ def simulate_missing(sessions_dir: Path, drives: tuple[Drive, ...] = TRAIN_DRIVE
 
 
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
-             epochs_decay: int | None = None, seed: int = 0, style: str = "ahead", max_steps: int = 0) -> Path:
+             epochs_decay: int | None = None, seed: int = 0, style: str = "ahead", max_steps: int = 0,
+             layout: str = "grid-v1") -> Path:
     """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given; instructions in
     ``style``; ``max_steps`` > 0 stops early, for a smoke test), then export it."""
     from dataclasses import replace
@@ -187,7 +197,8 @@ def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epoc
     cfg = replace(cfg, max_steps=max_steps) if max_steps else cfg
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP, style=style), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
-             "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads(), "instruction_style": style}
+             "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads(), "instruction_style": style,
+             "layout": layout}
     res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR, extra=extra)
     print(f"{name}: {res.steps} steps in {res.wall_s:.0f} s", flush=True)
     return export_one(name, work_dir, out_dir, res.epoch_losses)
@@ -201,7 +212,10 @@ def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | No
         raise NavvizError(f"{work_dir / name / CHECKPOINT_NAME}: a training checkpoint without its train config")
     prov = {"model": name, "train_config": cfg.to_dict(), "generator_config": info.generator.to_dict(),
             "discriminator_config": info.discriminator.to_dict() if info.discriminator else None,
-            "drives": [d.__dict__ for d in TRAIN_DRIVES], "frame_step": FRAME_STEP,
+            "drives": [d.__dict__ for d in training_drives(info.extra.get("layout", "grid-v1"))
+                       if d.name in info.extra.get("sessions", [d.name])], "frame_step": FRAME_STEP,
+            "instruction_style": info.extra.get("instruction_style", "ahead"),
+            "layout": info.extra.get("layout", "grid-v1"),
             "turn_oversample": info.extra.get("turn_oversample", 1),
             "samples": info.extra.get("samples"), "epochs_done": info.epoch, "epochs_planned": cfg.total_epochs,
             "steps": info.step, "train_wall_s": round(float(info.extra.get("wall_s", 0.0)), 1),
@@ -229,6 +243,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--style", choices=("ahead", "whole"), default="ahead",
                     help="instruction style of the training samples (shipped weights: ahead)")
     ap.add_argument("--max-steps", type=int, default=0, help="stop each training after this many steps (smoke test)")
+    ap.add_argument("--drives", type=int, default=0, help="use only the first N training drives (smoke test; 0: all)")
+    ap.add_argument("--drive-frames", type=int, default=0, help="cap every training drive at F frames (smoke test)")
     ap.add_argument("--jobs", type=int, default=1, help="train this many models at once (one process each)")
     ap.add_argument("--threads", type=int, default=0, help="torch threads per training (0: torch's default)")
     ap.add_argument("--epochs", type=int, default=None,
@@ -249,14 +265,14 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.threads:
         torch.set_num_threads(args.threads)
-    folders = simulate_missing(Path(args.sessions_dir), PROC_TRAIN_DRIVES if args.layout == "proc-v1" else TRAIN_DRIVES)
+    folders = simulate_missing(Path(args.sessions_dir), training_drives(args.layout, args.drives, args.drive_frames))
     for f in folders:  # build the sample caches once, before any parallel training reads them
         sessions_samples([f], GENERATOR.input_hw, FRAME_STEP, style=args.style)
     if args.jobs > 1 and len(args.only) > 1:
         return _parallel(args)
     for name in args.only:
         ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay, args.seed,
-                 args.style, args.max_steps)
+                 args.style, args.max_steps, args.layout)
     return 0
 
 
@@ -271,7 +287,8 @@ def _parallel(args: argparse.Namespace) -> int:
             cmd += [] if args.epochs is None else ["--epochs", str(args.epochs)]
             cmd += [] if args.epochs_decay is None else ["--epochs-decay", str(args.epochs_decay)]
             cmd += ["--seed", str(args.seed)] if args.seed else []
-            cmd += ["--layout", args.layout, "--style", args.style, "--max-steps", str(args.max_steps)]
+            cmd += ["--layout", args.layout, "--style", args.style, "--max-steps", str(args.max_steps),
+                    "--drives", str(args.drives), "--drive-frames", str(args.drive_frames)]
             running.append((name, subprocess.Popen(cmd)))
         time.sleep(2.0)
         for name, proc in list(running):
