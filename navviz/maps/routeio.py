@@ -133,7 +133,11 @@ def route_xy_from_file(path: Path, origin_lat_lon: tuple[float, float]) -> np.nd
         raise MapError(path, f"unknown route file type {suffix!r}; expected {', '.join(ROUTE_SUFFIXES)}")
     if suffix == ".csv":
         coords = read_route_csv(path)
-        return coords.xy_m if coords.xy_m is not None else lat_lon_to_enu(coords.lat_lon, origin_lat_lon)
+        if coords.xy_m is not None:
+            return coords.xy_m
+        if coords.lat_lon is None:
+            raise MapError(path, "no lat,lon or x_m,y_m columns")
+        return lat_lon_to_enu(coords.lat_lon, origin_lat_lon)
     from navviz.maps.routefile import read_route_file
 
     return lat_lon_to_enu(np.asarray(read_route_file(path).lat_lon, np.float64), origin_lat_lon)
