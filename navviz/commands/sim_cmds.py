@@ -79,7 +79,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         from navviz.sim.world import build_world
 
         origin = Session.open(out).manifest.georef.origin_lat_lon
-        osm = write_world_osm(build_world(cfg.world_seed), Path(args.osm_out), lambda xy: enu_to_lat_lon(xy, origin))
+        osm = write_world_osm(build_world(cfg.world_seed, cfg.layout), Path(args.osm_out), lambda xy: enu_to_lat_lon(xy, origin))
         print(f"{osm}: the campus as OpenStreetMap data (origin {origin[0]:.6f}, {origin[1]:.6f})")
     return 0
 

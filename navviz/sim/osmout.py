@@ -1,8 +1,8 @@
 """The simulator's world as OpenStreetMap data (``navviz simulate --osm-out FILE.osm``).
 
-Every road edge becomes a ``highway=residential`` way (``width`` = the asphalt, 2 lanes)
-whose end nodes are the junction nodes shared with the other edges, the sidewalks
-``highway=footway`` ways beside it, every building a closed ``building=yes`` way, and the
+Every road edge becomes a ``highway=residential`` way (``width`` = its asphalt, 2 lanes, or
+``oneway=yes`` in its driving direction) whose end nodes are the junction nodes shared with
+the other edges, the sidewalks ``highway=footway`` ways beside it, every building a closed ``building=yes`` way, and the
 campus lawn one ``landuse=grass`` area. So the OSM path (``navviz map --osm``) can be tested
 on a world whose truth is known.
 """
@@ -17,11 +17,10 @@ import numpy as np
 from navviz.maps.osm import NewWay, write_osm
 from navviz.session import classes as C
 from navviz.sim.paths import offset_right
-from navviz.sim.roads import CURB_M, ROAD_HALF_M, SIDEWALK_M
+from navviz.sim.roads import CURB_M, SIDEWALK_M
 from navviz.sim.world import MARGIN_M, World
 
 ToLatLon = Callable[[np.ndarray], np.ndarray]
-SIDEWALK_CENTRE_M = ROAD_HALF_M + CURB_M + SIDEWALK_M / 2
 
 
 class _Ids:
@@ -43,12 +42,18 @@ def world_ways(world: World, to_lat_lon: ToLatLon) -> tuple[dict[int, tuple[floa
     ids = _Ids(to_lat_lon)
     g = world.graph
     junction_id = dict(zip(g.nodes, ids.add(np.array([g.nodes[n] for n in g.nodes]))))
-    road = {"highway": "residential", "width": f"{2 * ROAD_HALF_M:g}", "lanes": "2"}
     ways: list[NewWay] = []
     for (a, b), line in g.edges.items():
+        half = g.profile((a, b)).half_m
+        road = {"highway": "residential", "width": f"{2 * half:g}", "lanes": "2"}
         inner = ids.add(line[1:-1]) if len(line) > 2 else []
-        ways.append(NewWay([junction_id[a], *inner, junction_id[b]], road))
-        for side in (-SIDEWALK_CENTRE_M, SIDEWALK_CENTRE_M):
+        order = [junction_id[a], *inner, junction_id[b]]
+        if (a, b) in g.oneway or (b, a) in g.oneway:
+            road = {**road, "oneway": "yes", "lanes": "1"}
+            order = order if (a, b) in g.oneway else order[::-1]
+        ways.append(NewWay(order, road))
+        walk_m = half + CURB_M + SIDEWALK_M / 2
+        for side in (-walk_m, walk_m):
             walk = offset_right(line, side)[::2]
             ways.append(NewWay(ids.add(walk), {"highway": "footway", "width": f"{SIDEWALK_M:g}"}))
     b = world.static

@@ -90,3 +90,24 @@ def test_instruction_crops_show_the_same_roads_and_turns(pair):
             assert abs(ja.distance_m - jb.distance_m) < 1.5
     assert min(ious) > 0.9
     assert both >= 2
+
+
+def test_a_procedural_world_keeps_its_junctions_widths_and_one_ways(tmp_path):
+    from navviz.maps.geodesy import LocalFrame
+    from navviz.maps.osm import read_osm
+    from navviz.maps.osmmap import osm_map
+    from navviz.sim.osmout import write_world_osm
+    from navviz.sim.world import build_world
+
+    world, frame = build_world(3, "proc-v1"), LocalFrame(30.2655, 120.1230)
+    g = world.graph
+    osm = read_osm(write_world_osm(world, tmp_path / "proc.osm.pbf", frame.to_lat_lon))
+    m = osm_map(osm, frame.to_enu, np.concatenate(list(g.edges.values()))[::50], px_per_m=0.5)
+    truth = np.array([g.nodes[n] for n in g.nodes if g.degree(n) >= 3])
+    assert len(m.graph.junctions) == len(truth) > 10
+    d = np.linalg.norm(m.graph.junctions_xy_m[:, None] - truth[None], axis=2)
+    assert d.min(axis=0).max() < 0.05  # every junction of the world, to the centimetre
+    widths = sorted({round(2 * g.profile(e).half_m, 3) for e in g.edges})
+    assert sorted({round(e.width_m, 3) for e in m.graph.edges}) == widths and len(widths) > 1
+    roads = [w for w in osm.ways if w.tags.get("highway") == "residential"]
+    assert sum(w.tags.get("oneway") == "yes" for w in roads) == len(g.oneway) > 0
