@@ -45,6 +45,7 @@ from navviz.route import (
     sample_offset,
     session_route_points,
 )
+from navviz.route.junctions import graph_probes
 from navviz.route.localize import nearest_route_s
 from navviz.session import Session
 
@@ -212,13 +213,18 @@ def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str
 
 def compliance_rows(session: Session, alignment, models: dict[str, Predictor],
                     renderer: InstructionRenderer, threshold: float = PATH_THRESHOLD) -> list[dict]:
-    """At each junction of the drive's truth, inject every possible fake and check the turn taken."""
+    """At each junction of the drive's truth (else of the map's road graph, an OSM map),
+    inject every possible fake and check the turn taken."""
     path = session.folder / "truth" / "junctions.json"
-    if not path.is_file():
+    if path.is_file():
+        probes = json.loads(path.read_text())
+    elif renderer.graph_junctions is not None:
+        probes = graph_probes(session.pose_at_frames()[:, [0, 1, 3]], renderer.graph_junctions)
+    else:
         return []
     calib = session.manifest.calibration
     rows = []
-    for j in json.loads(path.read_text()):
+    for j in probes:
         f = int(j["frame"])
         if not 0 <= f < session.num_frames:
             continue

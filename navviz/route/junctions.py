@@ -147,3 +147,29 @@ def find_junction_on_graph(junctions: GraphJunctions, out_from_world: np.ndarray
     lo, hi = np.radians(side_deg), np.pi - np.radians(side_deg)
     return JunctionAhead(float(uv[k, 1]), float(ahead_m[k]), bool(np.any((rel > lo) & (rel < hi))),
                          bool(np.any((rel < -lo) & (rel > -hi))))
+
+
+def graph_probes(poses_xyyaw: np.ndarray, junctions: GraphJunctions, before_m: float = 12.0,
+                 lateral_m: float = 6.0, side_deg: float = 30.0) -> list[dict]:
+    """Compliance probes of a drive without simulator truth, on a road graph's junctions:
+    for each junction the drive reaches, the first frame ``before_m`` short of it (within
+    ``lateral_m`` of the drive's heading line) and the options its roads offer there
+    (straight / left / right), as ``[{frame, xy_m, options}]`` like ``truth/junctions.json``."""
+    xy, yaw = np.asarray(poses_xyyaw[:, :2], np.float64), np.asarray(poses_xyyaw[:, 2], np.float64)
+    u = np.stack([np.cos(yaw), np.sin(yaw)], 1)
+    out = []
+    for k, j in enumerate(junctions.xy_m):
+        d = j - xy
+        ahead = (d * u).sum(1)
+        side = np.abs(d[:, 0] * u[:, 1] - d[:, 1] * u[:, 0])
+        near = np.flatnonzero((ahead <= before_m) & (ahead > 0) & (side <= lateral_m))
+        if not len(near) or not np.any((ahead[near[0]:] <= 1.0) & (side[near[0]:] <= lateral_m)):
+            continue  # never this close, or never reached
+        f = int(near[0])
+        rel = np.degrees(np.angle(np.exp(1j * (junctions.arms_rad[k] - yaw[f]))))
+        options = [name for name, hit in (("straight", np.abs(rel) < side_deg),
+                                          ("left", (rel > side_deg) & (rel < 180 - side_deg)),
+                                          ("right", (rel < -side_deg) & (rel > side_deg - 180))) if hit.any()]
+        if len(options) >= 2:
+            out.append({"frame": f, "xy_m": j.tolist(), "options": options})
+    return out

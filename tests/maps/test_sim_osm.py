@@ -111,3 +111,15 @@ def test_a_procedural_world_keeps_its_junctions_widths_and_one_ways(tmp_path):
     assert sorted({round(e.width_m, 3) for e in m.graph.edges}) == widths and len(widths) > 1
     roads = [w for w in osm.ways if w.tags.get("highway") == "residential"]
     assert sum(w.tags.get("oneway") == "yes" for w in roads) == len(g.oneway) > 0
+
+
+def test_compliance_probes_come_from_the_road_graph_without_truth(pair):
+    from navviz.route.junctions import graph_probes
+
+    sim, osm, _ = pair
+    r = InstructionRenderer.for_session(osm)
+    probes = graph_probes(osm.pose_at_frames()[:, [0, 1, 3]], r.graph_junctions)
+    truth = json.loads((sim.folder / L.TRUTH_JUNCTIONS).read_text())
+    assert [sorted(p["options"]) for p in probes] == [sorted(t["options"]) for t in truth]
+    # the truth counts 12 m along the lane, the graph probe 12 m straight ahead: a frame or so apart
+    assert all(abs(p["frame"] - t["frame"]) <= 2 for p, t in zip(probes, truth))
