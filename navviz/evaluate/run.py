@@ -244,8 +244,8 @@ def default_model_of(models: dict, cfg: EvalConfig) -> str | None:
 
 def honest_baselines(models: dict, cfg: EvalConfig, session: Session, inst_cfg: InstructionConfig) -> dict:
     """The trivial baselines for one drive's camera (none unless ``cfg.honest``)."""
-    name = default_model_of(models, cfg)
-    if not cfg.honest or name is None:
+    name = default_model_of(models, cfg) if cfg.honest else None
+    if name is None:
         return {}
     return trivial_predictors(models[name], session.manifest.calibration, inst_cfg)
 
