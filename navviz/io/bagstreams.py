@@ -13,9 +13,10 @@ from pathlib import Path
 import numpy as np
 from rosbags.highlevel import AnyReader
 
+from navviz.io.bagseek import small_messages
 from navviz.io.bagtopics import BAG_ERRORS, tf_topics, topic_types
 from navviz.io.errors import ImportInputError
-from navviz.io.rosmsgs import RosMsg, T_to_xyz_yaw, camera_info, odometry_fast, pose_T, quat_to_R, stamp_s, transform_T
+from navviz.io.rosmsgs import RosMsg, camera_info, odometry_fast, stamp_s, transform_T
 from navviz.io.tftree import TfTree
 from navviz.io.timematch import first_unsorted, interp_xyz_yaw
 from navviz.maps.geodesy import LocalFrame
@@ -67,27 +68,44 @@ def _fixes(path: Path, topic: str, rows: list[tuple[float, float, float, int]]) 
     return Fixes(a[:, 0], a[:, 1:], dropped)
 
 
-def _pose7_T(p: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = quat_to_R(*p[3:])
-    T[:3, 3] = p[:3]
-    return T
+def _pose7(pose: RosMsg) -> np.ndarray:
+    """geometry_msgs/Pose -> (7,) x y z qx qy qz qw."""
+    o, p = pose.orientation, pose.position
+    return np.array([p.x, p.y, p.z, o.x, o.y, o.z, o.w], np.float64)
 
 
 def _odometry(reader: AnyReader, conn, raw: bytes, out: dict) -> tuple[float, np.ndarray]:  # noqa: ANN001
-    """(stamp_s, T_frame_child) of one Odometry: read in place after the first message has
+    """(stamp_s, pose (7,)) of one Odometry: read in place after the first message has
     confirmed the in-place reader against rosbags' deserialiser."""
     if out.get("odom_fast", True) and out["odom_child"] is not None:
         got = odometry_fast(raw, reader.is2)
         if got is not None:
-            return got[0], _pose7_T(got[1])
+            return got
     msg: RosMsg = reader.deserialize(raw, conn.msgtype)
-    t, T = stamp_s(msg), pose_T(msg.pose.pose)
+    t, p7 = stamp_s(msg), _pose7(msg.pose.pose)
     if out["odom_child"] is None:
         out["odom_child"], out["odom_frame"] = msg.child_frame_id, msg.header.frame_id
         got = odometry_fast(raw, reader.is2)
-        out["odom_fast"] = got is not None and abs(got[0] - t) < 1e-9 and np.allclose(_pose7_T(got[1]), T, atol=1e-12)
-    return t, T
+        out["odom_fast"] = got is not None and abs(got[0] - t) < 1e-9 and np.array_equal(got[1], p7)
+    return t, p7
+
+
+def _xyz_yaw_of_pose7(path: Path, topic: str, p7: np.ndarray, T_child_vehicle: np.ndarray) -> np.ndarray:
+    """``(N, 7)`` parent <- child poses -> ``(N, 4)`` x, y, z, yaw of the vehicle, all at once
+    (a per-message 4x4 product costs more than reading the message)."""
+    q = p7[:, 3:]
+    norm = np.linalg.norm(q, axis=1)
+    bad = np.flatnonzero(~np.isfinite(norm) | (norm < 1e-9))
+    if len(bad):
+        raise ImportInputError(path, topic, f"message {bad[0]}: quaternion {q[bad[0]].tolist()} is not a rotation")
+    x, y, z, w = (q / norm[:, None]).T
+    R = np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], 1)
+    R_pv = R @ T_child_vehicle[:3, :3]
+    xyz = p7[:, :3] + R @ T_child_vehicle[:3, 3]
+    return np.c_[xyz, np.arctan2(R_pv[:, 1, 0], R_pv[:, 0, 0])]
 
 
 def _read_light(path: Path, reader: AnyReader, roles: dict[str, str]) -> dict:
@@ -99,7 +117,7 @@ def _read_light(path: Path, reader: AnyReader, roles: dict[str, str]) -> dict:
     conns = [c for c in reader.connections if c.topic in wanted]
     topic = ""
     try:
-        for conn, _, raw in reader.messages(connections=conns):
+        for conn, _, raw in small_messages(reader, conns):
             topic = conn.topic
             if topic == roles["camera_info"]:
                 if out["info"] is None:
@@ -134,8 +152,7 @@ def _odometry_poses(path: Path, topic: str, rows: list, child: str, tf: TfTree,
                                    f"the vehicle frame {vehicle_frame!r} (set --vehicle-frame?)")
     assert T_child_vehicle is not None
     t = np.array([r[0] for r in rows])
-    poses = np.array([T_to_xyz_yaw(r[1] @ T_child_vehicle) for r in rows])
-    return t, poses
+    return t, _xyz_yaw_of_pose7(path, topic, np.array([r[1] for r in rows]).reshape(-1, 7), T_child_vehicle)
 
 
 def _tf_poses(path: Path, tf: TfTree, vehicle_frame: str) -> tuple[np.ndarray, np.ndarray, str]:
