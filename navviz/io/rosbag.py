@@ -14,6 +14,7 @@ y left, z up, best on the ground); camera = the optical frame of camera_info's h
 
 from __future__ import annotations
 
+import struct
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +24,7 @@ from rosbags.highlevel import AnyReader
 from tqdm import tqdm
 
 from navviz.geometry import T_world_vehicle, invert_T
+from navviz.io import ros1fast
 from navviz.io.bagstreams import LightStreams, fit_pose_frame, read_light_streams
 from navviz.io.bagtopics import BAG_ERRORS, assign_roles, open_bag, topic_types
 from navviz.io.errors import ImportInputError
@@ -84,6 +86,24 @@ class _Pass2:
     image_hw: tuple[int, int] | None = None
     dropped_no_pose: int = 0
     dropped_no_scan: int = 0
+    fast: dict = field(default_factory=dict)  # topic -> in-place ROS 1 reader, or False once refused
+
+
+def _deserialize(st: _Pass2, reader: AnyReader, conn, raw: bytes) -> RosMsg:  # noqa: ANN001
+    """A camera or laser message: read in place (``ros1fast``) once its first message has shown
+    the in-place reader to agree with rosbags' deserialiser, else deserialised by rosbags."""
+    fast = st.fast.get(conn.topic)
+    if fast:
+        return fast(raw)
+    msg = reader.deserialize(raw, conn.msgtype)
+    if fast is None:
+        f = None if reader.is2 else ros1fast.READERS.get(conn.msgtype)
+        try:
+            ok = f is not None and ros1fast.agrees(f(raw), msg)
+        except (ValueError, IndexError, struct.error, UnicodeDecodeError):
+            ok = False
+        st.fast[conn.topic] = f if ok else False
+    return msg
 
 
 def _decode_image(st: _Pass2, conn, msg) -> DecodedImage:
@@ -163,7 +183,7 @@ def _camera_laser_pass(st: _Pass2, reader: AnyReader, wr: SessionWriter, opts: R
     try:
         for conn, _, raw in reader.messages(connections=conns):
             topic = conn.topic
-            msg: RosMsg = reader.deserialize(raw, conn.msgtype)
+            msg: RosMsg = _deserialize(st, reader, conn, raw)
             t = stamp_s(msg)
             if topic == las:
                 if st.scans and t <= st.scans[-1][0]:

@@ -136,17 +136,15 @@ def decode_cloud(msg: RosMsg) -> CloudArrays:
         off, dt = fields[name]
         return np.ndarray((n,), dt, buffer=buf, offset=off, strides=(step,))
 
-    (ox, dx), (oy, dy), (oz, dz) = fields["x"], fields["y"], fields["z"]
-    if dx == dy == dz == np.dtype("<f4") and oy == ox + 4 and oz == ox + 8:  # the usual packed x, y, z: one copy
-        xyz = np.array(np.ndarray((n, 3), "<f4", buffer=buf, offset=ox, strides=(step, 4)), np.float32)
-    else:
-        xyz = np.empty((n, 3), np.float32)
-        for k, name in enumerate(("x", "y", "z")):
-            xyz[:, k] = col(name)
+    # one 1-D strided copy per column: numpy copies those ~20x faster than an (n, 3) strided view
+    xyz = np.stack([col(name).astype(np.float32) for name in ("x", "y", "z")], 1)
     inten = np.zeros(n, np.uint8)
     if "intensity" in fields:
         v = col("intensity").astype(np.float32)
-        if v.dtype.kind == "f" and n and np.nanmax(v) <= 1.0:
+        top = v.max() if n else 0.0
+        if not np.isfinite(top) and n:
+            top = np.nanmax(v)
+        if n and top <= 1.0:
             v *= 255.0  # reflectance in [0, 1]
         np.clip(v, 0, 255, out=v)
         inten = v.astype(np.uint8)
