@@ -7,6 +7,7 @@ this file lists them explicitly and turns user errors into one line and exit cod
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from navviz import __version__
@@ -34,13 +35,34 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _stdout_closed() -> int:
+    """The reader of our stdout went away (``navviz info | head -2``): stop quietly, like cat."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())  # so the interpreter's final flush does not fail again
+    return 141  # 128 + SIGPIPE, what a shell reports for a command killed by a closed pipe
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run one subcommand; returns the process exit code."""
+    """Run one subcommand; returns the process exit code.
+
+    User errors (NavvizError) and failures of the machine (OSError: a read-only or full
+    output folder; MemoryError) are one line on stderr and exit 1.
+    """
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except NavvizError as exc:
         print(f"navviz {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:
+        return _stdout_closed()
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"navviz {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        print(f"navviz {args.command}: error: out of memory (is an input far larger than it should be?)",
+              file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"navviz {args.command}: interrupted", file=sys.stderr)

@@ -85,8 +85,8 @@ def parse_offset(text: str | None):  # noqa: ANN201  (navviz.route.instruction.O
         vals = [float(v) for v in text.split(",")]
     except ValueError:
         raise NavvizError(f"--offset: expected LAT,LON[,YAW_DEG] numbers, got {text!r}") from None
-    if len(vals) not in (2, 3):
-        raise NavvizError(f"--offset: expected 2 or 3 numbers, got {text!r}")
+    if len(vals) not in (2, 3) or not np.all(np.isfinite(vals)) or max(abs(vals[0]), abs(vals[1])) > 1000:
+        raise NavvizError(f"--offset: expected 2 or 3 finite numbers (metres within +-1000), got {text!r}")
     return Offset(vals[0], vals[1], float(np.radians(vals[2])) if len(vals) == 3 else 0.0)
 
 

@@ -48,6 +48,8 @@ def run(args: argparse.Namespace) -> int:
     from navviz.evaluate.report import csv_text, markdown, tables
     from navviz.evaluate.run import EvalConfig, evaluate_sessions
 
+    if args.stride < 1 or (args.max_frames is not None and args.max_frames < 1):
+        raise NavvizError(f"--stride and --max-frames must be >= 1, got {args.stride} and {args.max_frames}")
     cfg = EvalConfig(stride=args.stride, max_frames=args.max_frames, seed=args.seed)
     models = _load_models(args.weights, args.models)
     rec = evaluate_sessions([Path(s) for s in args.sessions], models, cfg)

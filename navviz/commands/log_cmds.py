@@ -22,8 +22,8 @@ def _offset(text: str) -> tuple[float, float, float]:
         vals = [float(v) for v in text.split(",")]
     except ValueError:
         vals = []
-    if len(vals) not in (2, 3):
-        raise argparse.ArgumentTypeError(f"expected LAT_M,LON_M[,YAW_DEG], got {text!r}")
+    if len(vals) not in (2, 3) or not all(math.isfinite(v) for v in vals) or max(abs(vals[0]), abs(vals[1])) > 1000:
+        raise argparse.ArgumentTypeError(f"expected LAT_M,LON_M[,YAW_DEG] finite (metres within +-1000), got {text!r}")
     lat, lon, yaw_deg = (*vals, 0.0)[:3]
     return lat, lon, math.radians(yaw_deg)
 

@@ -26,7 +26,7 @@ from navviz.route import (
     sample_offset,
     save_alignment,
 )
-from navviz.session import Session
+from navviz.session import Session, atomic_write_bytes
 
 
 def _pin(kind: str):  # noqa: ANN202
@@ -62,6 +62,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fixed-start", action="store_true", help="the drive starts at the route's first point")
     p.add_argument("--fixed-end", action="store_true", help="the drive ends at the route's last point")
     p.add_argument("--dry-run", action="store_true", help="do not save")
+    p.add_argument("--keep-revision", action="store_true",
+                   help="never prune this revision from alignment.history/ (which keeps the newest 100)")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.set_defaults(func=run_align)
 
@@ -92,8 +94,19 @@ def quality_of(session: Session, alignment) -> dict | None:  # noqa: ANN001
     return alignment_quality(alignment.s_m, np.asarray(session.truth_route_s_m), alignment.heading_rad, yaw).to_dict()
 
 
+def _refuse_duplicate_frames(pins: list[Pin]) -> None:
+    seen: dict[int, Pin] = {}
+    for p in pins:
+        if p.frame in seen:
+            q = seen[p.frame]
+            raise NavvizError(f"frame {p.frame} is pinned twice ({q.kind} {q.frame}:{q.route_index} and "
+                              f"{p.kind} {p.frame}:{p.route_index}); give one --pin/--break per frame")
+        seen[p.frame] = p
+
+
 def run_align(args: argparse.Namespace) -> int:
     session = Session.open(args.session)
+    _refuse_duplicate_frames(list(args.pin) + list(args.breaks))
     settings = AlignSettings(spacing_m=args.spacing, free_start=not args.fixed_start, free_end=not args.fixed_end,
                              source=args.source)
     pins = list(args.pin) + list(args.breaks)
@@ -105,7 +118,8 @@ def run_align(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     al = align_session(session, tuple(pins), settings)
     solve_s = time.perf_counter() - t0
-    new_rev = None if args.dry_run else save_alignment(session.folder, al, expected_revision=revision)
+    new_rev = None if args.dry_run else save_alignment(session.folder, al, expected_revision=revision,
+                                                       keep=args.keep_revision)
     out = {"session": str(session.folder), "frames": al.num_frames, "pins": [p.to_dict() for p in al.pins],
            "settings": settings.to_dict(), "cost_m": al.cost_m, "solve_s": round(solve_s, 4),
            "revision": new_rev, "quality": quality_of(session, al)}
@@ -129,7 +143,13 @@ def _parse_offset(text: str) -> Offset:
         lat, lon, yaw = (float(v) for v in text.split(","))
     except ValueError:
         raise NavvizError(f"--offset: expected LAT,LON,YAW (metres, metres, degrees), got {text!r}") from None
+    if not all(np.isfinite([lat, lon, yaw])) or max(abs(lat), abs(lon)) > MAX_OFFSET_M:
+        raise NavvizError(f"--offset: expected finite metres within +-{MAX_OFFSET_M:g} and degrees, got {text!r}")
     return Offset(lat, lon, float(np.deg2rad(yaw)))
+
+
+MAX_OFFSET_M = 1000.0  # a localization error beyond a kilometre is a typo
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 
 
 def run_instruction(args: argparse.Namespace) -> int:
@@ -140,12 +160,17 @@ def run_instruction(args: argparse.Namespace) -> int:
     offset = _parse_offset(args.offset) if args.offset else None
     if args.level is not None:
         offset = sample_offset(args.level, np.random.default_rng(args.seed), cfg)
+    out = Path(args.out)
+    if out.suffix.lower() not in IMAGE_SUFFIXES:
+        raise NavvizError(f"{out}: unknown image kind; use one of {', '.join(IMAGE_SUFFIXES)}")
+    if not 0 <= args.frame < session.num_frames:
+        raise NavvizError(f"{session.folder}: --frame {args.frame} outside 0..{session.num_frames - 1}")
     alignment, rev = load_alignment(session.folder)
     inst = frame_instruction(session, alignment, args.frame, cfg, source=args.source, offset=offset, fake=args.fake)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(out), np.ascontiguousarray(inst.image[:, :, ::-1])):
-        raise NavvizError(f"{out}: could not write the PNG")
+    ok, buf = cv2.imencode(out.suffix.lower(), np.ascontiguousarray(inst.image[:, :, ::-1]))
+    if not ok:
+        raise NavvizError(f"{out}: could not encode the image")
+    atomic_write_bytes(out, buf.tobytes())
     what = f"fake {args.fake}" if args.fake else "real"
     off = "" if offset is None else (f", offset {offset.lateral_m:+.2f} m left, {offset.longitudinal_m:+.2f} m ahead, "
                                      f"{np.rad2deg(offset.yaw_rad):+.1f} deg")

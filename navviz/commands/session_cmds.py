@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from navviz.errors import NavvizError
 from navviz.session import Session, summary, validate
 
 
@@ -42,7 +43,13 @@ def run_info(args: argparse.Namespace) -> int:
 
 
 def run_validate(args: argparse.Namespace) -> int:
+    from navviz.route.store import validate_alignment
+
+    if args.decode_every < 0:
+        raise NavvizError(f"--decode-every must be >= 0, got {args.decode_every}")
     problems = validate(args.session, decode_every=args.decode_every)
+    if not problems:
+        problems = validate_alignment(args.session)
     for p in problems[:20]:
         print(f"error: {p}", file=sys.stderr)
     if len(problems) > 20:

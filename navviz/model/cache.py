@@ -67,7 +67,7 @@ def build_session_samples(folder: Path | str, input_hw: tuple[int, int], frame_s
 
     ins_cfg, lab_cfg, frame_instruction, weak_label, load_alignment = _settings()
     session = Session.open(folder)
-    alignment, revision = load_alignment(Path(folder))
+    alignment, revision = load_alignment(Path(folder), save=True)
     frames = range(0, session.num_frames, frame_step)
     h, w = input_hw
     images = np.empty((len(frames), h, w, 3), np.uint8)
@@ -110,7 +110,7 @@ def session_samples(folder: Path | str, input_hw: tuple[int, int], frame_step: i
 
     Session.open(folder)  # a clear SessionError before anything else
     ins_cfg, lab_cfg, _, _, load_alignment = _settings()
-    _, revision = load_alignment(folder)
+    _, revision = load_alignment(folder, save=True)
     key = cache_key(folder, input_hw, frame_step, revision, repr((ins_cfg, lab_cfg)))
     target = (cache_dir or default_cache_dir()) / f"{folder.name}-{key}"
     cached = _load(target)

@@ -56,6 +56,9 @@ class Pin:
         return cls(int(d["frame"]), int(d["route_index"]), d.get("kind", "pin"))
 
 
+MIN_SPACING_M, MAX_SPACING_M = 0.05, 1000.0  # route point spacing bounds (finer only costs memory)
+
+
 @dataclass(frozen=True)
 class AlignSettings:
     """Solver settings of the route stage (stored with every alignment)."""
@@ -67,8 +70,8 @@ class AlignSettings:
     max_cells: int = 120_000_000  # cap on DTW cells kept (1 byte each) per block
 
     def __post_init__(self) -> None:
-        if not self.spacing_m > 0:
-            raise NavvizError(f"spacing_m must be > 0, got {self.spacing_m}")
+        if not MIN_SPACING_M <= self.spacing_m <= MAX_SPACING_M:
+            raise NavvizError(f"spacing_m must be within {MIN_SPACING_M:g}..{MAX_SPACING_M:g} m, got {self.spacing_m}")
         if self.source not in ("pose", "gps"):
             raise NavvizError(f"source must be 'pose' or 'gps', got {self.source!r}")
         if self.max_cells < 1000:

@@ -53,8 +53,8 @@ class InstructionConfig:
     def __post_init__(self) -> None:
         if not 16 <= self.size_px <= 4096:
             raise NavvizError(f"instruction size_px must be in 16..4096, got {self.size_px}")
-        if not self.extent_m > 0:
-            raise NavvizError(f"instruction extent_m must be > 0, got {self.extent_m}")
+        if not 0 < self.extent_m <= 10_000:
+            raise NavvizError(f"instruction extent_m must be in (0, 10000] m, got {self.extent_m}")
         if not 0.0 < self.vehicle_row_frac < 1.0:
             raise NavvizError(f"vehicle_row_frac must be in (0, 1), got {self.vehicle_row_frac}")
         if self.route_width_px < 1 or self.ahead_m <= 0 or self.default_turn_m <= 0:

@@ -17,6 +17,8 @@ from navviz.errors import NavvizError
 from navviz.session.layout import DrawnRoute
 from navviz.session.manifest import Georef
 
+MAX_ROUTE_POINTS = 2_000_000  # 4000 km at 2 m: far beyond any drive
+
 
 @dataclass(frozen=True)
 class RoutePoints:
@@ -69,6 +71,9 @@ def route_points(route: DrawnRoute, georef: Georef, spacing_m: float = 2.0) -> R
     drawn_s = _polyline_arclength(drawn_xy)
     seg_heading = _segment_headings(route, drawn_xy)
     length = drawn_s[-1]
+    if not np.isfinite(length) or length / spacing_m > MAX_ROUTE_POINTS:
+        raise NavvizError(f"the drawn route ({length:.0f} m) at {spacing_m:g} m spacing gives more than "
+                          f"{MAX_ROUTE_POINTS} route points")
     n = max(1, int(np.ceil(length / spacing_m - 1e-9)))
     s = np.linspace(0.0, length, n + 1)  # spacing length / n <= spacing_m
     xy = np.stack([np.interp(s, drawn_s, drawn_xy[:, 0]), np.interp(s, drawn_s, drawn_xy[:, 1])], 1)

@@ -7,6 +7,12 @@ undone. Saves are optimistic: ``save_alignment(folder, alignment, expected_revis
 raises ``AlignmentConflict`` when someone else saved since that revision was read (two
 browser tabs). A corrupt file raises ``SessionError`` naming it and is never overwritten
 by a read.
+
+History policy: ``alignment.history/`` keeps the newest ``HISTORY_KEEP`` (100) revisions,
+revision 1 (the first, usually the plain DTW) and every revision saved with ``keep=True``
+(``navviz align --keep-revision``; listed in ``alignment.history/KEEP``); older ones are
+deleted at the next save. Temporary files of a save that was killed (``*.tmp<pid>`` of a
+process that is gone) are deleted at the next save too.
 """
 
 from __future__ import annotations
@@ -25,12 +31,15 @@ import numpy as np
 from navviz.errors import NavvizError, SessionError
 from navviz.route.align import Alignment, AlignSettings, Pin
 from navviz.session import Session, atomic_write_bytes
+from navviz.session import files as F
 from navviz.session import layout as L
 
 SCHEMA = "navviz.alignment"
 SCHEMA_VERSION = 1
 HISTORY_DIR = "alignment.history"
 LOCK_FILE = ".alignment.lock"
+HISTORY_KEEP = 100  # newest revisions kept in the history (besides revision 1 and kept ones)
+KEEP_FILE = "KEEP"  # revisions saved with keep=True, one number a line
 
 
 class AlignmentConflict(NavvizError):
@@ -68,6 +77,8 @@ def _from_dict(d: dict[str, Any]) -> tuple[Alignment, int, int]:
         pins=tuple(Pin.from_dict(p) for p in d["pins"]), settings=AlignSettings.from_dict(d["settings"]),
         cost_m=float(d["cost_m"]),
     )
+    if (al.route_index < 0).any():
+        raise ValueError("result.route_index has negative entries")
     for name in ("route_index", "s_m", "heading_rad", "xy_m"):
         if len(getattr(al, name)) != n:
             raise ValueError(f"result.{name} has {len(getattr(al, name))} entries for {n} frames")
@@ -78,10 +89,15 @@ def _from_dict(d: dict[str, Any]) -> tuple[Alignment, int, int]:
 
 def _read(path: Path) -> tuple[Alignment, int, int]:
     try:
-        return _from_dict(json.loads(path.read_bytes()))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        d = json.loads(F.read_bytes(path))
+        if not isinstance(d, dict):
+            raise TypeError("expected a JSON object")
+        return _from_dict(d)
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as exc:
         raise SessionError(path, f"corrupt alignment file, not valid JSON ({exc}); it was left as it is") from None
-    except (KeyError, ValueError, TypeError, AttributeError, NavvizError) as exc:
+    except SessionError:
+        raise
+    except (KeyError, ValueError, TypeError, AttributeError, OverflowError, NavvizError) as exc:
         raise SessionError(path, f"corrupt alignment file ({exc!r}); it was left as it is") from None
 
 
@@ -127,8 +143,57 @@ def current_revision(folder: Path | str) -> int:
         return hist[-1] if hist else 0
 
 
-def _write(folder: Path, al: Alignment, expected_revision: int, previous: int) -> int:
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def clean_stale_temps(folder: Path) -> list[Path]:
+    """Delete ``*.tmp<pid>`` files of killed saves (their process is gone); returns them."""
+    removed = []
+    for d in (folder, folder / HISTORY_DIR):
+        for p in d.glob("*.tmp*") if d.is_dir() else ():
+            pid = p.name.rsplit(".tmp", 1)[1]
+            if pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)):
+                p.unlink(missing_ok=True)
+                removed.append(p)
+    return removed
+
+
+def kept_revisions(folder: Path | str) -> set[int]:
+    """Revisions saved with ``keep=True`` (never pruned)."""
+    p = Path(folder) / HISTORY_DIR / KEEP_FILE
+    try:
+        return {int(v) for v in F.read_text(p, F.MiB).split() if v.isdigit()}
+    except SessionError:
+        return set()
+
+
+def prune_history(folder: Path, keep_last: int = HISTORY_KEEP) -> list[int]:
+    """Apply the history policy (module docstring); returns the revisions deleted."""
+    revs = alignment_history(folder)
+    keep = set(revs[-keep_last:]) | {1} | kept_revisions(folder)
+    gone = [r for r in revs if r not in keep]
+    for r in gone:
+        _history_path(folder, r).unlink(missing_ok=True)
+    return gone
+
+
+def _write(folder: Path, al: Alignment, expected_revision: int, previous: int, keep: bool = False) -> int:
+    try:
+        return _write_locked(folder, al, expected_revision, previous, keep)
+    except OSError as exc:
+        raise SessionError(folder / L.ALIGNMENT, f"cannot save the alignment ({exc.strerror or exc})") from None
+
+
+def _write_locked(folder: Path, al: Alignment, expected_revision: int, previous: int, keep: bool) -> int:
     with _locked(folder):
+        clean_stale_temps(folder)
         found = current_revision(folder)
         if found != expected_revision:
             raise AlignmentConflict(folder / L.ALIGNMENT, expected_revision, found)
@@ -141,34 +206,41 @@ def _write(folder: Path, al: Alignment, expected_revision: int, previous: int) -
             except SessionError:  # keep the corrupt file for inspection rather than losing it
                 os.replace(path, path.with_name(f"{path.name}.corrupt-{int(time.time())}"))
         atomic_write_bytes(_history_path(folder, revision), data)
+        if keep:
+            kept = sorted(kept_revisions(folder) | {revision})
+            atomic_write_bytes(folder / HISTORY_DIR / KEEP_FILE, "".join(f"{r}\n" for r in kept).encode())
         atomic_write_bytes(path, data)
         _fsync_dir(folder)
+        prune_history(folder)
         return revision
 
 
-def save_alignment(folder: Path | str, alignment: Alignment, expected_revision: int) -> int:
+def save_alignment(folder: Path | str, alignment: Alignment, expected_revision: int, keep: bool = False) -> int:
     """Save ``alignment`` as the next revision; returns it.
 
     ``expected_revision``: the revision the caller loaded (0 when there was no file).
-    Raises AlignmentConflict when the file's revision differs.
+    ``keep``: never prune this revision from the history. Raises AlignmentConflict when the
+    file's revision differs, SessionError when it cannot be written.
     """
     folder = Path(folder)
     if not folder.is_dir():
         raise SessionError(folder, "not a session folder")
-    return _write(folder, alignment, expected_revision, previous=expected_revision)
+    return _write(folder, alignment, expected_revision, previous=expected_revision, keep=keep)
 
 
 def read_alignment(folder: Path | str) -> tuple[Alignment, int] | None:
     """The saved alignment and its revision, or None when the session has none."""
     path = Path(folder) / L.ALIGNMENT
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         return None
     al, rev, _ = _read(path)
     return al, rev
 
 
-def load_alignment(folder: Path | str) -> tuple[Alignment, int]:
-    """The session's alignment and revision; computes and saves one (revision 1) if missing."""
+def load_alignment(folder: Path | str, save: bool = False) -> tuple[Alignment, int]:
+    """The session's alignment and revision. When it has none, one is computed: ``save``
+    (the web tool, the training cache) stores it as revision 1 where the folder is writable;
+    otherwise (read commands never write into a session) it is returned as revision 0."""
     folder = Path(folder)
     got = read_alignment(folder)
     session = Session.open(folder)
@@ -176,12 +248,45 @@ def load_alignment(folder: Path | str) -> tuple[Alignment, int]:
         from navviz.route.align import align_session
 
         al = align_session(session)
+        if not save or not os.access(folder, os.W_OK):
+            return al, 0
         return al, save_alignment(folder, al, expected_revision=0)
     al, rev = got
-    if al.num_frames != session.num_frames:
-        raise SessionError(folder / L.ALIGNMENT, f"alignment has {al.num_frames} frames, "
-                           f"the session {session.num_frames}; re-run navviz align")
+    problem = _mismatch(session, al)
+    if problem:
+        raise SessionError(folder / L.ALIGNMENT, f"{problem}; re-run navviz align")
     return al, rev
+
+
+def _mismatch(session: Session, al: Alignment) -> str | None:
+    """What makes ``al`` unusable with ``session`` (frame count, route indices, pins), or None."""
+    if al.num_frames != session.num_frames:
+        return f"alignment has {al.num_frames} frames, the session {session.num_frames}"
+    from navviz.route.align import session_route_points
+
+    try:
+        m = len(session_route_points(session, al.settings))
+    except NavvizError:
+        return None  # the route itself is broken: that error is the session's, reported when it is used
+    if al.num_frames and int(al.route_index.max()) >= m:
+        return f"route_index up to {int(al.route_index.max())}, the route has {m} points"
+    bad = [p for p in al.pins if p.frame >= session.num_frames or p.route_index >= m]
+    if bad:
+        return f"pin {bad[0].frame}:{bad[0].route_index} outside {session.num_frames} frames x {m} route points"
+    return None
+
+
+def validate_alignment(folder: Path | str) -> list[SessionError]:
+    """The problems of a session's ``alignment.json`` (none when it has no file)."""
+    folder = Path(folder)
+    try:
+        got = read_alignment(folder)
+        if got is None:
+            return []
+        problem = _mismatch(Session.open(folder), got[0])
+    except SessionError as exc:
+        return [exc]
+    return [SessionError(folder / L.ALIGNMENT, problem)] if problem else []
 
 
 def load_revision(folder: Path | str, revision: int) -> Alignment:

@@ -30,6 +30,52 @@ def _matrix(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
     return arr
 
 
+MAX_IMAGE_SIDE_PX = 16384  # camera image sides above this are refused (navviz.session.files)
+MAX_COUNT = 10**10  # no stream of a drive has more records than this
+
+
+def _int(value: Any, name: str, lo: int = 0, hi: int = MAX_COUNT) -> int:
+    """A JSON integer in ``lo..hi`` (no bool, no float, no string)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ManifestError(f"{name}: expected an integer, got {value!r}")
+    if not lo <= int(value) <= hi:
+        raise ManifestError(f"{name}: {value} outside {lo}..{hi}")
+    return int(value)
+
+
+def _float(value: Any, name: str) -> float:
+    """A finite JSON number."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ManifestError(f"{name}: expected a number, got {value!r}")
+    if not np.isfinite(float(value)):
+        raise ManifestError(f"{name}: not a finite number ({value})")
+    return float(value)
+
+
+def _str(value: Any, name: str) -> str:
+    if not isinstance(value, str):
+        raise ManifestError(f"{name}: expected a string, got {value!r}")
+    return value
+
+
+def _dict(value: Any, name: str) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise ManifestError(f"{name}: expected an object, got {value!r}")
+    return value
+
+
+def _bool(value: Any, name: str) -> bool:
+    if not isinstance(value, bool):
+        raise ManifestError(f"{name}: expected true or false, got {value!r}")
+    return value
+
+
+def _pair(value: Any, name: str) -> list[Any]:
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ManifestError(f"{name}: expected a pair of numbers, got {value!r}")
+    return list(value)
+
+
 @dataclass(frozen=True)
 class Calibration:
     """Camera and laser calibration.
@@ -56,9 +102,10 @@ class Calibration:
             ):
                 raise ManifestError(f"calibration.{name}: not a rigid transform")
             object.__setattr__(self, name, T)
-        hw = tuple(int(v) for v in self.image_hw)
-        if len(hw) != 2 or min(hw) <= 0:
-            raise ManifestError(f"calibration.image_hw: expected (H, W) > 0, got {self.image_hw}")
+        K = self.K
+        if not (K[0, 0] > 0 and K[1, 1] > 0 and np.allclose(K[2], [0, 0, 1]) and abs(np.linalg.det(K)) > 1e-9):
+            raise ManifestError(f"calibration.K: not a pinhole intrinsic matrix (fx, fy > 0, last row 0 0 1), got {K.tolist()}")
+        hw = tuple(_int(v, "calibration.image_hw", 1, MAX_IMAGE_SIDE_PX) for v in _pair(self.image_hw, "calibration.image_hw"))
         object.__setattr__(self, "image_hw", hw)
 
     def to_dict(self) -> dict[str, Any]:
@@ -92,7 +139,7 @@ class Georef:
         if abs(np.linalg.det(A[:, :2])) < 1e-12:
             raise ManifestError("georef.world_from_map_px: singular")
         object.__setattr__(self, "world_from_map_px", A)
-        lat, lon = (float(v) for v in self.origin_lat_lon)
+        lat, lon = (_float(v, "georef.origin_lat_lon") for v in _pair(self.origin_lat_lon, "georef.origin_lat_lon"))
         if not (-90 <= lat <= 90 and -180 <= lon <= 180):
             raise ManifestError(f"georef.origin_lat_lon: out of range {self.origin_lat_lon}")
         object.__setattr__(self, "origin_lat_lon", (lat, lon))
@@ -142,7 +189,9 @@ class Provenance:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Provenance:
-        return cls(d["kind"], d["generator"], dict(d.get("params", {})))
+        d = _dict(d, "provenance")
+        return cls(_str(d["kind"], "provenance.kind"), _str(d["generator"], "provenance.generator"),
+                   dict(_dict(d.get("params", {}), "provenance.params")))
 
 
 @dataclass(frozen=True)
@@ -156,17 +205,17 @@ class Counts:
 
     def __post_init__(self) -> None:
         for name in ("frames", "poses", "gps", "laser_points"):
-            if int(getattr(self, name)) < 0:
-                raise ManifestError(f"counts.{name}: negative")
-        if self.frames < 1:
-            raise ManifestError("counts.frames: a session needs at least one frame")
+            _int(getattr(self, name), f"counts.{name}")
+        for name in ("frames", "poses", "gps"):
+            if getattr(self, name) < 1:
+                raise ManifestError(f"counts.{name}: a session needs at least one record of this stream, got 0")
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Counts:
-        return cls(*(int(d[k]) for k in ("frames", "poses", "gps", "laser_points")))
+        return cls(*(_int(d[k], f"counts.{k}") for k in ("frames", "poses", "gps", "laser_points")))
 
 
 @dataclass(frozen=True)
@@ -189,7 +238,7 @@ class Manifest:
             )
         for key in ("camera", "laser", "gps", "pose"):
             rate = self.rates_hz.get(key)
-            if rate is None or not float(rate) > 0:
+            if rate is None or not _float(rate, f"rates_hz.{key}") > 0:
                 raise ManifestError(f"rates_hz.{key}: missing or not positive")
 
     def to_dict(self) -> dict[str, Any]:
@@ -207,22 +256,24 @@ class Manifest:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Manifest:
         try:
-            version = int(d["schema_version"])
+            version = _int(d["schema_version"], "schema_version", 0, 10**6)
             if version != SCHEMA_VERSION:
                 raise ManifestError(
                     f"schema_version: this navviz reads version {SCHEMA_VERSION}, the file says {version}"
                 )
             return cls(
-                name=str(d["name"]),
+                name=_str(d["name"], "name"),
                 provenance=Provenance.from_dict(d["provenance"]),
-                calibration=Calibration.from_dict(d["calibration"]),
-                georef=Georef.from_dict(d["georef"]),
-                counts=Counts.from_dict(d["counts"]),
-                rates_hz=dict(d["rates_hz"]),
-                has_truth=bool(d.get("has_truth", False)),
+                calibration=Calibration.from_dict(_dict(d["calibration"], "calibration")),
+                georef=Georef.from_dict(_dict(d["georef"], "georef")),
+                counts=Counts.from_dict(_dict(d["counts"], "counts")),
+                rates_hz=dict(_dict(d["rates_hz"], "rates_hz")),
+                has_truth=_bool(d.get("has_truth", False), "has_truth"),
                 schema_version=version,
             )
         except KeyError as exc:
             raise ManifestError(f"missing field {exc.args[0]!r}") from None
-        except (TypeError, AttributeError) as exc:
+        except (TypeError, AttributeError, ValueError, OverflowError) as exc:
+            if isinstance(exc, ManifestError):
+                raise
             raise ManifestError(f"malformed field ({exc})") from None

@@ -16,6 +16,7 @@ import cv2
 import numpy as np
 
 from navviz.errors import SessionError
+from navviz.session import files
 from navviz.session import layout as L
 from navviz.session.layout import DrawnRoute, LaserScan
 from navviz.session.manifest import Manifest, ManifestError
@@ -23,11 +24,10 @@ from navviz.session.manifest import Manifest, ManifestError
 
 def _load_npy(path: Path, dtype: np.dtype, shape: tuple[int | None, ...]) -> np.ndarray:
     """Memory-map ``path`` and check dtype and shape (None matches any length)."""
-    if not path.is_file():
-        raise SessionError(path, "missing file")
+    files.check_regular(path)
     try:
         arr = np.load(path, mmap_mode="r", allow_pickle=False)
-    except (ValueError, OSError, EOFError) as exc:
+    except (ValueError, OSError, EOFError, OverflowError) as exc:
         raise SessionError(path, f"unreadable or truncated .npy ({exc})") from None
     if arr.dtype != np.dtype(dtype):
         raise SessionError(path, f"expected dtype {np.dtype(dtype)}, got {arr.dtype}")
@@ -58,6 +58,25 @@ class Session:
         self.truth_route_s_m = (
             _load_npy(f / L.TRUTH_ROUTE_S, np.float64, (c.frames,)) if manifest.has_truth else None
         )
+        self._check_timelines()
+
+    def _check_timelines(self) -> None:
+        """Stamps, poses and GPS finite and stamps increasing (O(frames), small next to the images):
+        every later interpolation and projection relies on it."""
+        f = self.folder
+        for rel, arr in ((L.FRAME_STAMPS, self.frame_stamp_s), (L.POSE_STAMPS, self.pose_stamp_s),
+                         (L.POSES, self.poses_xyz_yaw), (L.GPS_STAMPS, self.gps_stamp_s),
+                         (L.GPS_LAT_LON, self.gps_lat_lon), (L.GPS_ENU, self.gps_enu_m)):
+            bad = ~np.isfinite(np.asarray(arr))
+            if bad.any():
+                row = int(np.nonzero(bad)[0][0])
+                raise SessionError(f / rel, f"{int(bad.any(axis=tuple(range(1, bad.ndim))).sum())} rows with "
+                                   f"NaN or infinite values (first row {row})")
+        for rel, arr in ((L.FRAME_STAMPS, self.frame_stamp_s), (L.POSE_STAMPS, self.pose_stamp_s),
+                         (L.GPS_STAMPS, self.gps_stamp_s)):
+            d = np.diff(np.asarray(arr))
+            if (d <= 0).any():
+                raise SessionError(f / rel, f"timestamps not strictly increasing at index {int(np.argmax(d <= 0)) + 1}")
 
     @classmethod
     def open(cls, folder: Path | str) -> Session:
@@ -66,11 +85,11 @@ class Session:
         if not folder.is_dir():
             raise SessionError(folder, "not a session folder (does not exist or is not a directory)")
         mpath = folder / L.MANIFEST
-        if not mpath.is_file():
+        if not mpath.exists() and not mpath.is_symlink():
             raise SessionError(mpath, "missing file (an unfinished or foreign folder?)")
         try:
-            raw = json.loads(mpath.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raw = json.loads(files.read_text(mpath, 16 * files.MiB))
+        except (json.JSONDecodeError, RecursionError) as exc:
             raise SessionError(mpath, f"not valid JSON ({exc})") from None
         if not isinstance(raw, dict):
             raise SessionError(mpath, "expected a JSON object")
@@ -104,10 +123,8 @@ class Session:
     def image_jpeg(self, i: int) -> bytes:
         """The stored JPEG bytes of frame ``i`` (for viewers that decode themselves)."""
         p = self.image_path(i)
-        try:
-            return p.read_bytes()
-        except FileNotFoundError:
-            raise SessionError(p, "missing camera image") from None
+        h, w = self.manifest.calibration.image_hw
+        return files.read_bytes(p, 4 * h * w + files.MiB)
 
     def image(self, i: int) -> np.ndarray:
         """Camera image of frame ``i``: (H, W, 3) uint8 RGB."""
@@ -115,12 +132,7 @@ class Session:
         data = self.image_jpeg(i)
         if len(data) < 4 or data[:2] != b"\xff\xd8" or data[-2:] != b"\xff\xd9":
             raise SessionError(p, "truncated or not a JPEG")
-        img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
-        hw = self.manifest.calibration.image_hw
-        if img is None:
-            raise SessionError(p, "JPEG does not decode")
-        if img.shape[:2] != hw:
-            raise SessionError(p, f"expected {hw[0]}x{hw[1]} pixels, got {img.shape[0]}x{img.shape[1]}")
+        img = files.decode_image(p, data, cv2.IMREAD_COLOR, expect_hw=self.manifest.calibration.image_hw)
         return img[:, :, ::-1].copy()
 
     def laser(self, i: int) -> LaserScan:
@@ -129,19 +141,19 @@ class Session:
         a, b = int(self.laser_offsets[i]), int(self.laser_offsets[i + 1])
         if not 0 <= a <= b <= len(self._points):
             raise SessionError(self.folder / L.LASER_OFFSETS, f"offsets of frame {i} out of range")
-        return LaserScan(
-            np.array(self._points[a:b]), np.array(self._intensity[a:b]), np.array(self._ring[a:b])
-        )
+        points = np.array(self._points[a:b])
+        if not np.isfinite(points).all():
+            raise SessionError(self.folder / L.LASER_POINTS, f"scan of frame {i} has NaN or infinite points")
+        return LaserScan(points, np.array(self._intensity[a:b]), np.array(self._ring[a:b]))
 
     def truth_classes(self, i: int) -> np.ndarray | None:
         """Simulator truth class ids (H, W) uint8 of frame ``i``, or None without truth."""
         if not self.manifest.has_truth:
             return None
         p = self.folder / L.TRUTH_CLASSES.format(index=self._check_index(i))
-        img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
-        if img is None:
-            raise SessionError(p, "missing or unreadable truth class image")
-        return img
+        h, w = self.manifest.calibration.image_hw
+        data = files.read_bytes(p, 4 * h * w + files.MiB)
+        return files.decode_image(p, data, cv2.IMREAD_UNCHANGED, expect_hw=(h, w))
 
     # -- poses and GPS at frame times --------------------------------------------------
     def pose_at_frames(self, frames: np.ndarray | None = None) -> np.ndarray:
@@ -166,9 +178,8 @@ class Session:
     def map_image(self) -> np.ndarray:
         """Plan-view map: (H, W, 3) uint8 RGB (read once, then cached)."""
         p = self.folder / L.MAP_IMAGE
-        img = cv2.imread(str(p), cv2.IMREAD_COLOR)
-        if img is None:
-            raise SessionError(p, "missing or unreadable map image")
+        data = files.read_bytes(p, 256 * files.MiB)
+        img = files.decode_image(p, data, cv2.IMREAD_COLOR, max_pixels=files.MAX_MAP_PIXELS)
         return img[:, :, ::-1].copy()
 
     @cached_property
@@ -176,10 +187,8 @@ class Session:
         """The drawn route (map pixels + heading labels)."""
         p = self.folder / L.ROUTE
         try:
-            return DrawnRoute.from_dict(json.loads(p.read_text()))
-        except FileNotFoundError:
-            raise SessionError(p, "missing file") from None
-        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+            return DrawnRoute.from_dict(json.loads(files.read_text(p)))
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError, AttributeError, RecursionError) as exc:
             raise SessionError(p, f"malformed route ({exc})") from None
 
     @property

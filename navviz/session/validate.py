@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import os
+import stat
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from navviz.errors import SessionError
+from navviz.session import files
 from navviz.session import layout as L
 from navviz.session.reader import Session
 
@@ -27,33 +30,79 @@ def _increasing(path: Path, arr: np.ndarray, what: str) -> list[SessionError]:
     return []
 
 
-def _check_jpeg(path: Path) -> SessionError | None:
+def _check_jpeg(path: Path, hw: tuple[int, int]) -> SessionError | None:
+    """Markers and the frame header's size (the first 64 KiB and the last 2 bytes only)."""
     try:
+        files.check_regular(path, 4 * hw[0] * hw[1] + files.MiB)
         with open(path, "rb") as f:
-            head = f.read(2)
+            head = f.read(65536)
             f.seek(-2, 2)
             tail = f.read(2)
-    except FileNotFoundError:
-        return SessionError(path, "missing camera image")
+    except SessionError as exc:
+        return exc
     except OSError:
         return SessionError(path, "truncated or unreadable camera image")
-    if head != b"\xff\xd8" or tail != b"\xff\xd9":
+    if head[:2] != b"\xff\xd8" or tail != b"\xff\xd9":
         return SessionError(path, "truncated or not a JPEG (missing start or end marker)")
+    size = files.jpeg_size(head)
+    if size is None:
+        return SessionError(path, "not a JPEG (no frame header in its first 64 KiB)")
+    if size != tuple(hw):
+        return SessionError(path, f"expected {hw[0]}x{hw[1]} pixels, the header says {size[0]}x{size[1]}")
     return None
+
+
+def _check_tree(folder: Path) -> list[SessionError]:
+    """Every entry of the session is a regular file or folder inside it (no FIFO, device or
+    socket; no symlink that leads out of the session or nowhere)."""
+    errs: list[SessionError] = []
+    root = folder.resolve()
+    for dirpath, dirnames, filenames in os.walk(folder):
+        for name in dirnames + filenames:
+            p = Path(dirpath) / name
+            if p.is_symlink():
+                try:
+                    target = p.resolve(strict=True)
+                except (OSError, RuntimeError):
+                    errs.append(SessionError(p, "symlink to nothing (or a loop)"))
+                    continue
+                if not target.is_relative_to(root):
+                    errs.append(SessionError(p, f"symlink leads out of the session (to {target})"))
+                    continue
+            if name in filenames:
+                mode = p.stat().st_mode if not p.is_symlink() else p.resolve().stat().st_mode
+                if not stat.S_ISREG(mode) and not stat.S_ISDIR(mode):
+                    errs.append(SessionError(p, "not a regular file (a FIFO, device or socket)"))
+    return errs
+
+
+def _check_laser(s: Session) -> list[SessionError]:
+    """Finite laser points, in chunks (the array can be far larger than memory)."""
+    pts, step = s._points, 1 << 22
+    for a in range(0, len(pts), step):
+        bad = ~np.isfinite(np.asarray(pts[a:a + step])).all(axis=1)
+        if bad.any():
+            return [SessionError(s.folder / L.LASER_POINTS, f"point {a + int(np.argmax(bad))} is NaN or infinite")]
+    return []
 
 
 def validate(folder: Path | str, decode_every: int = 0) -> list[SessionError]:
     """All problems of a session (empty list if it is sound).
 
-    Opens it with the reader, then checks timestamps, finite values, laser offsets, every
-    JPEG's markers (and fully decodes every ``decode_every``-th image when > 0), the map and
-    route, and the truth files the manifest promises.
+    Checks that every entry is a regular file or folder inside the session (no FIFO, device,
+    or symlink leading out), opens it with the reader, then checks timestamps, finite values,
+    laser offsets and points, every JPEG's markers and header size (and fully decodes every
+    ``decode_every``-th image when > 0), the map and route, and the truth files the manifest
+    promises. (``navviz validate`` also checks ``alignment.json``, see navviz.route.store.)
     """
+    tree = _check_tree(Path(folder)) if Path(folder).is_dir() else []
     try:
         s = Session.open(folder)
     except SessionError as exc:
-        return [exc]
-    f, errs = s.folder, []
+        return [*tree, exc]
+    f, errs = s.folder, tree
+    if s.manifest.counts.poses < 2:
+        errs.append(SessionError(f / L.POSES, "a single precise pose: a trajectory needs at least 2"))
     errs += _increasing(f / L.FRAME_STAMPS, s.frame_stamp_s, "frame stamps")
     errs += _increasing(f / L.POSE_STAMPS, s.pose_stamp_s, "pose stamps")
     errs += _increasing(f / L.GPS_STAMPS, s.gps_stamp_s, "GPS stamps")
@@ -64,7 +113,7 @@ def validate(folder: Path | str, decode_every: int = 0) -> list[SessionError]:
     if off[0] != 0 or off[-1] != s.manifest.counts.laser_points or np.any(np.diff(off) < 0):
         errs.append(SessionError(f / L.LASER_OFFSETS, "offsets must start at 0, never decrease and end at the point count"))
     for i in range(s.num_frames):
-        e = _check_jpeg(s.image_path(i))
+        e = _check_jpeg(s.image_path(i), s.manifest.calibration.image_hw)
         if e is None and decode_every > 0 and i % decode_every == 0:
             try:
                 s.image(i)
@@ -72,13 +121,14 @@ def validate(folder: Path | str, decode_every: int = 0) -> list[SessionError]:
                 e = exc
         if e is not None:
             errs.append(e)
-        if s.manifest.has_truth and not (f / L.TRUTH_CLASSES.format(index=i)).is_file():
+        if s.manifest.has_truth and not (f / L.TRUTH_CLASSES.format(index=i)).exists():
             errs.append(SessionError(f / L.TRUTH_CLASSES.format(index=i), "missing truth class image"))
     for load in (lambda: s.map_image, lambda: s.route):
         try:
             load()
         except SessionError as exc:
             errs.append(exc)
+    errs += _check_laser(s)
     if s.truth_route_s_m is not None:
         errs += _finite(f / L.TRUTH_ROUTE_S, s.truth_route_s_m, "truth route s")
     return errs

@@ -28,7 +28,7 @@ def route_geometry(session: Session, alignment: Any | None = None) -> _route.Rou
 
 def load_alignment(session: Session) -> tuple[Any, int]:
     """(alignment, revision) from the session's store (computed and saved if missing)."""
-    return _route.load_alignment(session.folder)
+    return _route.load_alignment(session.folder, save=True)
 
 
 def make_aligner(session: Session, alignment: Any) -> Any:
