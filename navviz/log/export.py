@@ -10,6 +10,7 @@ reference cycles: +0.2 MB a frame until the cyclic GC runs). Memory then stays f
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import time
 from collections.abc import Callable
@@ -19,6 +20,7 @@ from pathlib import Path
 import rerun as rr
 from tqdm import tqdm
 
+from navviz.atomic import partial_file
 from navviz.log import streams as S
 from navviz.log.recording import close_recording, log_frame, log_session_static, new_recording
 from navviz.log.stages import DriveStages, ExportConfig
@@ -95,10 +97,13 @@ def export_session(
     t0 = time.perf_counter()
     config = config or ExportConfig()
     session = Session.open(session_folder)
-    rec = new_recording(session.name, rrd_path=out, grpc_url=grpc_url)
-    try:
-        n, stages = log_drive(rec, session, config, progress)
-    finally:
-        close_recording(rec)
+    # the .rrd is written beside ``out`` and renamed over it once complete (a kill keeps the old one)
+    with contextlib.ExitStack() as stack:
+        partial = None if out is None else stack.enter_context(partial_file(Path(out)))
+        rec = new_recording(session.name, rrd_path=partial, grpc_url=grpc_url)
+        try:
+            n, stages = log_drive(rec, session, config, progress)
+        finally:
+            close_recording(rec)
     return ExportResult(None if out is None else Path(out), n, time.perf_counter() - t0,
                         tuple(stages.missing), stages.variant)

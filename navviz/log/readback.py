@@ -36,16 +36,43 @@ class RrdSummary:
         return frozenset(self.rows)
 
 
-def _reader(path: Path | str) -> RrdReader:
+FOOTER_MAGIC = b"RRF2FOOT"  # an .rrd that rerun closed properly ends with this and a 4-byte version
+
+
+def has_footer(path: Path | str) -> bool:
+    """Whether ``path`` ends with rerun's footer (the writer finished; not cut off by a kill)."""
+    with open(path, "rb") as f:
+        f.seek(0, 2)
+        if f.tell() < 12:
+            return False
+        f.seek(-12, 2)
+        return f.read(8) == FOOTER_MAGIC
+
+
+def _reader(path: Path | str, salvage: bool = False) -> RrdReader:
+    """A reader of a complete .rrd; ``salvage`` also opens one without a footer (what a kill
+    left), reading the messages that were written whole."""
     p = Path(path)
     if not p.is_file():
         raise NavvizError(f"{p}: no such .rrd file")
-    return RrdReader(p)
+    if not salvage and not has_footer(p):
+        raise NavvizError(f"{p}: incomplete .rrd (no footer: the writer was stopped before the end); "
+                          "pass salvage=True to read what it holds")
+    try:
+        return RrdReader(p)
+    except (RuntimeError, ValueError, OSError) as exc:
+        raise NavvizError(f"{p}: unreadable .rrd ({exc})") from None
 
 
-def read_rrd(path: Path | str) -> RrdSummary:
+def read_rrd(path: Path | str, salvage: bool = False) -> RrdSummary:
     """Summarise the first recording of ``path`` (entities without the ``/`` prefix)."""
-    reader = _reader(path)
+    try:
+        return _summarise(path, _reader(path, salvage))
+    except (RuntimeError, ValueError) as exc:  # rerun raises these for damaged messages
+        raise NavvizError(f"{path}: unreadable .rrd ({exc})") from None
+
+
+def _summarise(path: Path | str, reader: RrdReader) -> RrdSummary:
     recs = reader.recordings()
     if not recs:
         raise NavvizError(f"{path}: holds no recording")
@@ -67,10 +94,11 @@ def read_rrd(path: Path | str) -> RrdSummary:
     )
 
 
-def component_values(path: Path | str, entity: str, component: str, timeline: str = "frame") -> list[tuple[int | None, Any]]:
+def component_values(path: Path | str, entity: str, component: str, timeline: str = "frame",
+                     salvage: bool = False) -> list[tuple[int | None, Any]]:
     """``(time, value)`` of every row of ``entity``'s ``component`` (e.g. "Scalars:scalars"),
     sorted by ``timeline`` (time None for static rows); values as Python lists."""
-    reader = _reader(path)
+    reader = _reader(path, salvage)
     want = "/" + entity.lstrip("/")
     out: list[tuple[int | None, Any]] = []
     for chunk in reader.stream():
@@ -102,10 +130,10 @@ def entity_tree(summary: RrdSummary) -> str:
     return "\n".join(lines)
 
 
-def recording_properties(path: Path | str) -> dict[str, dict[str, Any]]:
+def recording_properties(path: Path | str, salvage: bool = False) -> dict[str, dict[str, Any]]:
     """The recording's properties (``rec.send_property``): name -> {field: value (as logged)}."""
     out: dict[str, dict[str, Any]] = {}
-    for chunk in _reader(path).stream():
+    for chunk in _reader(path, salvage).stream():
         if chunk.entity_path.startswith("/__properties/"):
             batch = chunk.to_record_batch()
             fields = {n.split(":")[-1]: batch.column(n).to_pylist()[-1] for n in batch.schema.names

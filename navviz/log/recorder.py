@@ -17,6 +17,8 @@ from typing import Any
 
 import rerun as rr
 
+from navviz.atomic import commit_file, partial_path
+from navviz.errors import NavvizError
 from navviz.log import streams as S
 from navviz.log.live import LiveViewer
 from navviz.log.recording import FrameProducts, close_recording, log_frame, log_session_static, new_recording
@@ -60,7 +62,10 @@ class SessionRecorder:
               route_xy_m: Any = None, alignment_xy_m: Any = None) -> SessionRecorder:
         """Start recording to ``path`` ("default": ``default_recording_path``; None: live only)."""
         rrd = default_recording_path(session) if path == "default" else (None if path is None else Path(path))
-        rec = new_recording(f"{session.name} (web tool)", rrd_path=rrd,
+        if rrd is not None and rrd.is_dir():
+            raise NavvizError(f"{rrd}: is a folder; give an .rrd file path")
+        # written to a hidden partial beside ``rrd``, renamed to it at close (navviz.atomic)
+        rec = new_recording(f"{session.name} (web tool)", rrd_path=None if rrd is None else partial_path(rrd),
                             grpc_url=None if live is None else live.grpc_url, log_time=True)
         log_session_static(rec, session, route_xy_m, alignment_xy_m)
         recorder = cls(rec, session, rrd)
@@ -105,4 +110,6 @@ class SessionRecorder:
                 self._at(self._frame)
                 S.log_event(self.rec, "recording_stopped")
                 close_recording(self.rec)
+                if self.path is not None:
+                    commit_file(partial_path(self.path), self.path)
         return self.path

@@ -107,7 +107,7 @@ def read_info(path: Path | str) -> CheckpointInfo:
         train = TrainConfig.from_dict(json.loads(meta["train_config"])) if "train_config" in meta else None
         return CheckpointInfo(gen, disc, train, int(meta.get("epoch", 0)), int(meta.get("step", 0)),
                               json.loads(meta.get("extra", "{}")))
-    except (KeyError, ValueError, TypeError, NavvizError) as exc:
+    except (KeyError, ValueError, TypeError, AttributeError, RecursionError, NavvizError) as exc:
         raise CheckpointError(path, f"bad model metadata ({exc})") from None
 
 
@@ -115,7 +115,10 @@ def load_networks(path: Path | str) -> tuple[UnetGenerator, PatchDiscriminator |
     """Rebuild the generator (and the discriminator, if stored) from a checkpoint, float32 on CPU."""
     path = Path(path)
     info = read_info(path)
-    tensors = load_file(str(path))
+    try:
+        tensors = load_file(str(path))
+    except (SafetensorError, OSError, ValueError) as exc:
+        raise CheckpointError(path, f"unreadable tensors ({exc})") from None
     gen = UnetGenerator(info.generator)
     _load_into(gen, tensors, "G.", path)
     disc = None
@@ -130,6 +133,10 @@ def _load_into(net: nn.Module, tensors: dict[str, torch.Tensor], prefix: str, pa
     ref = net.state_dict()
     if set(state) != set(ref) or any(state[k].shape != ref[k].shape for k in ref):
         raise CheckpointError(path, f"{prefix[:-1]} tensors do not match the stored config")
+    bad = [k for k, v in state.items() if v.is_floating_point() and not torch.isfinite(v).all()]
+    if bad:
+        raise CheckpointError(path, f"{prefix[:-1]} weights with NaN or infinite values ({len(bad)} tensors, "
+                              f"first {prefix}{bad[0]}): the model would predict NaN")
     net.load_state_dict({k: v.to(ref[k].dtype) for k, v in state.items()})
 
 

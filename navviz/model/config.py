@@ -30,6 +30,18 @@ def _from_dict(cls: type, raw: dict[str, Any]) -> Any:
     return cls(**kwargs)
 
 
+MAX_CHANNELS = 64  # input / output channels of a network
+MAX_FILTERS = 512  # ngf / ndf: 512 already makes a 2.5 GB generator
+MAX_INPUT_SIDE_PX = 4096  # network input sides
+
+
+def _bounded_int(owner: str, name: str, value: Any, lo: int, hi: int) -> None:
+    """Refuse a setting that is not an int in ``lo..hi`` (a checkpoint's metadata is untrusted:
+    ``ngf=100000`` would ask torch for 40 TB)."""
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ModelConfigError(f"{owner}.{name} must be an integer in {lo}..{hi}, got {value!r}")
+
+
 @dataclass(frozen=True)
 class GeneratorConfig:
     """A pix2pix UNet generator with skip connections.
@@ -47,6 +59,18 @@ class GeneratorConfig:
     dropout_at_inference: bool = False  # pix2pix keeps dropout on at test time; off = deterministic
 
     def __post_init__(self) -> None:
+        if not isinstance(self.input_hw, tuple) or len(self.input_hw) != 2:
+            raise ModelConfigError(f"GeneratorConfig.input_hw must be (H, W), got {self.input_hw!r}")
+        for name, value, lo, hi in (("input_hw", self.input_hw[0], 1, MAX_INPUT_SIDE_PX),
+                                    ("input_hw", self.input_hw[1], 1, MAX_INPUT_SIDE_PX),
+                                    ("in_channels", self.in_channels, 1, MAX_CHANNELS),
+                                    ("out_channels", self.out_channels, 1, MAX_CHANNELS),
+                                    ("ngf", self.ngf, 1, MAX_FILTERS), ("depth", self.depth, 2, 9),
+                                    ("dropout_blocks", self.dropout_blocks, 0, 9)):
+            _bounded_int("GeneratorConfig", name, value, lo, hi)
+        if not isinstance(self.dropout_at_inference, bool):
+            raise ModelConfigError(f"GeneratorConfig.dropout_at_inference must be true or false, got "
+                                   f"{self.dropout_at_inference!r}")
         h, w = self.input_hw
         if self.depth < 2 or self.depth > 9:
             raise ModelConfigError(f"GeneratorConfig.depth must be in 2..9, got {self.depth}")
@@ -83,6 +107,9 @@ class DiscriminatorConfig:
     n_layers: int = 3  # strided conv layers after the first
 
     def __post_init__(self) -> None:
+        for name, value, lo, hi in (("in_channels", self.in_channels, 1, MAX_CHANNELS),
+                                    ("ndf", self.ndf, 1, MAX_FILTERS), ("n_layers", self.n_layers, 1, 6)):
+            _bounded_int("DiscriminatorConfig", name, value, lo, hi)
         if self.in_channels < 1 or self.ndf < 1 or not 1 <= self.n_layers <= 6:
             raise ModelConfigError(
                 f"DiscriminatorConfig: need in_channels >= 1, ndf >= 1, n_layers in 1..6; got {self}")

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from navviz.atomic import staged_folder
 from navviz.errors import SessionError
 from navviz.geometry import T_world_vehicle
 from navviz.session import LaserScan, Provenance, SessionWriter, atomic_write_bytes
@@ -118,7 +119,8 @@ def simulate(config: SimConfig, out_folder: Path | str, overwrite: bool = False,
                        config.gps_bias_tau_s, config.gps_noise_sigma_m, np.random.default_rng([config.drive_seed, 17]))
     route_s = drawing.drawn_s_of(d.s_m)
     noise = np.random.default_rng([config.drive_seed, 19])
-    with SessionWriter(out, overwrite=overwrite, jpeg_quality=config.jpeg_quality) as wr:
+    # written beside ``out`` and swapped in when complete: a kill keeps the old session (navviz.atomic)
+    with staged_folder(out) as tmp, SessionWriter(tmp, jpeg_quality=config.jpeg_quality) as wr:
         for i in tqdm(range(len(d.stamp_s)), desc="rendering", unit="frame", disable=not progress):
             T = T_world_vehicle(*d.poses_xyz_yaw[i])
             boxes = Boxes.concat([world.static, d.moving[i]])
@@ -134,7 +136,7 @@ def simulate(config: SimConfig, out_folder: Path | str, overwrite: bool = False,
             gps_lat_lon=enu_to_lat_lon(gps.enu_m, georef.origin_lat_lon), gps_enu_m=gps.enu_m, map_rgb=map_rgb,
             route=drawing.route,
         )
-    atomic_write_bytes(out / L.TRUTH_JUNCTIONS, json.dumps(junction_truth(d.path, d.s_m), indent=1).encode())
+        atomic_write_bytes(tmp / L.TRUTH_JUNCTIONS, json.dumps(junction_truth(d.path, d.s_m), indent=1).encode())
     return out
 
 

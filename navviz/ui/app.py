@@ -8,6 +8,7 @@ sessions root.
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 import threading
 import time
@@ -106,6 +107,10 @@ def build_app(sessions_root: Path, session_name: str | None = None, host: str = 
             page = app.pages.pop(client.client_id, None)
         if page is not None:
             page.close()
+            del page
+            # a page's panels and callbacks form reference cycles that only the cycle collector
+            # frees: collect now (off the event loop) so its memory, mapped session and fds come back
+            threading.Thread(target=gc.collect, name="navviz-free-page", daemon=True).start()
 
     return app
 

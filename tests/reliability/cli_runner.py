@@ -46,15 +46,20 @@ def run_cli_jobs(jobs: list[tuple[str, list[str]]], cwd: Path, parallel: int = 2
     """Run ``navviz ARGV`` for each ``(id, argv)`` in ``cwd``, ``parallel`` at a time."""
     lines = "".join(json.dumps({"id": i, "argv": a, "cwd": str(cwd)}) + "\n" for i, a in jobs)
     env = {**os.environ, "PYTHONPATH": str(REPO), "OMP_NUM_THREADS": "1", "TQDM_DISABLE": "1"}
-    budget = timeout_s * (len(jobs) / parallel + 2) + 60
-    proc = subprocess.run([sys.executable, str(FORKSERVER), str(parallel), str(timeout_s)], input=lines,
-                          capture_output=True, text=True, env=env, timeout=budget)
-    if proc.returncode != 0:
-        raise RuntimeError(f"forkserver failed: {proc.stderr[-2000:]}")
     argv_of = dict(jobs)
     out = {}
-    for line in proc.stdout.splitlines():
-        r = json.loads(line)
-        out[r["id"]] = Outcome(r["id"], tuple(argv_of[r["id"]]), r["rc"], r["hung"], r["seconds"],
-                               r["stdout"], r["stderr"])
+    log = open(os.environ["NAVVIZ_MATRIX_LOG"], "a") if os.environ.get("NAVVIZ_MATRIX_LOG") else None  # noqa: SIM115
+    with subprocess.Popen([sys.executable, str(FORKSERVER), str(parallel), str(timeout_s)], stdin=subprocess.PIPE,
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env) as proc:
+        proc.stdin.write(lines)
+        proc.stdin.close()
+        for line in proc.stdout:  # every job ends within timeout_s: the server kills it otherwise
+            r = json.loads(line)
+            o = Outcome(r["id"], tuple(argv_of[r["id"]]), r["rc"], r["hung"], r["seconds"], r["stdout"], r["stderr"])
+            out[o.id] = o
+            if log:
+                print(("ok  " if o.clean else "BAD ") + o.describe()[:400], file=log, flush=True)
+        err = proc.stderr.read()
+    if proc.returncode != 0:
+        raise RuntimeError(f"forkserver failed: {err[-2000:]}")
     return out

@@ -1,0 +1,90 @@
+"""Soak: 20 websocket clients connect to the real web tool on 127.0.0.1 and leave, one every
+3 s over 60 s; afterwards the server's memory, threads and open files come back within a
+stated margin of the baseline (measured after one warm-up client, when the model and caches
+are loaded). Real viser handshakes with the page's own Origin; each client stays until its
+page has been built and drawn.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import threading
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+import viser
+from factories import write_tiny_session
+from websockets.sync.client import connect
+
+from navviz.ui.app import build_app
+
+CLIENTS, OVER_S = 20, 60.0
+MARGIN = {"rss_mib": 150.0, "threads": 4, "fds": 12}  # the stated margin over the baseline
+SETTLE_S = 45.0  # how long the server may take to give everything back after the last client
+
+
+def _usage() -> dict[str, float]:
+    p = psutil.Process()
+    return {"rss_mib": p.memory_info().rss / 2**20, "threads": threading.active_count(), "fds": p.num_fds()}
+
+
+def _visit(port: int, app, stay_s: float) -> None:  # noqa: ANN001
+    """One tab: handshake, wait until its page exists, stay ``stay_s``, leave."""
+    known = set(app.pages)
+    with connect(f"ws://127.0.0.1:{port}", origin=f"http://127.0.0.1:{port}",
+                 subprotocols=[f"viser-v{viser.__version__}"], open_timeout=60, max_size=None) as ws:
+        app.wait_for_new_page(known, timeout_s=120)
+        t_end = time.monotonic() + stay_s
+        while time.monotonic() < t_end:
+            try:
+                ws.recv(timeout=0.2)
+            except TimeoutError:
+                pass
+
+
+def _within(now: dict, base: dict) -> bool:
+    return all(now[k] - base[k] <= MARGIN[k] for k in MARGIN)
+
+
+@pytest.mark.slow
+def test_twenty_clients_leave_nothing_behind(tmp_path: Path) -> None:
+    root = tmp_path / "sessions"
+    write_tiny_session(root / "drive", frames=30, h=128, w=256)
+    app = build_app(root, "drive", port=0)
+    port = app.server.get_port()
+    try:
+        _visit(port, app, 2.0)  # warm-up: model, caches, viser's threads
+        _wait(lambda: not app.pages, 60)
+        time.sleep(1.0)
+        base = _usage()
+        visitors = []
+        for _ in range(CLIENTS):
+            t = threading.Thread(target=_visit, args=(port, app, 4.0))
+            t.start()
+            visitors.append(t)
+            time.sleep(OVER_S / CLIENTS)
+        for t in visitors:
+            t.join(timeout=180)
+        peak = _usage()
+        _wait(lambda: not app.pages, 60)
+        t0 = time.monotonic()
+        _wait(lambda: _within(_usage(), base), SETTLE_S)
+        after = _usage()
+        settle_s = time.monotonic() - t0
+    finally:
+        app.stop()
+    result = {"clients": CLIENTS, "over_s": OVER_S, "baseline": base, "peak": peak, "after": after,
+              "settle_s": round(settle_s, 1), "margin": MARGIN}
+    print(json.dumps(result))
+    if os.environ.get("NAVVIZ_RELIABILITY_OUT"):
+        Path(os.environ["NAVVIZ_RELIABILITY_OUT"]).with_name("soak.json").write_text(json.dumps(result, indent=1))
+    assert _within(after, base), result
+
+
+def _wait(cond, timeout_s: float) -> None:  # noqa: ANN001
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end and not cond():
+        time.sleep(0.25)
