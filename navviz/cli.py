@@ -62,7 +62,9 @@ def main(argv: list[str] | None = None) -> int:
     """
     args = build_parser().parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        rc = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, inside the handlers below, not at exit
+        return rc
     except NavvizError as exc:
         print(f"navviz {args.command}: error: {exc}", file=sys.stderr)
         return 1

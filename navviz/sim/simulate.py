@@ -103,6 +103,9 @@ def simulate(config: SimConfig, out_folder: Path | str, overwrite: bool = False,
     out = Path(out_folder)
     if (out / L.MANIFEST).exists() and not overwrite:
         raise SessionError(out, "a session already exists here (use --overwrite to replace it)")
+    if out.exists() and not out.is_dir():
+        raise SessionError(out, "exists and is not a folder")
+    out.parent.mkdir(parents=True, exist_ok=True)  # fail on an unwritable place before minutes of work
     world = build_world(config.world_seed, config.layout)
     d = drive(world, config, progress)
     look = make_appearance(world, config.drive_seed, config.shadows)

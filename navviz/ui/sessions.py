@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from navviz.errors import NavvizError
+from navviz.errors import NavvizError, SessionError
+from navviz.session import files
 from navviz.session import layout as L
 
 
@@ -56,21 +57,24 @@ def resolve_session(root: Path, name: str) -> Path:
 def _km_driven(folder: Path) -> float | None:
     """Kilometres along the precise poses (memory-mapped; None if unreadable)."""
     try:
+        files.check_regular(folder / L.POSES)  # a FIFO would block np.load
         xy = np.load(folder / L.POSES, mmap_mode="r", allow_pickle=False)[:, :2]
         return float(np.sum(np.linalg.norm(np.diff(np.asarray(xy), axis=0), axis=1))) / 1000.0
-    except (OSError, ValueError, IndexError):
+    except (OSError, ValueError, IndexError, TypeError, SessionError):
         return None
 
 
 def _summary(folder: Path) -> SessionInfo:
     """Read only the manifest (cheap for any drive length)."""
     try:
-        raw = json.loads((folder / L.MANIFEST).read_text())
+        raw = json.loads(files.read_text(folder / L.MANIFEST, files.MiB))  # never blocks on a FIFO
         frames = int(raw["counts"]["frames"])
         prov = raw.get("provenance", {})
         kind, source = str(prov.get("kind", "?")), str(prov.get("generator", ""))
         return SessionInfo(folder.name, frames, _km_driven(folder), f"{kind}: {source}" if source else kind)
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+    except SessionError as exc:
+        return SessionInfo(folder.name, 0, None, "?", problem=str(exc))
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
         return SessionInfo(folder.name, 0, None, "?", problem=f"{folder / L.MANIFEST}: {exc}")
 
 

@@ -58,8 +58,7 @@ def _collect(job: dict, pid: int, t0: float, hung: bool, status: int, tmp: str) 
 def serve(parallel: int, timeout_s: float) -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     import navviz.cli  # noqa: F401  - import once, every child inherits it
-    import navviz.log.export  # noqa: F401
-    import navviz.model  # noqa: F401
+    import navviz.model  # noqa: F401  (not rerun: its import starts threads, which a fork must not copy)
 
     jobs = [json.loads(line) for line in sys.stdin if line.strip()]
     running: dict[int, tuple[dict, float]] = {}

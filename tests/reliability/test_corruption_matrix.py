@@ -34,10 +34,11 @@ def matrix(tmp_path_factory: pytest.TempPathFactory) -> dict:
     base = make_base(root / "base")
     jobs = []
     for name, corrupt in {"uncorrupted": lambda f: None, **CORRUPTIONS}.items():
+        for copy in ("read", "align"):  # align writes into its session: its own copy; the others only read
+            shutil.copytree(base, root / f"{name}.{copy}", symlinks=True)
+            corrupt(root / f"{name}.{copy}")
         for cmd, template in COMMANDS.items():
-            folder, out = root / f"{name}.{cmd}", root / f"{name}.{cmd}.out"
-            shutil.copytree(base, folder, symlinks=True)
-            corrupt(folder)
+            folder, out = root / f"{name}.{'align' if cmd == 'align' else 'read'}", root / f"{name}.{cmd}.out"
             out.mkdir()
             jobs.append((f"{name}/{cmd}", [a.format(s=folder, o=out) for a in template]))
     return run_cli_jobs(jobs, cwd=root, parallel=2, timeout_s=TIMEOUT_S)
