@@ -4,8 +4,8 @@ on a hang) and reports ``{"rc", "hung", "seconds", "stdout", "stderr"}`` per job
 
 Started by ``tests/reliability/cli_runner.py`` as ``python forkserver.py PARALLEL TIMEOUT_S`` with
 one JSON job per stdin line (``{"id", "argv", "cwd"}``). The parent never runs torch, so the
-children start from a clean OpenMP state; each child runs one intra-op thread (jobs run side
-by side on a 2-core machine).
+children start from a clean OpenMP state; OMP_NUM_THREADS=1, set before torch is imported,
+gives each child one intra-op thread (jobs run side by side on a 2-core machine).
 """
 
 from __future__ import annotations
@@ -29,10 +29,7 @@ def _child(argv: list[str], cwd: str, out: str, err: str) -> None:
     os.chdir(cwd)
     rc = 1
     try:
-        import torch
-
-        torch.set_num_threads(1)
-        from navviz.cli import main
+        from navviz.cli import main  # (no torch.set_num_threads here: after a fork it took 27 s)
 
         rc = int(main(argv) or 0)
     except SystemExit as exc:  # argparse errors exit 2, as the console script would

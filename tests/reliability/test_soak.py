@@ -13,15 +13,20 @@ import threading
 import time
 from pathlib import Path
 
+import msgspec
 import psutil
 import pytest
 import viser
 from factories import write_tiny_session
+from viser._messages import ViewerCameraMessage
 from websockets.sync.client import connect
 
 from navviz.ui.app import build_app
 
 CLIENTS, OVER_S = 20, 60.0
+CAMERA = msgspec.msgpack.encode(ViewerCameraMessage(
+    wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 0.0, 10.0), fov=1.0, near=0.01, far=1000.0, image_height=600,
+    image_width=800, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, 0.0, 1.0)).as_serializable_dict())
 MARGIN = {"rss_mib": 150.0, "threads": 4, "fds": 12}  # the stated margin over the baseline
 SETTLE_S = 45.0  # how long the server may take to give everything back after the last client
 
@@ -36,6 +41,7 @@ def _visit(port: int, app, stay_s: float) -> None:  # noqa: ANN001
     known = set(app.pages)
     with connect(f"ws://127.0.0.1:{port}", origin=f"http://127.0.0.1:{port}",
                  subprotocols=[f"viser-v{viser.__version__}"], open_timeout=60, max_size=None) as ws:
+        ws.send(CAMERA)  # viser counts a client as connected at its first camera message, as the browser sends
         app.wait_for_new_page(known, timeout_s=120)
         t_end = time.monotonic() + stay_s
         while time.monotonic() < t_end:
