@@ -73,13 +73,13 @@ def run_simulate(args: argparse.Namespace) -> int:
     out = simulate(cfg, Path(args.out), overwrite=args.overwrite, progress=True)
     print(f"{out}: simulated in {time.perf_counter() - t0:.1f} s")
     if args.osm_out is not None:
+        from navviz.maps.geodesy import enu_to_lat_lon
         from navviz.session import Session
-        from navviz.sim.gps import enu_to_lat_lon
         from navviz.sim.osmout import write_world_osm
         from navviz.sim.world import build_world
 
         origin = Session.open(out).manifest.georef.origin_lat_lon
-        osm = write_world_osm(build_world(cfg.world_seed), Path(args.osm_out), lambda xy: enu_to_lat_lon(xy, origin))
+        osm = write_world_osm(build_world(cfg.world_seed, cfg.layout), Path(args.osm_out), lambda xy: enu_to_lat_lon(xy, origin))
         print(f"{osm}: the campus as OpenStreetMap data (origin {origin[0]:.6f}, {origin[1]:.6f})")
     return 0
 

@@ -15,7 +15,7 @@ from rosbags.highlevel import AnyReader
 
 from navviz.io.bagtopics import BAG_ERRORS, tf_topics, topic_types
 from navviz.io.errors import ImportInputError
-from navviz.io.rosmsgs import T_to_xyz_yaw, camera_info, pose_T, stamp_s, transform_T
+from navviz.io.rosmsgs import RosMsg, T_to_xyz_yaw, camera_info, odometry_fast, pose_T, quat_to_R, stamp_s, transform_T
 from navviz.io.tftree import TfTree
 from navviz.io.timematch import first_unsorted, interp_xyz_yaw
 from navviz.maps.geodesy import LocalFrame
@@ -67,6 +67,29 @@ def _fixes(path: Path, topic: str, rows: list[tuple[float, float, float, int]]) 
     return Fixes(a[:, 0], a[:, 1:], dropped)
 
 
+def _pose7_T(p: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = quat_to_R(*p[3:])
+    T[:3, 3] = p[:3]
+    return T
+
+
+def _odometry(reader: AnyReader, conn, raw: bytes, out: dict) -> tuple[float, np.ndarray]:  # noqa: ANN001
+    """(stamp_s, T_frame_child) of one Odometry: read in place after the first message has
+    confirmed the in-place reader against rosbags' deserialiser."""
+    if out.get("odom_fast", True) and out["odom_child"] is not None:
+        got = odometry_fast(raw, reader.is2)
+        if got is not None:
+            return got[0], _pose7_T(got[1])
+    msg: RosMsg = reader.deserialize(raw, conn.msgtype)
+    t, T = stamp_s(msg), pose_T(msg.pose.pose)
+    if out["odom_child"] is None:
+        out["odom_child"], out["odom_frame"] = msg.child_frame_id, msg.header.frame_id
+        got = odometry_fast(raw, reader.is2)
+        out["odom_fast"] = got is not None and abs(got[0] - t) < 1e-9 and np.allclose(_pose7_T(got[1]), T, atol=1e-12)
+    return t, T
+
+
 def _read_light(path: Path, reader: AnyReader, roles: dict[str, str]) -> dict:
     """One pass over the light topics; returns the raw rows per kind."""
     types = topic_types(reader)
@@ -82,7 +105,10 @@ def _read_light(path: Path, reader: AnyReader, roles: dict[str, str]) -> dict:
                 if out["info"] is None:
                     out["info"] = reader.deserialize(raw, conn.msgtype)
                 continue
-            msg = reader.deserialize(raw, conn.msgtype)
+            if topic == roles.get("pose"):
+                out["odom"].append(_odometry(reader, conn, raw, out))
+                continue
+            msg: RosMsg = reader.deserialize(raw, conn.msgtype)
             if topic in static_topics or topic in dyn_topics:
                 for tr in msg.transforms:
                     T = transform_T(tr.transform)
@@ -90,9 +116,6 @@ def _read_light(path: Path, reader: AnyReader, roles: dict[str, str]) -> dict:
                         out["tf"].add_static(tr.header.frame_id, tr.child_frame_id, T)
                     else:
                         out["tf"].add_moving(tr.header.frame_id, tr.child_frame_id, stamp_s(tr), T)
-            elif topic == roles.get("pose"):
-                out["odom"].append((stamp_s(msg), pose_T(msg.pose.pose)))
-                out["odom_child"], out["odom_frame"] = msg.child_frame_id, msg.header.frame_id
             else:
                 key = "gps" if topic == roles.get("gps") else "rtk"
                 out[key].append((stamp_s(msg), float(msg.latitude), float(msg.longitude), int(msg.status.status)))
@@ -103,12 +126,13 @@ def _read_light(path: Path, reader: AnyReader, roles: dict[str, str]) -> dict:
 
 def _odometry_poses(path: Path, topic: str, rows: list, child: str, tf: TfTree,
                     vehicle_frame: str) -> tuple[np.ndarray, np.ndarray]:
-    T_child_vehicle = np.eye(4)
+    T_child_vehicle: np.ndarray | None = np.eye(4)
     if child.lstrip("/") != vehicle_frame:
         T_child_vehicle = tf.static(child, vehicle_frame)
         if T_child_vehicle is None:
             raise ImportInputError(path, topic, f"odometry child frame {child!r} has no /tf_static link to "
                                    f"the vehicle frame {vehicle_frame!r} (set --vehicle-frame?)")
+    assert T_child_vehicle is not None
     t = np.array([r[0] for r in rows])
     poses = np.array([T_to_xyz_yaw(r[1] @ T_child_vehicle) for r in rows])
     return t, poses
@@ -119,7 +143,7 @@ def _tf_poses(path: Path, tf: TfTree, vehicle_frame: str) -> tuple[np.ndarray, n
         for (_, child) in list(tf.moving):
             T_child_vehicle = np.eye(4) if child == vehicle_frame else tf.static(child, vehicle_frame)
             got = tf.dynamic_chain(root, child) if T_child_vehicle is not None else None
-            if got is not None:
+            if got is not None and T_child_vehicle is not None:
                 t, xyz_yaw = got
                 c, s = np.cos(xyz_yaw[:, 3]), np.sin(xyz_yaw[:, 3])
                 off = T_child_vehicle[:3, 3]

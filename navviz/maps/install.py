@@ -19,6 +19,7 @@ from navviz.maps.osm import MapError
 from navviz.maps.roadgraph import ROAD_GRAPH, RoadGraph
 from navviz.session import DrawnRoute, Georef, Session, atomic_write_bytes
 from navviz.session import layout as L
+from navviz.session.stale import mark_alignment_stale
 
 
 def route_in_new_map(route: DrawnRoute, old: Georef, new: Georef) -> DrawnRoute:
@@ -27,8 +28,9 @@ def route_in_new_map(route: DrawnRoute, old: Georef, new: Georef) -> DrawnRoute:
 
 
 def install_map(folder: Path | str, map_rgb: np.ndarray, world_from_map_px: np.ndarray,
-                graph: RoadGraph | None, source: Path | str) -> Path:
-    """Write ``map_rgb (H, W, 3) uint8`` as the session's map; returns the map path.
+                graph: RoadGraph | None, source: Path | str) -> tuple[Path, bool]:
+    """Write ``map_rgb (H, W, 3) uint8`` as the session's map; returns the map path and
+    whether a saved alignment was marked stale (as ``navviz map --map`` does).
 
     Raises MapError (naming ``source``) when the session's route would lie outside the new map.
     A previous road graph is removed when ``graph`` is None (a raster map has none).
@@ -56,4 +58,5 @@ def install_map(folder: Path | str, map_rgb: np.ndarray, world_from_map_px: np.n
     if route is not None:
         atomic_write_bytes(folder / L.ROUTE, route.to_json().encode())
     atomic_write_bytes(folder / L.MANIFEST, json.dumps(manifest.to_dict(), indent=1).encode())
-    return folder / L.MAP_IMAGE
+    stale = mark_alignment_stale(folder, f"map replaced by {Path(source).name} (OpenStreetMap)")
+    return folder / L.MAP_IMAGE, stale

@@ -33,6 +33,7 @@ from navviz.route.align import Alignment, AlignSettings, Pin
 from navviz.session import Session, atomic_write_bytes
 from navviz.session import files as F
 from navviz.session import layout as L
+from navviz.session.stale import clear_alignment_stale, stale_reasons
 
 SCHEMA = "navviz.alignment"
 SCHEMA_VERSION = 1
@@ -210,6 +211,7 @@ def _write_locked(folder: Path, al: Alignment, expected_revision: int, previous:
             kept = sorted(kept_revisions(folder) | {revision})
             atomic_write_bytes(folder / HISTORY_DIR / KEEP_FILE, "".join(f"{r}\n" for r in kept).encode())
         atomic_write_bytes(path, data)
+        clear_alignment_stale(folder)  # solved against the current route and map
         _fsync_dir(folder)
         prune_history(folder)
         return revision
@@ -252,6 +254,8 @@ def load_alignment(folder: Path | str, save: bool = False) -> tuple[Alignment, i
             return al, 0
         return al, save_alignment(folder, al, expected_revision=0)
     al, rev = got
+    if stale_reasons(folder):
+        return resolve_stale(session, al), rev
     problem = _mismatch(session, al)
     if problem:
         raise SessionError(folder / L.ALIGNMENT, f"{problem}; re-run navviz align")
@@ -283,10 +287,25 @@ def validate_alignment(folder: Path | str) -> list[SessionError]:
         got = read_alignment(folder)
         if got is None:
             return []
+        if stale_reasons(folder):
+            return []  # the route or map changed since: it is re-solved when loaded
         problem = _mismatch(Session.open(folder), got[0])
     except SessionError as exc:
         return [exc]
     return [SessionError(folder / L.ALIGNMENT, problem)] if problem else []
+
+
+def resolve_stale(session: Session, stale: Alignment) -> Alignment:
+    """A fresh solve for a session whose route or map changed since ``stale`` was saved,
+    keeping the pins that still fit (all of them if the aligner accepts them, else none)."""
+    from navviz.route.align import align_session, session_route_points
+
+    n_route = len(session_route_points(session, stale.settings))
+    pins = tuple(p for p in stale.pins if p.frame < session.num_frames and p.route_index < n_route)
+    try:
+        return align_session(session, pins, stale.settings)
+    except NavvizError:
+        return align_session(session, (), stale.settings)
 
 
 def load_revision(folder: Path | str, revision: int) -> Alignment:

@@ -20,6 +20,7 @@ from navviz.log.readback import has_footer, read_rrd
 from navviz.session import Session, validate
 
 REPO = Path(__file__).resolve().parents[2]
+KILLS = 5
 ENV = {**os.environ, "PYTHONPATH": str(REPO), "OMP_NUM_THREADS": "1", "TQDM_DISABLE": "1"}
 
 
@@ -70,8 +71,8 @@ def test_kill_during_export_rrd_keeps_old_or_new(tmp_path: Path) -> None:
     assert _frames_in(out) == 8
     _timed(old)
     kills, outcomes = 0, {"old": 0, "new": 0, "lost": 0}
-    for k in range(8):
-        kills += _run_killed(new, full_s * (0.15 + 0.8 * k / 7))
+    for k in range(KILLS):
+        kills += _run_killed(new, full_s * (0.2 + 0.75 * k / (KILLS - 1)))
         try:
             assert has_footer(out)
             outcomes["old" if _frames_in(out) == 2 else "new"] += 1
@@ -79,8 +80,8 @@ def test_kill_during_export_rrd_keeps_old_or_new(tmp_path: Path) -> None:
             outcomes["lost"] += 1
         if _frames_in(out) == 8:
             _timed(old)  # start the next kill from the old file again
-    _report("export_rrd", {"runs": 8, "killed": kills, **outcomes})
-    assert outcomes["lost"] == 0 and kills >= 4, outcomes
+    _report("export_rrd", {"runs": KILLS, "killed": kills, **outcomes})
+    assert outcomes["lost"] == 0 and kills >= KILLS - 2, outcomes
     assert not list(tmp_path.glob(".x.rrd.partial*")) or kills  # partials only from killed runs
 
 

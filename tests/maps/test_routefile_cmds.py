@@ -3,19 +3,17 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from factories import write_tiny_session
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from factories import write_tiny_session  # noqa: E402
-
-from navviz.cli import main  # noqa: E402
-from navviz.route import read_alignment, save_alignment, session_route_points  # noqa: E402
-from navviz.route.align import AlignSettings, Pin, align_session  # noqa: E402
-from navviz.route.drawn import (  # noqa: E402
+from navviz.cli import main
+from navviz.maps.geodesy import enu_to_lat_lon, lat_lon_to_enu
+from navviz.route import read_alignment, save_alignment, session_route_points
+from navviz.route.align import AlignSettings, Pin, align_session
+from navviz.route.drawn import (
     RouteConflict,
     drawn_route_from_world,
     realign,
@@ -23,9 +21,8 @@ from navviz.route.drawn import (  # noqa: E402
     route_revision,
     save_route,
 )
-from navviz.session import Session  # noqa: E402
-from navviz.session import layout as L  # noqa: E402
-from navviz.sim.gps import enu_to_lat_lon  # noqa: E402
+from navviz.session import Session
+from navviz.session import layout as L
 
 
 @pytest.fixture
@@ -38,14 +35,27 @@ def world_route(folder: Path) -> np.ndarray:
     return s.manifest.georef.px_to_world(s.route.points_px)
 
 
+def assert_on_polyline(xy: np.ndarray, line: list, spacing_m: float = 5.0) -> None:
+    """The route runs along ``line`` from its start to its end, a vertex every <= ``spacing_m``."""
+    line = np.asarray(line, float)
+    np.testing.assert_allclose(xy[[0, -1]], line[[0, -1]], atol=1e-6)
+    a, d = line[:-1], np.diff(line, axis=0)
+    t = np.clip(((xy[:, None] - a[None]) * d[None]).sum(2) / (d**2).sum(1)[None], 0, 1)
+    dist = np.linalg.norm(a[None] + t[..., None] * d[None] - xy[:, None], axis=2).min(1)
+    assert dist.max() < 1e-6 and np.linalg.norm(np.diff(xy, axis=0), axis=1).max() <= spacing_m + 1e-9
+
+
 def test_route_from_csv_is_saved_with_history_and_realigned(tiny, tmp_path, capsys):
     csv = tmp_path / "r.csv"
     csv.write_text("x_m,y_m\n-5,1\n10,1\n25,1.5\n")
-    assert main(["route", str(tiny), "--from", str(csv)]) == 0
-    np.testing.assert_allclose(world_route(tiny), [[-5, 1], [10, 1], [25, 1.5]], atol=1e-9)
+    assert main(["route", str(tiny), "--from", str(csv), "--align"]) == 0
+    assert_on_polyline(world_route(tiny), [[-5, 1], [10, 1], [25, 1.5]])
     assert route_revision(tiny) == 1 and route_history(tiny) == [0, 1]
     al, _ = read_alignment(tiny)
-    assert al.xy_m[:, 1] == pytest.approx(np.interp(al.xy_m[:, 0], [-5, 10, 25], [1, 1, 1.5]), abs=2e-4)  # stored to 0.1 mm
+    route = world_route(tiny)  # the aligned positions lie on the new route (its 2 m chords: within 1 cm)
+    a, d = route[:-1], np.diff(route, axis=0)
+    t = np.clip(((al.xy_m[:, None] - a[None]) * d[None]).sum(2) / (d**2).sum(1)[None], 0, 1)
+    assert np.linalg.norm(a[None] + t[..., None] * d[None] - al.xy_m[:, None], axis=2).min(1).max() < 0.01
     assert "re-aligned" in capsys.readouterr().out
 
 
@@ -56,9 +66,9 @@ def test_lat_lon_csv_and_gpx_export_agree(tiny, tmp_path):
     csv.write_text("lon,lat\n" + "\n".join(f"{float(b)!r},{float(a)!r}" for a, b in ll))
     gpx = tmp_path / "out.gpx"
     assert main(["route", str(tiny), "--from", str(csv), "--to", str(gpx)]) == 0
-    np.testing.assert_allclose(world_route(tiny), [[-5, 0], [12, 2], [30, 2]], atol=1e-6)
+    assert_on_polyline(world_route(tiny), [[-5, 0], [12, 2], [30, 2]])
     got = [[float(v) for v in line.split('"')[1:4:2]] for line in gpx.read_text().splitlines() if "<rtept" in line]
-    np.testing.assert_allclose(got, ll, atol=1e-8)
+    np.testing.assert_allclose(lat_lon_to_enu(np.array(got), origin), world_route(tiny), atol=1e-4)
 
 
 def test_route_from_trajectory_follows_the_drive(tiny):
@@ -70,7 +80,7 @@ def test_route_from_trajectory_follows_the_drive(tiny):
 
 @pytest.mark.parametrize("name, text, problem", [
     ("one.csv", "x_m,y_m\n1,0\n", "at least 2 points"),
-    ("dup.csv", "x_m,y_m\n1,0\n1,0\n", "at least 2 distinct points"),
+    ("dup.csv", "x_m,y_m\n1,0\n1,0\n", "zero length"),
     ("far.csv", "x_m,y_m\n0,0\n500,0\n", "outside the map"),
     ("bad.csv", "x_m,y_m\n0,0\n1,zz\n", "line 3"),
     ("r.kml", "<kml/>", "unknown route file type"),
