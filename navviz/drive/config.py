@@ -1,0 +1,83 @@
+"""The one configuration of a closed-loop run, validated on construction."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+from navviz.errors import NavvizError
+
+Localization = Literal["gps", "pose"]
+# the planners that are not a shipped model: the route placed by the pose estimate, the
+# true lane path at the precise pose (upper bound), and no path at all (lower bound)
+BASELINES: tuple[str, ...] = ("geometric", "oracle", "blank")
+
+
+class DriveError(NavvizError):
+    """A closed-loop run cannot start or had to stop (the message says which and why)."""
+
+
+@dataclass(frozen=True)
+class DriveConfig:
+    """Everything that decides a closed-loop run; the same config gives the same run."""
+
+    world_seed: int = 0  # the campus
+    route: str = "test"  # a named route of navviz.sim.routes, or nodes "i,j;i,j;..." of the road grid
+    model: str = "rand_navi"  # a shipped variant, or one of BASELINES
+    localization: Localization = "gps"  # where the instruction is centred: the GPS estimate, or the precise pose
+    gps_bias_m: float = 2.5  # drifting GPS bias, stationary standard deviation per axis, metres
+    gps_noise_m: float = 0.5  # GPS white noise per axis, metres
+    gps_rate_hz: float = 2.0  # low-cost GPS fix rate
+    gps_tau_s: float = 120.0  # time constant of the bias drift
+    seed: int = 0  # traffic, appearance, GPS noise, route drawing
+    max_s: float = 600.0  # stop after this many simulated seconds (the result is marked partial)
+    rate_hz: float = 10.0  # simulator, sensor and control rate
+    image_hw: tuple[int, int] = (314, 648)  # camera image (height, width)
+    laser_azimuth_steps: int = 1800  # laser columns per turn
+    start_m: float = 15.0  # where on the route's lane path the vehicle starts
+    end_margin_m: float = 25.0  # the route is completed this far before its lane path ends
+    cruise_mps: float = 8.0  # the controller's top speed
+    route_error_m: float = 2.0  # RMS lateral error of the hand-drawn route
+    cars: int = 8  # moving traffic, as in the simulator
+    cyclists: int = 3
+    pedestrians: int = 20
+    crossers: int = 6
+    lost_m: float = 6.0  # an intervention resets the vehicle to the route when it is farther off than this
+    stuck_s: float = 15.0  # ... or slower than 0.3 m/s for this long
+    off_road_reset_s: float = 3.0  # ... or off the road this long
+    interventions: bool = True  # False: nobody takes over (the vehicle may leave the map)
+    write_every: int = 1  # session frames: every k-th control step
+
+    def __post_init__(self) -> None:
+        if self.localization not in ("gps", "pose"):
+            raise DriveError(f"localization: expected gps or pose, got {self.localization!r}")
+        for name in ("max_s", "rate_hz", "gps_rate_hz", "gps_tau_s", "cruise_mps", "lost_m", "stuck_s",
+                     "off_road_reset_s"):
+            if not getattr(self, name) > 0:
+                raise DriveError(f"{name}: must be positive, got {getattr(self, name)}")
+        for name in ("gps_bias_m", "gps_noise_m", "route_error_m", "start_m", "end_margin_m", "cars", "cyclists",
+                     "pedestrians", "crossers"):
+            if getattr(self, name) < 0:
+                raise DriveError(f"{name}: must not be negative, got {getattr(self, name)}")
+        h, w = self.image_hw
+        if h < 16 or w < 32:
+            raise DriveError(f"image_hw: at least 16 x 32 pixels, got {self.image_hw}")
+        if self.laser_azimuth_steps < 90 or self.write_every < 1:
+            raise DriveError("laser_azimuth_steps must be >= 90 and write_every >= 1")
+
+    @property
+    def dt_s(self) -> float:
+        return 1.0 / self.rate_hz
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> DriveConfig:
+        unknown = set(d) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise DriveError(f"drive config: unknown keys {sorted(unknown)}")
+        d = dict(d)
+        if "image_hw" in d:
+            d["image_hw"] = tuple(d["image_hw"])
+        return cls(**d)

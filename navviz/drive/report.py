@@ -1,0 +1,113 @@
+"""The closed-loop benchmark report: a table per model and GPS bias, the completion-vs-bias
+plot (one line per model), and the per-run rows beside it (``.json``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from navviz.session import atomic_write_bytes
+
+FIGURES = ("completion_pct", "wrong_turns", "collisions_vehicle", "collisions_pedestrian", "collisions_building",
+           "off_road_s", "left_of_centre_s", "mean_speed_mps", "interventions", "driven_km")
+
+
+def aggregate(rows: list[dict]) -> dict[tuple[str, float], dict]:
+    """Per (model, GPS bias): runs, failed runs, routes completed (no intervention) %, mean
+    completion %, sums of wrong turns and collisions, means of the times and speed, and
+    interventions per km over all the km driven."""
+    groups: dict[tuple[str, float], list[dict]] = {}
+    for r in rows:
+        c = r["config"]
+        groups.setdefault((c["model"], float(c["gps_bias_m"])), []).append(r)
+    out = {}
+    for key, rs in sorted(groups.items()):
+        ok = [r["score"] for r in rs if r["score"] is not None]
+        agg: dict = {"runs": len(rs), "failed": len(rs) - len(ok)}
+        if ok:
+            col = {f: np.array([s[f] for s in ok], float) for f in FIGURES}
+            km = col["driven_km"].sum()
+            agg |= {
+                "completed_pct": 100.0 * np.mean([s["completed"] for s in ok]),
+                "completion_pct": float(col["completion_pct"].mean()),
+                "wrong_turns": int(col["wrong_turns"].sum()),
+                "collisions": (int(col["collisions_vehicle"].sum()), int(col["collisions_pedestrian"].sum()),
+                               int(col["collisions_building"].sum())),
+                "off_road_s": float(col["off_road_s"].mean()),
+                "left_of_centre_s": float(col["left_of_centre_s"].mean()),
+                "mean_speed_mps": float(col["mean_speed_mps"].mean()),
+                "interventions_per_km": float(col["interventions"].sum() / km) if km > 0 else float("nan"),
+                "km": float(km),
+            }
+        out[key] = agg
+    return out
+
+
+def table(agg: dict[tuple[str, float], dict]) -> list[str]:
+    """The Markdown table of ``aggregate``."""
+    head = ("| model | GPS bias m | runs | routes completed % | completion % | wrong turns | collisions veh / ped / bldg "
+            "| off-road s / run | left of centre s / run | mean speed m/s | interventions / km | km |")
+    lines = [head, "|" + "---|" * head.count("|")[:-1] if False else "|" + "---|" * (head.count("|") - 1)]
+    for (model, bias), a in agg.items():
+        if "completion_pct" not in a:
+            lines.append(f"| {model} | {bias:g} | {a['runs']} ({a['failed']} failed) | - | - | - | - | - | - | - | - | - |")
+            continue
+        runs = f"{a['runs']}" + (f" ({a['failed']} failed)" if a["failed"] else "")
+        v, p, b = a["collisions"]
+        lines.append(f"| {model} | {bias:g} | {runs} | {a['completed_pct']:.0f} | {a['completion_pct']:.1f} | "
+                     f"{a['wrong_turns']} | {v} / {p} / {b} | {a['off_road_s']:.1f} | {a['left_of_centre_s']:.1f} | "
+                     f"{a['mean_speed_mps']:.1f} | {a['interventions_per_km']:.1f} | {a['km']:.2f} |")
+    return lines
+
+
+def plot(agg: dict[tuple[str, float], dict], png: Path) -> None:
+    """Completion % against GPS bias, one line per model (a model run at one bias: a flat line)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    biases = sorted({b for _, b in agg})
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
+    for model in sorted({m for m, _ in agg}):
+        pts = [(b, a["completion_pct"]) for (m, b), a in agg.items() if m == model and "completion_pct" in a]
+        if not pts:
+            continue
+        x, y = zip(*sorted(pts))
+        if len(x) == 1 and len(biases) > 1:
+            ax.plot([biases[0], biases[-1]], [y[0]] * 2, "--", label=f"{model} (no GPS)")
+        else:
+            ax.plot(x, y, "o-", label=model)
+    ax.set_xlabel("GPS bias, standard deviation per axis (m)")
+    ax.set_ylabel("route completion (%)")
+    ax.set_ylim(0, 105)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    png.parent.mkdir(parents=True, exist_ok=True)
+    tmp = png.with_name(png.stem + ".tmp.png")
+    fig.savefig(tmp)
+    plt.close(fig)
+    tmp.replace(png)
+
+
+def write_report(rows: list[dict], out_md: Path, command: str, wall_s: float, notes: list[str]) -> None:
+    """``out_md`` (Markdown), ``out_md.png`` (the plot) and ``out_md.json`` (every run's summary)."""
+    out_md = Path(out_md)
+    agg = aggregate(rows)
+    png = out_md.with_suffix(".png")
+    plot(agg, png)
+    routes = sorted({(r["config"]["world_seed"], r["config"]["route"]) for r in rows})
+    lines = ["# Closed-loop driving without precise localization", "",
+             f"Reproduce: `{command}` (wall time {wall_s / 60:.1f} min, {len(rows)} runs).", "",
+             f"Routes ({len(routes)}): " + ", ".join(f"world {w} `{r}`" for w, r in routes) + ".", "",
+             *notes, "", *table(agg), "", f"![completion vs GPS bias]({png.name})", ""]
+    failed = [r for r in rows if r["score"] is None or r["partial"]]
+    if failed:
+        lines += ["Runs that stopped early:", ""]
+        lines += [f"- {r['config']['model']} world {r['config']['world_seed']} `{r['config']['route']}` bias "
+                  f"{r['config']['gps_bias_m']:g}: {r['status']}" for r in failed]
+    atomic_write_bytes(out_md, ("\n".join(lines) + "\n").encode())
+    atomic_write_bytes(out_md.with_suffix(".json"), json.dumps(rows, indent=1).encode())

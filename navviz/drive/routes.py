@@ -1,0 +1,49 @@
+"""Which route a closed-loop run drives: a named route of the simulator, or a node list.
+
+``"test"`` is ``navviz.sim.routes.ROUTES["test"]``; ``"0,0;0,1;1,1"`` is a route through
+those road-grid nodes (column, row). A route whose consecutive nodes share no road cannot
+be planned in that world: ``DriveError`` names the missing road.
+"""
+
+from __future__ import annotations
+
+from navviz.drive.config import DriveError
+from navviz.sim.paths import LanePath, lane_path
+from navviz.sim.roads import Node, RoadGraph
+from navviz.sim.routes import ROUTES
+
+
+def parse_nodes(route: str) -> tuple[Node, ...]:
+    """The node sequence of a route name or ``"i,j;i,j;..."`` spec."""
+    if route in ROUTES:
+        return tuple(ROUTES[route].nodes)
+    try:
+        nodes = tuple(tuple(int(v) for v in part.split(",")) for part in route.split(";") if part.strip())
+    except ValueError:
+        nodes = ()
+    if len(nodes) < 2 or any(len(n) != 2 for n in nodes):
+        raise DriveError(f"route {route!r}: expected one of {', '.join(ROUTES)} or nodes like '0,0;0,1;1,1'")
+    return nodes  # type: ignore[return-value]
+
+
+def plan_route(graph: RoadGraph, route: str, world_seed: int) -> LanePath:
+    """The lane path of ``route`` in a world's road graph; DriveError when it cannot be planned."""
+    nodes = parse_nodes(route)
+    for n in nodes:
+        if n not in graph.nodes:
+            raise DriveError(f"route {route!r} cannot be planned in world {world_seed}: no junction {n}")
+    for a, b in zip(nodes[:-1], nodes[1:]):
+        if (a, b) not in graph.edges and (b, a) not in graph.edges:
+            raise DriveError(f"route {route!r} cannot be planned in world {world_seed}: no road from {a} to {b}")
+    for a, b, c in zip(nodes[:-2], nodes[1:-1], nodes[2:]):
+        if a == c:
+            raise DriveError(f"route {route!r} cannot be planned in world {world_seed}: a U-turn at {b}")
+    return lane_path(graph, nodes)
+
+
+def route_legs(name: str, nodes_per_leg: int) -> list[str]:
+    """A named route cut into consecutive legs of ``nodes_per_leg`` nodes (sharing end nodes),
+    as node specs: shorter routes for a benchmark over many starts."""
+    nodes = parse_nodes(name)
+    step = nodes_per_leg - 1
+    return [";".join(f"{i},{j}" for i, j in nodes[k:k + nodes_per_leg]) for k in range(0, len(nodes) - step, step)]
