@@ -10,10 +10,19 @@ import argparse
 import sys
 
 from navviz import __version__
-from navviz.commands import costmap_cmds, evaluate_cmds, log_cmds, model_cmds, route_cmds, session_cmds, sim_cmds
+from navviz.commands import (
+    costmap_cmds,
+    drive_cmds,
+    evaluate_cmds,
+    log_cmds,
+    model_cmds,
+    route_cmds,
+    session_cmds,
+    sim_cmds,
+)
 from navviz.errors import NavvizError
 
-COMMAND_MODULES = (session_cmds, sim_cmds, route_cmds, log_cmds, model_cmds, costmap_cmds, evaluate_cmds)
+COMMAND_MODULES = (session_cmds, sim_cmds, route_cmds, log_cmds, model_cmds, costmap_cmds, evaluate_cmds, drive_cmds)
 
 
 def build_parser() -> argparse.ArgumentParser:

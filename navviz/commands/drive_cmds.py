@@ -35,6 +35,31 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-interventions", action="store_true", help="nobody takes over (the vehicle may leave the map)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run_drive_cmd)
+    p = sub.add_parser(
+        "drive-bench", help="closed-loop runs over many routes, models and GPS biases, in parallel; writes the report",
+        description=(
+            "Drive every (route, model, GPS bias) in closed loop, in parallel worker processes (--jobs), or on a "
+            "Dask cluster with --engine dask (a local cluster of --jobs workers, or --address of a running "
+            "scheduler). Routes: the legs of --route (--leg-nodes nodes each) in every --world-seeds world. "
+            "oracle ignores the GPS and runs once per route. Writes the report (Markdown, a PNG plot of completion "
+            "vs GPS bias, and every run's summary as JSON)."
+        ),
+    )
+    add_run_flags(p)
+    p.add_argument("--world-seeds", type=int, nargs="+", default=[8, 9], help="worlds to drive in (default 8 9)")
+    p.add_argument("--route", default="test", help="the named route whose legs are driven (default test)")
+    p.add_argument("--leg-nodes", type=int, default=3, help="road-grid nodes per leg (default 3; 0: the whole route)")
+    p.add_argument("--models", nargs="+", default=["rand_navi", "geometric", "oracle"], help=MODEL_HELP)
+    p.add_argument("--gps-bias", type=float, nargs="+", default=[0.0, 2.5, 5.0], metavar="M",
+                   help="GPS bias levels, standard deviation per axis, metres (default 0 2.5 5)")
+    p.add_argument("--seed", type=int, default=0, help="traffic, GPS noise, route drawing (default 0)")
+    p.add_argument("--max-routes", type=int, default=None, help="drive only the first N routes")
+    p.add_argument("--jobs", type=int, default=2, help="parallel runs (default 2)")
+    p.add_argument("--engine", choices=("process", "dask"), default="process", help="where the runs go (default process)")
+    p.add_argument("--address", default=None, help="with --engine dask: a running scheduler (default: a local cluster)")
+    p.add_argument("--sessions", default=None, help="also write every run as a session under this folder")
+    p.add_argument("--out", required=True, help="report file, e.g. reports/closed_loop.md")
+    p.set_defaults(func=run_bench_cmd)
 
 
 def add_run_flags(p: argparse.ArgumentParser) -> None:
@@ -46,11 +71,14 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
                    help="simulated time limit per run (default %(default)s)")
     p.add_argument("--image-hw", type=int, nargs=2, default=DriveConfig.image_hw, metavar=("H", "W"),
                    help="camera image size (default 314 648)")
+    p.add_argument("--rate-hz", type=float, default=DriveConfig.rate_hz, help="control and sensor rate (default 10)")
+    p.add_argument("--laser-azimuth", type=int, default=DriveConfig.laser_azimuth_steps,
+                   help="laser columns per turn (default 1800)")
 
 
 def config_from(args: argparse.Namespace, **over) -> DriveConfig:
     kw = dict(world_seed=args.world_seed, localization=args.localization, max_s=args.max_s,
-              image_hw=tuple(args.image_hw))
+              image_hw=tuple(args.image_hw), rate_hz=args.rate_hz, laser_azimuth_steps=args.laser_azimuth)
     kw |= over
     return DriveConfig(**kw)
 
@@ -77,6 +105,59 @@ def run_drive_cmd(args: argparse.Namespace) -> int:
     if res.partial:
         where = f"; partial result kept in {args.out} (drive/summary.json)" if args.out else ""
         raise DriveError(f"run stopped after {res.score.duration_s:.1f} s: {res.status}{where}")
+    return 0
+
+
+def bench_configs(args: argparse.Namespace) -> list[DriveConfig]:
+    """Every run of a bench: routes x models x biases (oracle once per route)."""
+    from navviz.drive.decide import check_model
+    from navviz.drive.routes import parse_nodes, route_legs
+
+    for m in args.models:
+        check_model(m)
+    legs = route_legs(args.route, args.leg_nodes) if args.leg_nodes else [";".join(f"{i},{j}" for i, j in
+                                                                              parse_nodes(args.route))]
+    routes = [(w, leg) for leg in legs for w in args.world_seeds][:args.max_routes]  # worlds interleaved
+    out = []
+    for w, leg in routes:
+        for m in args.models:
+            for b in ([0.0] if m == "oracle" else args.gps_bias):
+                out.append(DriveConfig(world_seed=w, route=leg, model=m, gps_bias_m=b, seed=args.seed,
+                                       localization=args.localization, max_s=args.max_s,
+                                       image_hw=tuple(args.image_hw), rate_hz=args.rate_hz,
+                                       laser_azimuth_steps=args.laser_azimuth))
+    return out
+
+
+def run_bench_cmd(args: argparse.Namespace) -> int:
+    import shlex
+    import sys
+    import time
+
+    from navviz.drive.report import write_report
+    from navviz.drive.runner import jobs_for, run_many
+
+    configs = bench_configs(args)
+    t0 = time.perf_counter()
+    done: list[dict] = []
+    cmd = "navviz " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    notes = [f"GPS bias: the drifting bias of the low-cost GPS, standard deviation per axis (plus "
+             f"{DriveConfig.gps_noise_m:g} m white noise, fixes at {DriveConfig.gps_rate_hz:g} Hz); camera "
+             f"{args.image_hw[0]}x{args.image_hw[1]}, control at {args.rate_hz:g} Hz, localization "
+             f"`{args.localization}`, time limit {args.max_s:g} s per run."]
+
+    def show(row: dict) -> None:
+        done.append(row)
+        c, s = row["config"], row["score"]
+        figure = f"completion {s['completion_pct']:.0f} %" if s else ""
+        print(f"[{len(done)}/{len(configs)}] {c['model']} w{c['world_seed']} {c['route']} b{c['gps_bias_m']:g}: "
+              f"{row['status']} {figure} ({row['wall_s']:.0f} s)", flush=True)
+        todo = [] if len(done) == len(configs) else [f"**Incomplete**: {len(done)} of {len(configs)} runs so far."]
+        write_report(done, Path(args.out), cmd, time.perf_counter() - t0, notes + todo)  # kept as it goes
+
+    run_many(jobs_for(configs, Path(args.sessions) if args.sessions else None), args.jobs, args.engine,
+             args.address, show)
+    print(f"{args.out}: {len(done)} runs in {(time.perf_counter() - t0) / 60:.1f} min")
     return 0
 
 

@@ -2,7 +2,7 @@
 
 instruction (cropped at the position estimate, turned to the route heading there) ->
 path probability (a shipped model; or a baseline: the route placed by the pose estimate
-(``geometric``), the true lane path at the precise pose (``oracle``), nothing (``blank``))
+(``geometric``), the true lane path at the precise pose (``oracle``), no information (``blank``))
 -> cost map (path + laser obstacles) -> the planner's path. Every stage is the core's own
 function (``navviz.route``, ``navviz.model``, ``navviz.labels``, ``navviz.costmap``); this
 module only wires them, so it can move onto the one per-frame pipeline when that lands.
@@ -65,14 +65,14 @@ class Decider:
     """Holds what is made once per run (predictor, cost-map builder, planner lattice)."""
 
     def __init__(self, model: str, calibration: Calibration, renderer: InstructionRenderer,
-                 lane_xy_m: np.ndarray, planner: PlannerConfig = PlannerConfig()) -> None:
+                 lane_xy_m: np.ndarray, planner: PlannerConfig | None = None) -> None:
         check_model(model)
         self.model, self.calibration, self.renderer = model, calibration, renderer
         self.lane_xy_m = lane_xy_m  # the true lane path (oracle)
         self.predictor = None if model in BASELINES else _model.Predictor.load(_model.shipped_weights(model))
         self.builder = CostMapBuilder(calibration)
-        self.planner = planner
-        self.lattice = build_lattice(planner, self.builder.config.grid)
+        self.planner = planner or PlannerConfig()
+        self.lattice = build_lattice(self.planner, self.builder.config.grid)
         self.width_m = LabelConfig().vehicle_width_m
         self.max_distance_m = LabelConfig().max_distance_m
         self.pixel_ground = pixel_ground_xy(calibration)  # each pixel's ground point, once per camera
@@ -87,8 +87,8 @@ class Decider:
     def path_prob(self, view: StepView) -> tuple[np.ndarray | None, np.ndarray]:
         """(instruction or None, (H, W) float32 path probability) of the step."""
         hw = tuple(self.calibration.image_hw)
-        if self.model == "blank":
-            return None, np.zeros(hw, np.float32)
+        if self.model == "blank":  # no information: every seen cell as likely as an unseen one
+            return None, np.full(hw, self.builder.config.p_unknown, np.float32)
         if self.model == "oracle":
             return None, self.route_band(self.lane_xy_m, view.truth_pose, view.truth_s_m)
         if self.model == "geometric":

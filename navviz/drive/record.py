@@ -18,6 +18,7 @@ Events are the interventions and collisions, each ``{"step", "t_s", "kind", ...}
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -113,3 +114,40 @@ def read_summary(folder: Path | str) -> dict | None:
     """The ``drive/summary.json`` of a session folder, or None when it is not a closed-loop run."""
     p = Path(folder) / SUMMARY
     return json.loads(p.read_text()) if p.is_file() else None
+
+
+@dataclass(frozen=True)
+class DriveStreams:
+    """The decisions of a closed-loop session, by session frame: ``plan_vehicle_m (N, P, 2)``
+    NaN-padded, ``estimate_xy_m (N, 2)``, ``command (N, 2)`` (m/s, 1/m), ``plan_info (N, 3)``;
+    ``events`` each with the ``frame`` it happened at (the last frame written before it)."""
+
+    plan_vehicle_m: np.ndarray
+    estimate_xy_m: np.ndarray
+    command: np.ndarray
+    plan_info: np.ndarray
+    events: tuple[dict, ...]
+    summary: dict
+
+    @classmethod
+    def open(cls, folder: Path | str) -> DriveStreams | None:
+        """The streams of a closed-loop session folder; None for any other session."""
+        f = Path(folder)
+        summary = read_summary(f)
+        if summary is None or not (f / DRIVE_DIR / "step_frame.npy").is_file():
+            return None
+        frame_of_step = np.load(f / DRIVE_DIR / "step_frame.npy")
+        written = np.flatnonzero(frame_of_step >= 0)
+        last = np.maximum.accumulate(np.where(frame_of_step >= 0, frame_of_step, -1))
+
+        def by_frame(name: str) -> np.ndarray:
+            return np.load(f / DRIVE_DIR / name)[written]
+
+        events = tuple(ev | {"frame": int(max(last[min(ev["step"], len(last) - 1)], 0))} for ev in summary["events"])
+        return cls(by_frame("plan_vehicle_m.npy"), by_frame("estimate_xy_m.npy"), by_frame("command.npy"),
+                   by_frame("plan_info.npy"), events, summary)
+
+    def plan(self, frame: int) -> np.ndarray:
+        """(n, 2) the planner's path at ``frame``, vehicle frame."""
+        p = self.plan_vehicle_m[frame]
+        return p[np.isfinite(p[:, 0])].astype(np.float64)

@@ -19,7 +19,9 @@ from pathlib import Path
 import rerun as rr
 from tqdm import tqdm
 
+from navviz.drive.record import DriveStreams
 from navviz.log import streams as S
+from navviz.log.drive_streams import log_drive_frame
 from navviz.log.recording import close_recording, log_frame, log_session_static, new_recording
 from navviz.log.stages import DriveStages, ExportConfig
 from navviz.session import Session
@@ -65,11 +67,14 @@ def log_drive(
                 variant=stages.variant or "none", fake=config.fake or "none",
                 offset=",".join(f"{v:g}" for v in config.offset_m_rad))
     bar = tqdm(total=len(frames), unit="frame", desc=f"export {session.name}") if progress is True else None
+    drive = DriveStreams.open(session.folder)  # a closed-loop run (navviz drive): its decisions too
     try:
         for k, i in enumerate(frames):
             products = stages.products(i, with_mesh=(k % config.mesh_every == 0))
             log_frame(rec, session, i, products, laser_stride=config.laser_stride, epoch=epoch,
                       mesh_stride=config.mesh_stride)
+            if drive is not None:
+                log_drive_frame(rec, drive, i)
             if (k + 1) % config.flush_every == 0:
                 rec.flush()  # back-pressure: logging can outrun the file writer, whose queue then grows
                 gc.collect()  # the stages' trimesh meshes hold reference cycles: free them as we go

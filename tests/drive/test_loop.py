@@ -1,0 +1,108 @@
+"""A short closed-loop run: the oracle completes its route, a planner without a cost map's path
+does not; the run is a session; bad input stops with a clear message."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from navviz.drive import DriveError, run_drive
+from navviz.drive.loop import ClosedLoop
+from navviz.session import Session
+
+from .conftest import tiny
+
+
+def test_oracle_completes_the_route(oracle_run) -> None:
+    r = oracle_run
+    assert r.status == "completed" and not r.partial
+    s = r.score
+    assert s.completed and s.completion_pct == pytest.approx(100.0)
+    assert s.interventions == 0 and s.wrong_turns == 0
+    assert s.collisions_pedestrian == 0 and s.collisions_building == 0
+    assert s.mean_speed_mps > 3.0
+
+
+def test_blank_planner_does_not_complete_it() -> None:
+    r = run_drive(tiny(model="blank"))
+    s = r.score
+    assert not s.completed
+    assert s.interventions >= 1  # the safety driver had to put it back on the route
+    assert s.completion_pct < 90.0
+    assert any(ev["kind"] == "intervention" for ev in r.events)
+
+
+def test_the_run_is_a_session_with_the_decisions(oracle_run) -> None:
+    folder = oracle_run.folder
+    session = Session.open(folder)
+    steps = len(oracle_run.steps)
+    assert session.manifest.counts.frames == steps
+    assert session.image(0).shape == (48, 96, 3)
+    poses = np.asarray(session.poses_xyz_yaw)
+    assert np.allclose(poses[-1, :2], oracle_run.steps[-1].xy_m)
+    plans = np.load(folder / "drive/plan_vehicle_m.npy")
+    assert plans.shape == (steps, 128, 2)
+    assert np.isfinite(plans[:, 0]).all() and np.allclose(plans[:, 0], 0.0)  # every plan starts at the vehicle
+    cmd = np.load(folder / "drive/command.npy")
+    assert cmd.shape == (steps, 2) and cmd[:, 0].max() > 3.0
+    est = np.load(folder / "drive/estimate_xy_m.npy")
+    gps_err = np.linalg.norm(est - poses[:, :2], axis=1)
+    assert 0.05 < np.median(gps_err) < 15.0  # the vehicle only knew where it was to GPS accuracy
+    summary = json.loads((folder / "drive/summary.json").read_text())
+    assert summary["status"] == "completed" and summary["score"]["completed"] is True
+
+
+def test_unknown_model_is_refused_before_the_world_is_built() -> None:
+    with pytest.raises(DriveError, match="'nope' is not a shipped model"):
+        ClosedLoop(tiny(model="nope"))
+
+
+@pytest.mark.parametrize("route, why", [("0,0;2,2", "no road from \\(0, 0\\) to \\(2, 2\\)"),
+                                        ("0,0;9,9", "no junction \\(9, 9\\)"), ("north", "expected one of"),
+                                        ("0,0;0,1;0,0", "a U-turn at \\(0, 1\\)")])
+def test_a_route_that_cannot_be_planned(route: str, why: str) -> None:
+    with pytest.raises(DriveError, match=why):
+        ClosedLoop(tiny(model="oracle", route=route))
+
+
+def test_export_rrd_logs_the_planner_choices(oracle_run, tmp_path) -> None:
+    from navviz.drive.record import DriveStreams
+    from navviz.log.drive_streams import DRIVE_ESTIMATE, DRIVE_PLAN
+    from navviz.log.export import export_session
+    from navviz.log.readback import read_rrd
+
+    folder = oracle_run.folder
+    drive = DriveStreams.open(folder)
+    assert drive is not None and len(drive.plan(0)) > 10
+    from navviz.log.stages import ExportConfig
+
+    n = 12
+    export_session(folder, tmp_path / "run.rrd", ExportConfig(frames=(0, n)))
+    summary = read_rrd(tmp_path / "run.rrd")
+    assert summary.rows[DRIVE_PLAN]["frame"] == n
+    assert summary.rows[DRIVE_ESTIMATE]["frame"] == n
+
+
+def test_cli_one_line_errors(capsys) -> None:
+    from navviz.cli import main
+
+    assert main(["drive", "--model", "nope", "--max-s", "1"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'nope' is not a shipped model" in err[0]
+    assert main(["drive", "--model", "oracle", "--route", "0,0;2,2"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot be planned in world 0: no road from (0, 0) to (2, 2)" in err[0]
+
+
+def test_leaving_the_map_keeps_the_partial_run_marked(tmp_path) -> None:
+    # west along (1,0) -> (0,0), where the road bends north; with no path information and nobody
+    # to take over, the vehicle drives straight on, over the grass, off the map
+    out = tmp_path / "lost"
+    r = run_drive(tiny(model="blank", route="1,0;0,0;0,1", start_m=70.0, interventions=False, max_s=40.0), out)
+    assert r.status == "left_map" and r.partial
+    assert r.score.off_road_s > 2.0 and not r.score.completed
+    summary = json.loads((out / "drive/summary.json").read_text())
+    assert summary["partial"] is True and summary["status"] == "left_map"
+    assert Session.open(out).manifest.counts.frames == len(r.steps)  # what it drove is a readable session
