@@ -59,6 +59,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--address", default=None, help="with --engine dask: a running scheduler (default: a local cluster)")
     p.add_argument("--sessions", default=None, help="also write every run as a session under this folder")
     p.add_argument("--out", required=True, help="report file, e.g. reports/closed_loop.md")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the runs already in the report's .json that match a run of this bench, do the rest")
     p.set_defaults(func=run_bench_cmd)
 
 
@@ -140,6 +142,15 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
     configs = bench_configs(args)
     t0 = time.perf_counter()
     done: list[dict] = []
+    if args.resume and Path(args.out).with_suffix(".json").is_file():
+        import json
+
+        old = json.loads(Path(args.out).with_suffix(".json").read_text())
+        done = [r for r in old if r["score"] is not None and DriveConfig.from_dict(r["config"]) in configs]
+        kept = [DriveConfig.from_dict(r["config"]) for r in done]
+        configs = [c for c in configs if c not in kept]
+        print(f"resuming: {len(done)} runs kept, {len(configs)} to do")
+    total = len(configs) + len(done)
     cmd = "navviz " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     notes = [f"GPS bias: the drifting bias of the low-cost GPS, standard deviation per axis (plus "
              f"{DriveConfig.gps_noise_m:g} m white noise, fixes at {DriveConfig.gps_rate_hz:g} Hz); camera "
@@ -150,9 +161,9 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
         done.append(row)
         c, s = row["config"], row["score"]
         figure = f"completion {s['completion_pct']:.0f} %" if s else ""
-        print(f"[{len(done)}/{len(configs)}] {c['model']} w{c['world_seed']} {c['route']} b{c['gps_bias_m']:g}: "
+        print(f"[{len(done)}/{total}] {c['model']} w{c['world_seed']} {c['route']} b{c['gps_bias_m']:g}: "
               f"{row['status']} {figure} ({row['wall_s']:.0f} s)", flush=True)
-        todo = [] if len(done) == len(configs) else [f"**Incomplete**: {len(done)} of {len(configs)} runs so far."]
+        todo = [] if len(done) == total else [f"**Incomplete**: {len(done)} of {total} runs so far."]
         write_report(done, Path(args.out), cmd, time.perf_counter() - t0, notes + todo)  # kept as it goes
 
     run_many(jobs_for(configs, Path(args.sessions) if args.sessions else None), args.jobs, args.engine,

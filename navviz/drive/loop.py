@@ -32,6 +32,7 @@ from navviz.route.instruction import InstructionRenderer
 from navviz.route.points import route_points
 from navviz.session import classes as C
 from navviz.sim.boxes import Boxes
+from navviz.sim.roads import build_road_graph
 from navviz.sim.world import build_world
 
 RESET_AHEAD_M = 15.0
@@ -74,9 +75,9 @@ class ClosedLoop:
     """One run's parts: the world, localization, the decider, the controller."""
 
     def __init__(self, config: DriveConfig) -> None:
-        check_model(config.model)  # before the world is built: a wrong name fails at once
+        check_model(config.model)  # before the world is built: a wrong name or route fails at once
+        self.path = plan_route(build_road_graph(config.world_seed), config.route, config.world_seed)
         world = build_world(config.world_seed)
-        self.path = plan_route(world.graph, config.route, config.world_seed)
         if self.path.length_m - config.end_margin_m <= config.start_m + 5.0:
             raise DriveError(f"route {config.route!r} is too short to drive ({self.path.length_m:.0f} m)")
         self.config = config

@@ -1,19 +1,9 @@
-"""Small closed-loop settings: a short route with one right turn, a tiny camera and laser."""
+"""One oracle run shared by the loop tests (the session it writes is read by several)."""
 
 from __future__ import annotations
 
 import pytest
-
-from navviz.drive import DriveConfig
-
-# (0,0) north to (0,1), right turn, east towards (1,1): ~120 m from the start used here
-SHORT_ROUTE = "0,0;0,1;1,1"
-
-
-def tiny(**kw) -> DriveConfig:
-    base = dict(world_seed=0, route=SHORT_ROUTE, start_m=60.0, image_hw=(48, 96), laser_azimuth_steps=360,
-                max_s=40.0, seed=1)
-    return DriveConfig(**(base | kw))
+from drive_configs import tiny
 
 
 @pytest.fixture(scope="session")

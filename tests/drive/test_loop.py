@@ -7,12 +7,11 @@ import json
 
 import numpy as np
 import pytest
+from drive_configs import tiny
 
 from navviz.drive import DriveError, run_drive
 from navviz.drive.loop import ClosedLoop
 from navviz.session import Session
-
-from .conftest import tiny
 
 
 def test_oracle_completes_the_route(oracle_run) -> None:
@@ -79,7 +78,7 @@ def test_export_rrd_logs_the_planner_choices(oracle_run, tmp_path) -> None:
     from navviz.log.stages import ExportConfig
 
     n = 12
-    export_session(folder, tmp_path / "run.rrd", ExportConfig(frames=(0, n)))
+    export_session(folder, tmp_path / "run.rrd", ExportConfig(frames=(0, n), products=False))
     summary = read_rrd(tmp_path / "run.rrd")
     assert summary.rows[DRIVE_PLAN]["frame"] == n
     assert summary.rows[DRIVE_ESTIMATE]["frame"] == n
@@ -100,9 +99,18 @@ def test_leaving_the_map_keeps_the_partial_run_marked(tmp_path) -> None:
     # west along (1,0) -> (0,0), where the road bends north; with no path information and nobody
     # to take over, the vehicle drives straight on, over the grass, off the map
     out = tmp_path / "lost"
-    r = run_drive(tiny(model="blank", route="1,0;0,0;0,1", start_m=70.0, interventions=False, max_s=40.0), out)
+    r = run_drive(tiny(model="blank", route="1,0;0,0;0,1", start_m=95.0, interventions=False, max_s=30.0), out)
     assert r.status == "left_map" and r.partial
     assert r.score.off_road_s > 2.0 and not r.score.completed
     summary = json.loads((out / "drive/summary.json").read_text())
     assert summary["partial"] is True and summary["status"] == "left_map"
     assert Session.open(out).manifest.counts.frames == len(r.steps)  # what it drove is a readable session
+
+
+def test_the_web_tool_core_replays_the_run(oracle_run) -> None:
+    from navviz.ui import pipeline, seams
+
+    ctx = pipeline.DriveContext.open(Session.open(oracle_run.folder))
+    res = pipeline.compute_frame(ctx, 5, pipeline.Probe(variant="geometric"), seams.Predictors())
+    assert res.image.shape == (48, 96, 3) and res.cost_map is not None
+    assert np.isfinite(res.metrics["gps_error_m"])

@@ -4,11 +4,10 @@ single process gives, in the order of the jobs."""
 from __future__ import annotations
 
 import pytest
+from drive_configs import tiny
 
 from navviz.drive import DriveError
 from navviz.drive.runner import Job, run_job, run_many
-
-from .conftest import tiny
 
 JOBS = [Job(tiny(model="oracle", max_s=2.0)), Job(tiny(model="blank", max_s=2.0, seed=3)),
         Job(tiny(model="nope", max_s=2.0))]
