@@ -14,15 +14,19 @@ from navviz.commands import (
     costmap_cmds,
     drive_cmds,
     evaluate_cmds,
+    import_cmds,
     log_cmds,
+    map_cmds,
     model_cmds,
     route_cmds,
+    routefile_cmds,
     session_cmds,
     sim_cmds,
 )
 from navviz.errors import NavvizError
 
-COMMAND_MODULES = (session_cmds, sim_cmds, route_cmds, log_cmds, model_cmds, costmap_cmds, evaluate_cmds, drive_cmds)
+COMMAND_MODULES = (session_cmds, sim_cmds, import_cmds, map_cmds, routefile_cmds, route_cmds, log_cmds, model_cmds,
+                   costmap_cmds, evaluate_cmds, drive_cmds)
 
 
 def build_parser() -> argparse.ArgumentParser:
