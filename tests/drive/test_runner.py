@@ -9,8 +9,8 @@ from drive_configs import tiny
 from navviz.drive import DriveError
 from navviz.drive.runner import Job, run_job, run_many
 
-JOBS = [Job(tiny(model="oracle", max_s=2.0)), Job(tiny(model="blank", max_s=2.0, seed=3)),
-        Job(tiny(model="nope", max_s=2.0))]
+JOBS = [Job(tiny(model="oracle", max_s=1.0)), Job(tiny(model="blank", max_s=1.0, seed=3)),
+        Job(tiny(model="nope", max_s=1.0))]
 
 
 @pytest.fixture(scope="module")
