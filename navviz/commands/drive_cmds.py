@@ -164,7 +164,7 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
         print(f"[{len(done)}/{total}] {c['model']} w{c['world_seed']} {c['route']} b{c['gps_bias_m']:g}: "
               f"{row['status']} {figure} ({row['wall_s']:.0f} s)", flush=True)
         todo = [] if len(done) == total else [f"**Incomplete**: {len(done)} of {total} runs so far."]
-        write_report(done, Path(args.out), cmd, time.perf_counter() - t0, notes + todo)  # kept as it goes
+        write_report(done, Path(args.out), cmd, time.perf_counter() - t0, notes + todo, args.jobs)  # kept as it goes
 
     run_many(jobs_for(configs, Path(args.sessions) if args.sessions else None), args.jobs, args.engine,
              args.address, show)

@@ -93,17 +93,21 @@ def plot(agg: dict[tuple[str, float], dict], png: Path) -> None:
     tmp.replace(png)
 
 
-def write_report(rows: list[dict], out_md: Path, command: str, wall_s: float, notes: list[str]) -> None:
-    """``out_md`` (Markdown), ``out_md.png`` (the plot) and ``out_md.json`` (every run's summary)."""
+def write_report(rows: list[dict], out_md: Path, command: str, wall_s: float, notes: list[str], jobs: int = 1) -> None:
+    """``out_md`` (Markdown), ``out_md.png`` (the plot) and ``out_md.json`` (every run's summary);
+    ``wall_s`` the elapsed time of this invocation, ``jobs`` how many runs went at once."""
     out_md = Path(out_md)
     agg = aggregate(rows)
     png = out_md.with_suffix(".png")
     plot(agg, png)
     routes = sorted({(r["config"]["world_seed"], r["config"]["route"]) for r in rows})
+    run_s = float(sum(r["wall_s"] for r in rows))
     lines = ["# Closed-loop driving without precise localization", "",
-             f"Reproduce: `{command}` (wall time {wall_s / 60:.1f} min, {len(rows)} runs).", "",
+             f"Reproduce: `{command}`", "",
+             f"{len(rows)} runs; the runs' own wall times sum to {run_s / 60:.1f} min ({run_s / 60 / jobs:.1f} min "
+             f"on {jobs} parallel jobs); this invocation took {wall_s / 60:.1f} min.", "",
              f"Routes ({len(routes)}): " + ", ".join(f"world {w} `{r}`" for w, r in routes) + ".", "",
-             *notes, "", *table(agg), "", f"![completion vs GPS bias]({png.name})", ""]
+             *[line for n in notes for line in (n, "")], *table(agg), "", f"![completion vs GPS bias]({png.name})", ""]
     failed = [r for r in rows if r["score"] is None or r["partial"]]
     if failed:
         lines += ["Runs that stopped early:", ""]
