@@ -67,6 +67,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def add_run_flags(p: argparse.ArgumentParser) -> None:
     """Flags shared by ``drive`` and ``drive-bench``."""
     p.add_argument("--world-seed", type=int, default=0, help="the campus (default 0)")
+    p.add_argument("--layout", choices=("grid-v1", "proc-v1"), default="grid-v1",
+                   help="world layout: grid-v1 (what the shipped weights know) or proc-v1 (procedural networks)")
     p.add_argument("--localization", choices=("gps", "pose"), default="gps",
                    help="centre the instruction on the GPS estimate (default) or the precise pose")
     p.add_argument("--max-s", type=float, default=DriveConfig.max_s, metavar="SECONDS",
@@ -79,7 +81,7 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
 
 
 def config_from(args: argparse.Namespace, **over) -> DriveConfig:
-    kw = dict(world_seed=args.world_seed, localization=args.localization, max_s=args.max_s,
+    kw = dict(world_seed=args.world_seed, layout=args.layout, localization=args.localization, max_s=args.max_s,
               image_hw=tuple(args.image_hw), rate_hz=args.rate_hz, laser_azimuth_steps=args.laser_azimuth)
     kw |= over
     return DriveConfig(**kw)
@@ -117,14 +119,23 @@ def bench_configs(args: argparse.Namespace) -> list[DriveConfig]:
 
     for m in args.models:
         check_model(m)
-    legs = route_legs(args.route, args.leg_nodes) if args.leg_nodes else [";".join(f"{i},{j}" for i, j in
-                                                                              parse_nodes(args.route))]
-    routes = [(w, leg) for leg in legs for w in args.world_seeds][:args.max_routes]  # worlds interleaved
+    import itertools
+
+    from navviz.drive.routes import road_graph
+
+    per_world = []
+    for w in args.world_seeds:
+        graph = road_graph(w, args.layout)
+        legs = route_legs(args.route, args.leg_nodes, graph, w) if args.leg_nodes else \
+            [";".join(f"{i},{j}" for i, j in parse_nodes(args.route, graph, w))]
+        per_world.append([(w, leg) for leg in legs])
+    mixed = itertools.zip_longest(*per_world)  # worlds interleaved
+    routes = [r for legs in mixed for r in legs if r is not None][:args.max_routes]
     out = []
     for w, leg in routes:
         for m in args.models:
             for b in ([0.0] if m == "oracle" else args.gps_bias):
-                out.append(DriveConfig(world_seed=w, route=leg, model=m, gps_bias_m=b, seed=args.seed,
+                out.append(DriveConfig(world_seed=w, layout=args.layout, route=leg, model=m, gps_bias_m=b, seed=args.seed,
                                        localization=args.localization, max_s=args.max_s,
                                        image_hw=tuple(args.image_hw), rate_hz=args.rate_hz,
                                        laser_azimuth_steps=args.laser_azimuth))

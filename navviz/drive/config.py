@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
 from navviz.errors import NavvizError
+from navviz.sim.config import LAYOUTS
 
 Localization = Literal["gps", "pose"]
 # the planners that are not a shipped model: the route placed by the pose estimate, the
@@ -22,6 +23,7 @@ class DriveConfig:
     """Everything that decides a closed-loop run; the same config gives the same run."""
 
     world_seed: int = 0  # the campus
+    layout: str = "grid-v1"  # navviz.sim.layout: grid-v1 (what the shipped weights know) or proc-v1
     route: str = "test"  # a named route of navviz.sim.routes, or nodes "i,j;i,j;..." of the road grid
     model: str = "rand_navi"  # a shipped variant, or one of BASELINES
     localization: Localization = "gps"  # where the instruction is centred: the GPS estimate, or the precise pose
@@ -49,6 +51,8 @@ class DriveConfig:
     write_every: int = 1  # session frames: every k-th control step
 
     def __post_init__(self) -> None:
+        if self.layout not in LAYOUTS:
+            raise DriveError(f"layout: expected one of {', '.join(LAYOUTS)}, got {self.layout!r}")
         if self.localization not in ("gps", "pose"):
             raise DriveError(f"localization: expected gps or pose, got {self.localization!r}")
         for name in ("max_s", "rate_hz", "gps_rate_hz", "gps_tau_s", "cruise_mps", "lost_m", "stuck_s",

@@ -24,7 +24,7 @@ from navviz.drive.control import ControlConfig, command, move
 from navviz.drive.decide import Decider, StepView, check_model
 from navviz.drive.localization import OnlineGps, ProgressTracker
 from navviz.drive.record import RunRecorder
-from navviz.drive.routes import plan_route
+from navviz.drive.routes import plan_route, road_graph
 from navviz.drive.score import DriveScore, StepTruth, contacts, footprint, left_of_centre, score_trace
 from navviz.drive.world import SimWorld
 from navviz.route.align import AlignSettings
@@ -32,7 +32,6 @@ from navviz.route.instruction import InstructionRenderer
 from navviz.route.points import route_points
 from navviz.session import classes as C
 from navviz.sim.boxes import Boxes
-from navviz.sim.roads import build_road_graph
 from navviz.sim.world import build_world
 
 RESET_AHEAD_M = 15.0
@@ -76,8 +75,8 @@ class ClosedLoop:
 
     def __init__(self, config: DriveConfig) -> None:
         check_model(config.model)  # before the world is built: a wrong name or route fails at once
-        self.path = plan_route(build_road_graph(config.world_seed), config.route, config.world_seed)
-        world = build_world(config.world_seed)
+        self.path = plan_route(road_graph(config.world_seed, config.layout), config.route, config.world_seed)
+        world = build_world(config.world_seed, config.layout)
         if self.path.length_m - config.end_margin_m <= config.start_m + 5.0:
             raise DriveError(f"route {config.route!r} is too short to drive ({self.path.length_m:.0f} m)")
         self.config = config

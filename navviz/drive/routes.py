@@ -1,34 +1,52 @@
 """Which route a closed-loop run drives: a named route of the simulator, or a node list.
 
-``"test"`` is ``navviz.sim.routes.ROUTES["test"]``; ``"0,0;0,1;1,1"`` is a route through
-those road-grid nodes (column, row). A route whose consecutive nodes share no road cannot
+A name is the simulator's (``navviz.sim.planner.route_spec``: the hand-written routes on the
+``grid-v1`` layout, routes planned per world seed on ``proc-v1``); ``"0,0;0,1;1,1"`` is a
+route through those road-graph nodes. A route whose consecutive nodes share no road cannot
 be planned in that world: ``DriveError`` names the missing road.
 """
 
 from __future__ import annotations
 
 from navviz.drive.config import DriveError
+from navviz.errors import NavvizError
+from navviz.sim.layout import DEFAULT_LAYOUT, build_procedural_graph
 from navviz.sim.paths import LanePath, lane_path
-from navviz.sim.roads import Node, RoadGraph
+from navviz.sim.planner import PLANNED_DECISIONS, route_spec
+from navviz.sim.roads import Node, RoadGraph, build_road_graph
 from navviz.sim.routes import ROUTES
 
+NAMES = tuple(sorted(set(ROUTES) | set(PLANNED_DECISIONS)))
 
-def parse_nodes(route: str) -> tuple[Node, ...]:
-    """The node sequence of a route name or ``"i,j;i,j;..."`` spec."""
-    if route in ROUTES:
-        return tuple(ROUTES[route].nodes)
+
+def road_graph(world_seed: int, layout: str = DEFAULT_LAYOUT) -> RoadGraph:
+    """The road network of a world (without its ground raster and objects: cheap)."""
+    return build_road_graph(world_seed) if layout == DEFAULT_LAYOUT else build_procedural_graph(world_seed)
+
+
+def parse_nodes(route: str, graph: RoadGraph | None = None, world_seed: int = 0) -> tuple[Node, ...]:
+    """The node sequence of a route name (on ``graph``: planned per world on ``proc-v1``) or
+    an ``"i,j;i,j;..."`` spec."""
+    if route in NAMES:
+        if graph is None or graph.layout == DEFAULT_LAYOUT:
+            if route in ROUTES:
+                return tuple(ROUTES[route].nodes)
+        try:
+            return tuple(route_spec(graph, route, world_seed).nodes)
+        except NavvizError as exc:
+            raise DriveError(f"route {route!r} cannot be planned in world {world_seed}: {exc}") from exc
     try:
         nodes = tuple(tuple(int(v) for v in part.split(",")) for part in route.split(";") if part.strip())
     except ValueError:
         nodes = ()
     if len(nodes) < 2 or any(len(n) != 2 for n in nodes):
-        raise DriveError(f"route {route!r}: expected one of {', '.join(ROUTES)} or nodes like '0,0;0,1;1,1'")
+        raise DriveError(f"route {route!r}: expected one of {', '.join(NAMES)} or nodes like '0,0;0,1;1,1'")
     return nodes  # type: ignore[return-value]
 
 
 def plan_route(graph: RoadGraph, route: str, world_seed: int) -> LanePath:
     """The lane path of ``route`` in a world's road graph; DriveError when it cannot be planned."""
-    nodes = parse_nodes(route)
+    nodes = parse_nodes(route, graph, world_seed)
     for n in nodes:
         if n not in graph.nodes:
             raise DriveError(f"route {route!r} cannot be planned in world {world_seed}: no junction {n}")
@@ -41,9 +59,9 @@ def plan_route(graph: RoadGraph, route: str, world_seed: int) -> LanePath:
     return lane_path(graph, nodes)
 
 
-def route_legs(name: str, nodes_per_leg: int) -> list[str]:
+def route_legs(name: str, nodes_per_leg: int, graph: RoadGraph | None = None, world_seed: int = 0) -> list[str]:
     """A named route cut into consecutive legs of ``nodes_per_leg`` nodes (sharing end nodes),
     as node specs: shorter routes for a benchmark over many starts."""
-    nodes = parse_nodes(name)
+    nodes = parse_nodes(name, graph, world_seed)
     step = nodes_per_leg - 1
     return [";".join(f"{i},{j}" for i, j in nodes[k:k + nodes_per_leg]) for k in range(0, len(nodes) - step, step)]
