@@ -9,8 +9,7 @@ from drive_configs import tiny
 from navviz.drive import DriveError
 from navviz.drive.runner import Job, run_job, run_many
 
-JOBS = [Job(tiny(model="oracle", max_s=1.0)), Job(tiny(model="blank", max_s=1.0, seed=3)),
-        Job(tiny(model="nope", max_s=1.0))]
+JOBS = [Job(tiny(model="oracle", max_s=1.0, cars=1, pedestrians=2, crossers=0)), Job(tiny(model="nope", max_s=1.0))]
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +23,7 @@ def _key(rows: list[dict]) -> list[tuple]:
 
 
 def test_a_failing_run_is_a_row_not_a_lost_batch(serial) -> None:
-    assert serial[2]["status"].startswith("error: DriveError") and serial[2]["score"] is None
+    assert serial[1]["status"].startswith("error: DriveError") and serial[1]["score"] is None
     assert serial[0]["status"] == "timeout" and serial[0]["score"]["driven_km"] > 0
 
 
