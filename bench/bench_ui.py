@@ -30,6 +30,7 @@ import os
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +40,7 @@ sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "ui")]
 
 from uihelpers import CHROMIUM, CHROMIUM_ARGS, choose, free_port, open_page  # noqa: E402
 
+from navviz.frame import FrameCache  # noqa: E402
 from navviz.ui.app import build_app  # noqa: E402
 from navviz.ui.pipeline import compute_frame  # noqa: E402
 
@@ -71,9 +73,11 @@ def forward_baseline(page) -> str:  # noqa: ANN001
     """The predictor's fused forward against the plain eval generator, CPU ms, same run."""
     import torch
 
-    pred = page.predictors.get(page.state.probe.variant)
-    if pred is None:
-        return "geometric variant: no network"
+    from navviz.frame import is_baseline
+
+    if is_baseline(page.state.probe.variant):
+        return f"{page.state.probe.variant}: no network"
+    pred = page.predictors.model(page.state.probe.variant)
     x = np.random.default_rng(0).uniform(-1, 1, (1, 6, *pred.input_hw)).astype(np.float32)
 
     def plain() -> None:
@@ -168,8 +172,9 @@ def main() -> int:
         ctx, probe = page.state.ctx, page.state.probe
         base = []
         for f in range(min(args.changes // 2 + 1, ctx.session.num_frames)):
+            fresh = replace(ctx, stages=replace(ctx.stages, cache=FrameCache()))  # nothing kept from the page
             t0 = time.perf_counter()
-            compute_frame(ctx, f, probe, page.predictors)
+            compute_frame(fresh, f, probe)
             base.append(1000 * (time.perf_counter() - t0))
         load = os.getloadavg()
         print(f"control change -> views pushed: p50 {pct(lat, 50):.1f} ms, p90 {pct(lat, 90):.1f} ms "

@@ -6,6 +6,7 @@ import argparse
 import json
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
@@ -13,21 +14,19 @@ import numpy as np
 from navviz.costmap import (
     DIRECTIONS,
     CostMap,
-    CostMapConfig,
-    build_cost_map,
     cost_map_mesh,
     path_deviation,
-    plan_path,
     render_cost_map,
     save_ros_map,
-    trajectory_nll,
 )
-from navviz.costmap.drive import evaluate_drive
 from navviz.errors import NavvizError, SessionError
-from navviz.labels import LabelConfig, check_labels, future_trajectory_vehicle, weak_label
+from navviz.labels import LabelConfig, check_labels, weak_label
 from navviz.session import Session, atomic_write_bytes
 from navviz.session import layout as L
 from navviz.session.classes import drivable_mask
+
+if TYPE_CHECKING:
+    from navviz.frame import FrameProducts
 
 OUT_KINDS = (".png", ".npy", ".pgm", ".yaml", ".ply", ".glb", ".obj")
 
@@ -95,27 +94,33 @@ def _check_frame(session: Session, frame: int) -> None:
         raise NavvizError(f"{session.folder}: --frame {frame} outside 0..{session.num_frames - 1}")
 
 
-def path_source(session: Session, args: argparse.Namespace) -> Callable[[int], np.ndarray]:
-    """``frame -> (H, W) float32`` path probability: the weak label (``--real-path``) or the
-    model on the frame's instruction (``--source``, ``--offset``, ``--fake``)."""
+def predictor_name(args: argparse.Namespace) -> str:
+    """The predictor the flags name: the weak label (``--real-path``), a checkpoint
+    (``--weights``) or a shipped model (``--variant``, default the web tool's)."""
+    from navviz.frame import WEAK_LABEL
+    from navviz.model import DEFAULT_VARIANT
+
     if args.real_path:
-        return lambda i: weak_label(session, i).path_mask.astype(np.float32)
-    from navviz.model import DEFAULT_VARIANT, Predictor, shipped_weights
-    from navviz.route.instruction import InstructionRenderer, frame_instruction
-    from navviz.route.store import load_alignment
+        return WEAK_LABEL
+    return str(args.weights) if args.weights else (args.variant or DEFAULT_VARIANT)
 
-    weights = Path(args.weights) if args.weights else shipped_weights(args.variant or DEFAULT_VARIANT)
-    predictor = Predictor.load(weights)
-    alignment, _ = load_alignment(session.folder)
-    renderer = InstructionRenderer.for_session(session, alignment.settings)
-    offset = parse_offset(args.offset)
 
-    def predict(i: int) -> np.ndarray:
-        ins = frame_instruction(session, alignment, i, renderer.config, source=args.source, offset=offset,
-                                fake=args.fake, renderer=renderer)
-        return predictor.predict(session.image(i), ins.image)
+def frame_runner(session: Session, args: argparse.Namespace) -> Callable[[int], FrameProducts]:
+    """``frame -> FrameProducts`` of ``navviz.frame.run_frame`` for the flags' predictor,
+    instruction (``--source``, ``--offset``, ``--fake``) and planner direction (``--plan``)."""
+    from navviz.frame import FrameStages, Probe, run_frame
+    from navviz.route.instruction import Offset
 
-    return predict
+    stages = FrameStages.open(session)
+    name = predictor_name(args)
+    offset = parse_offset(args.offset) or Offset()
+    direction = planner_direction(session, args)
+
+    def run(i: int) -> FrameProducts:
+        probe = Probe(name, fake=args.fake, offset=offset, centre=args.source, plan=direction(i))
+        return run_frame(stages, i, probe, stages.label(i), plan=args.plan != "none")
+
+    return run
 
 
 def junction_directions(session: Session, before: int = 20, after: int = 15) -> Callable[[int], str | None]:
@@ -168,8 +173,13 @@ def planner_direction(session: Session, args: argparse.Namespace) -> Callable[[i
 def run_drive(session: Session, args: argparse.Namespace) -> int:
     if args.every < 1:
         raise NavvizError(f"--every must be >= 1, got {args.every}")
-    frames = range(0, session.num_frames, args.every)
-    rep = evaluate_drive(session, frames, path_source(session, args), planner_direction(session, args))
+    from navviz.frame import FrameStages, Probe, score_drive
+    from navviz.route.instruction import Offset
+
+    stages = FrameStages.open(session)
+    name, offset, direction = predictor_name(args), parse_offset(args.offset) or Offset(), planner_direction(session, args)
+    rep = score_drive(stages, range(0, session.num_frames, args.every),
+                      lambda i: Probe(name, fake=args.fake, offset=offset, centre=args.source, plan=direction(i)))
     summary = rep.summary()
     if args.json:
         print(json.dumps(summary, indent=1))
@@ -195,24 +205,20 @@ def run_costmap(args: argparse.Namespace) -> int:
     _check_frame(session, args.frame)
     if Path(args.out).suffix.lower() not in OUT_KINDS:
         raise NavvizError(f"{args.out}: unknown output kind; use one of {', '.join(OUT_KINDS)}")
-    calib = session.manifest.calibration
-    prob = path_source(session, args)(args.frame)
-    cm = build_cost_map(prob, session.laser(args.frame), calib, CostMapConfig())
-    fut = future_trajectory_vehicle(session, args.frame, 30.0, spacing_m=cm.grid.cell_m)
-    direction = planner_direction(session, args)(args.frame)
+    products = frame_runner(session, args)(args.frame)
+    cm, plan = products.cost_map, products.plan
+    fut = products.inputs.future_vehicle_xy_m
     planned = None
-    if args.plan != "none":
-        plan = plan_path(cm, direction)
+    if plan is not None:
         planned = plan.xy_vehicle_m
         dev = path_deviation(plan.xy_vehicle_m, fut)
         stop = "" if plan.stop_m is None else f", stops at {plan.stop_m:.1f} m"
-        print(f"planned ({direction or 'any'}): cost {plan.cost:.2f}, clearance {plan.min_clearance_m:.2f} m, "
-              f"{'clear' if plan.clear else 'NOT CLEAR'}{stop}, deviation from the human path "
-              f"{dev[5.0]:.2f} m at 5 m, {dev[10.0]:.2f} m at 10 m")
-    for d in (5.0, 10.0):
-        part = future_trajectory_vehicle(session, args.frame, d, spacing_m=cm.grid.cell_m)
-        nll = trajectory_nll(cm, part)
-        print(f"human trajectory {d:.0f} m: NLL {nll:.3f}, probability {np.exp(-nll):.3f}")
+        print(f"planned ({products.probe.direction or 'any'}): cost {plan.cost:.2f}, clearance "
+              f"{plan.min_clearance_m:.2f} m, {'clear' if plan.clear else 'NOT CLEAR'}{stop}, deviation from the "
+              f"human path {dev[5.0]:.2f} m at 5 m, {dev[10.0]:.2f} m at 10 m")
+    for d in (5, 10):
+        nll = products.metrics[f"nll_{d}m"]
+        print(f"human trajectory {d} m: NLL {nll:.3f}, probability {np.exp(-nll):.3f}")
     write_cost_map(cm, Path(args.out), args.scale, fut, planned)
     print(f"wrote {args.out}")
     return 0

@@ -1,20 +1,13 @@
-"""Cost maps and plans over a whole drive: trajectory NLL and planner deviation/clearance.
+"""What a drive's cost maps and plans score, frame by frame: ``DriveReport`` and its summary.
 
-The path image of each frame comes from a caller's function (the model's prediction, the
-weak label, the geometric baseline), so this module needs nothing from the model stage.
+``navviz.frame.score_drive`` fills it from ``run_frame`` (``navviz costmap --drive``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
-
-from navviz.costmap.fusion import CostMapBuilder, CostMapConfig, trajectory_nll
-from navviz.costmap.planner import Direction, PlannerConfig, build_lattice, path_deviation, plan_path
-from navviz.labels.trajectory import future_trajectory_vehicle
-from navviz.session import Session
 
 
 @dataclass(frozen=True)
@@ -50,30 +43,3 @@ class DriveReport:
             "stop_share": float(np.isfinite(self.stop_m).mean()) if len(self.stop_m) else float("nan"),
             "min_clearance_m": float(fin.min()) if len(fin) else float("inf"),
         }
-
-
-def evaluate_drive(
-    session: Session, frames: Iterable[int], path_prob: Callable[[int], np.ndarray],
-    direction: Callable[[int], Direction | None] | None = None, config: CostMapConfig | None = None,
-    planner: PlannerConfig | None = None,
-) -> DriveReport:
-    """Build each frame's cost map from ``path_prob(frame) -> (H, W) float32``, score the
-    human trajectory (NLL over 5 m and 10 m) and plan towards ``direction(frame)`` (any
-    direction when None)."""
-    config, planner = config or CostMapConfig(), planner or PlannerConfig()
-    frames = np.asarray(list(frames), dtype=np.int64)
-    builder = CostMapBuilder(session.manifest.calibration, config)
-    lattice = build_lattice(planner, config.grid)
-    rows = []
-    for i in frames:
-        cm = builder.build(path_prob(int(i)), session.laser(int(i)))
-        fut = future_trajectory_vehicle(session, int(i), 10.0, spacing_m=config.grid.cell_m)
-        full = len(fut) > 1 and np.linalg.norm(np.diff(fut, axis=0), axis=1).sum() >= 10.0 - 1e-3
-        near = fut[np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(fut, axis=0), axis=1))]) <= 5.0 + 1e-9]
-        plan = plan_path(cm, direction(int(i)) if direction else None, planner, lattice)
-        dev = path_deviation(plan.xy_vehicle_m, fut)
-        rows.append((trajectory_nll(cm, near) if len(fut) > 1 else np.nan, trajectory_nll(cm, fut) if full else np.nan,
-                     dev[5.0], dev[10.0], plan.min_clearance_m, plan.clear,
-                     np.nan if plan.stop_m is None else plan.stop_m))
-    a = np.array(rows, dtype=np.float64).reshape(-1, 7)
-    return DriveReport(frames, a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5].astype(bool), a[:, 6])

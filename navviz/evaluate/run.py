@@ -1,13 +1,13 @@
-"""The evaluation loop: every model and the geometric baseline under every localization error.
+"""The evaluation loop: every model and every baseline under every localization error.
 
 Per evaluated frame (every ``stride``-th frame with a non-empty weak label) and per
 *condition* (the instruction at the precise pose, at a sampled offset of each paper level,
-or at a GPS error of ``e`` metres in a random direction), each model predicts a path; the
-geometric baseline instead places the drawn route with the erroneous pose. Each gets
-IOU / cover_rate / dyaw against the weak label and the trajectory NLL over 5 m and 10 m
-of its cost map. Junction frames also get the instruction-compliance probe. Each frame also
-scores ``label_ceiling`` for every network input size among the models: what a perfect
-network of that size would get, the ceiling its resolution sets.
+or at a GPS error of ``e`` metres in a random direction), each predictor (the models and
+the baselines of ``navviz.frame.BASELINES``, e.g. ``geometric``: the drawn route placed with
+the erroneous pose) goes through ``navviz.frame.run_frame``, so each row holds the same
+metrics the web tool shows and the Rerun export logs. Junction frames also get the
+instruction-compliance probe. Each frame also scores ``label_ceiling`` for every network
+input size among the models: what a perfect network of that size would get.
 """
 
 from __future__ import annotations
@@ -19,33 +19,20 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from navviz.costmap import CostMapBuilder, CostMapConfig, trajectory_nll
 from navviz.errors import NavvizError
-from navviz.evaluate.metrics import (
-    PATH_THRESHOLD,
-    cover_misses,
-    cover_rate,
-    dyaw,
-    iou,
-    label_ceiling,
-    path_mask,
-    turn_direction,
-)
-from navviz.labels import LabelConfig, future_trajectory_vehicle, geometric_path_mask, weak_label
+from navviz.evaluate.metrics import PATH_THRESHOLD, cover_rate, dyaw, iou, label_ceiling, path_mask, turn_direction
+from navviz.frame import BASELINES, FrameStages, Predictors, Probe, is_baseline, predict_paths, run_frame
+from navviz.frame.predictors import GEOMETRIC
 from navviz.model import Predictor
-from navviz.route import (
-    InstructionConfig,
-    InstructionRenderer,
-    Offset,
-    apply_offset,
-    frame_instruction,
-    load_alignment,
-    sample_offset,
-    session_route_points,
-)
+from navviz.route import Offset, sample_offset
 from navviz.session import Session
 
-GEOMETRIC = "geometric"
+__all__ = ["GEOMETRIC", "Condition", "EvalConfig", "EvalConfigError", "Records", "compliance_rows",
+           "conditions_for_frame", "evaluate_frame", "evaluate_sessions"]
+
+
+class EvalConfigError(NavvizError):
+    """An evaluation setting out of range (``navviz evaluate`` prints it in one line)."""
 
 
 @dataclass(frozen=True)
@@ -62,9 +49,13 @@ class EvalConfig:
 
     def __post_init__(self) -> None:
         if self.stride < 1:
-            raise ValueError("stride must be >= 1")
+            raise EvalConfigError(f"stride must be >= 1, got {self.stride}")
+        if self.max_frames is not None and self.max_frames < 1:
+            raise EvalConfigError(f"max_frames must be >= 1, got {self.max_frames}")
         if not 0.0 < self.threshold < 1.0:
-            raise ValueError("threshold must lie in (0, 1)")
+            raise EvalConfigError(f"threshold must lie in (0, 1), got {self.threshold}")
+        if any(not np.isfinite(e) or e < 0 for e in (*self.gps_errors_m, *self.curve_errors_m)):
+            raise EvalConfigError("GPS errors must be finite and >= 0 metres")
 
 
 @dataclass(frozen=True)
@@ -98,76 +89,38 @@ def conditions_for_frame(cfg: EvalConfig, rng: np.random.Generator) -> list[Cond
     return out
 
 
-def geometric_path(session: Session, frame: int, route_xy_m: np.ndarray, s_m: float, offset: Offset,
-                   label_cfg: LabelConfig) -> np.ndarray:
-    """The baseline of a precise-localization system: the drawn route ahead, placed with the
-    erroneous pose (true pose + ``offset``), swept to the vehicle width: (H, W) bool."""
-    x, y, _, yaw = session.pose_at_frames(np.array([frame]))[0]
-    xy, heading = apply_offset(np.array([x, y]), yaw, offset)
-    return geometric_path_mask(route_xy_m, np.array([xy[0], xy[1], heading]), session.manifest.calibration,
-                               label_cfg.vehicle_width_m, label_cfg.max_distance_m, near_s_m=s_m)
-
-
-def frame_metrics(pred: np.ndarray, real: np.ndarray, blocked: bool, cost_map, fut5: np.ndarray,
-                  fut10: np.ndarray, calib) -> dict:
-    """The path metrics of one prediction; ``blocked``: the weak label ends at a laser obstacle
-    (so a centre line beyond it runs into the obstacle), else at its length limit or the drive's end."""
-    beyond, within = cover_misses(pred, real)
-    return {
-        "iou": iou(pred, real),
-        "cover_rate": cover_rate(pred, real),
-        "miss_beyond": beyond,
-        "miss_beyond_obstacle": beyond if blocked else 0.0 * beyond,  # 0, or NaN with beyond
-        "miss_beyond_limit": 0.0 * beyond if blocked else beyond,
-        "miss_within": within,
-        "dyaw_deg": dyaw(pred, real, calib),
-        "nll_5m": trajectory_nll(cost_map, fut5) if len(fut5) else float("nan"),
-        "nll_10m": trajectory_nll(cost_map, fut10) if len(fut10) else float("nan"),
-    }
-
-
-def evaluate_frame(session: Session, alignment, rp, frame: int, models: dict[str, Predictor], cfg: EvalConfig,
-                   rng: np.random.Generator, label_cfg: LabelConfig, renderer: InstructionRenderer,
-                   costmaps: CostMapBuilder) -> tuple[list[dict], list[dict]]:
-    """All rows of one frame: every model and the geometric baseline under every condition;
-    and the resolution ceiling of each network input size among the models."""
-    label = weak_label(session, frame, label_cfg)
+def evaluate_frame(stages: FrameStages, frame: int, names: list[str], cfg: EvalConfig,
+                   rng: np.random.Generator) -> tuple[list[dict], list[dict]]:
+    """All rows of one frame: every predictor in ``names`` (models and baselines) under every
+    condition, through ``run_frame`` with the instruction at the precise pose plus the
+    condition's offset; and the resolution ceiling of each network input size among them."""
+    session = stages.session
+    label = stages.label(frame)
     real = label.path_mask
     if not real.any():
         return [], []
     calib = session.manifest.calibration
     ceiling = []
-    for hw in sorted({tuple(m.input_hw) for m in models.values()}):
+    for hw in sorted({tuple(stages.predictors.model(n).input_hw) for n in names if not is_baseline(n)}):
         best = path_mask(label_ceiling(real, hw), cfg.threshold)
         ceiling.append({"session": session.name, "input_hw": f"{hw[0]}x{hw[1]}", "frame": frame, "iou": iou(best, real),
                         "cover_rate": cover_rate(best, real), "dyaw_deg": dyaw(best, real, calib)})
-    image, scan = session.image(frame), session.laser(frame)
-    # evenly spaced at the grid's cell size, so a stop does not weigh one cell many times
-    cell_m = costmaps.config.grid.cell_m
-    fut5 = future_trajectory_vehicle(session, frame, 5.0, spacing_m=cell_m)
-    fut10 = future_trajectory_vehicle(session, frame, 10.0, spacing_m=cell_m)
     conds = conditions_for_frame(cfg, rng)
-    insts = [frame_instruction(session, alignment, frame, renderer.config, source="pose", offset=c.offset,
-                               renderer=renderer).image for c in conds]
     rows = []
-    for name, model in models.items():
-        probs = model.predict_batch(np.repeat(image[None], len(conds), 0), np.stack(insts))
-        for c, prob in zip(conds, probs):
-            cm = costmaps.build(prob, scan)
-            rows.append({"session": session.name, "model": name, "condition": c.name, "group": c.group, "frame": frame,
-                         **frame_metrics(path_mask(prob, cfg.threshold), real, label.blocked, cm, fut5, fut10, calib)})
-    s_m = float(alignment.s_m[frame])
-    for c in conds:
-        geo = geometric_path(session, frame, rp.xy_m, s_m, c.offset, label_cfg)
-        cm = costmaps.build(geo.astype(np.float32), scan)
-        rows.append({"session": session.name, "model": GEOMETRIC, "condition": c.name, "group": c.group, "frame": frame,
-                     **frame_metrics(geo, real, label.blocked, cm, fut5, fut10, calib)})
+    for name in names:
+        probes = [Probe(name, offset=c.offset, centre="pose") for c in conds]
+        predict_paths(stages, frame, probes)  # a model answers all conditions in one batch
+        for c, probe in zip(conds, probes, strict=True):
+            products = run_frame(stages, frame, probe, label, plan=False)
+            rows.append({"session": session.name, "model": name, "condition": c.name, "group": c.group,
+                         "frame": frame, **products.metrics})
     return rows, ceiling
 
 
-def compliance_rows(session: Session, alignment, models: dict[str, Predictor],
-                    renderer: InstructionRenderer, threshold: float = PATH_THRESHOLD) -> list[dict]:
-    """At each junction of the drive's truth, inject every possible fake and check the turn taken."""
+def compliance_rows(stages: FrameStages, names: list[str]) -> list[dict]:
+    """At each junction of the drive's truth, inject every possible fake and check the turn
+    each model's path region takes (the baselines follow the route, not the instruction)."""
+    session = stages.session
     path = session.folder / "truth" / "junctions.json"
     if not path.is_file():
         return []
@@ -177,36 +130,32 @@ def compliance_rows(session: Session, alignment, models: dict[str, Predictor],
         f = int(j["frame"])
         if not 0 <= f < session.num_frames:
             continue
-        image = session.image(f)
         for opt in j["options"]:
-            inst = frame_instruction(session, alignment, f, renderer.config, source="pose", fake=opt,
-                                     renderer=renderer).image
-            for name, model in models.items():
-                got = turn_direction(path_mask(model.predict(image, inst), threshold), calib)
+            for name in names:
+                region = predict_paths(stages, f, [Probe(name, fake=opt, centre="pose")])[0].path_region
+                got = turn_direction(region, calib)
                 rows.append({"session": session.name, "model": name, "frame": f, "told": opt, "went": got, "ok": got == opt})
     return rows
 
 
 def evaluate_sessions(folders: list[Path], models: dict[str, Predictor], cfg: EvalConfig = EvalConfig()) -> Records:
-    """Run the whole evaluation over test sessions; returns the raw per-frame records."""
+    """Run the whole evaluation over test sessions (``models`` and every baseline of
+    ``navviz.frame.BASELINES``); returns the raw per-frame records."""
     rec = Records()
-    label_cfg, inst_cfg, cm_cfg = LabelConfig(), InstructionConfig(), CostMapConfig()
     rng = np.random.default_rng(cfg.seed)
+    predictors = Predictors(models)
+    names = [*models, *BASELINES]
     for folder in folders:
-        session = Session.open(folder)
-        alignment, _ = load_alignment(folder)
-        rp = session_route_points(session, alignment.settings)
-        renderer = InstructionRenderer.for_session(session, alignment.settings, inst_cfg)
-        costmaps = CostMapBuilder(session.manifest.calibration, cm_cfg)
-        frames = list(range(0, session.num_frames, cfg.stride))
+        stages = FrameStages.open(Session.open(folder), predictors, threshold=cfg.threshold)
+        frames = list(range(0, stages.session.num_frames, cfg.stride))
         if cfg.max_frames is not None:
             frames = frames[: cfg.max_frames]
-        for f in tqdm(frames, desc=f"evaluate {session.name}", unit="frame"):
-            rows, ceiling = evaluate_frame(session, alignment, rp, f, models, cfg, rng, label_cfg, renderer, costmaps)
+        for f in tqdm(frames, desc=f"evaluate {stages.session.name}", unit="frame"):
+            rows, ceiling = evaluate_frame(stages, f, names, cfg, rng)
             rec.rows += rows
             rec.ceiling += ceiling
         if cfg.compliance:
-            rec.compliance += compliance_rows(session, alignment, models, renderer, cfg.threshold)
+            rec.compliance += compliance_rows(stages, list(models))
     if not rec.rows:
         raise NavvizError("evaluation found no frame with a path label; is the drive empty?")
     return rec

@@ -24,7 +24,7 @@ import rerun as rr
 
 from navviz.errors import NavvizError
 from navviz.log import streams as S
-from navviz.log.recording import FrameProducts, log_frame, log_session_static
+from navviz.log.recording import LoggedFrame, log_frame, log_session_static
 from navviz.session import Session
 
 EVALUATION = "evaluation"
@@ -80,7 +80,7 @@ def log_evaluation(
     worst: Sequence[int] = (),
     *,
     session: Session | None = None,
-    worst_products: Mapping[int, FrameProducts] | None = None,
+    worst_products: Mapping[int, LoggedFrame] | None = None,
     title: str = "worst frames",
     log_static: bool = True,
 ) -> None:
@@ -98,7 +98,7 @@ def log_evaluation(
     epoch = None if session is None else S.time_is_epoch(float(session.frame_stamp_s[0]))
     for rank, f in enumerate(worst):
         if session is not None:
-            log_frame(rec, session, int(f), (worst_products or {}).get(int(f), FrameProducts()), epoch=epoch)
+            log_frame(rec, session, int(f), (worst_products or {}).get(int(f), LoggedFrame()), epoch=epoch)
         else:
             rec.set_time(S.FRAME_TIMELINE, sequence=int(f))
         rec.log(WORST_LOG, rr.TextLog(f"worst #{rank + 1}: frame {int(f)}", level=rr.TextLogLevel.WARN))

@@ -51,8 +51,9 @@ def log_drive(
     """
     config = config or ExportConfig()
     stages = DriveStages.load(session, config)
-    rp_xy = None if stages.route_points is None else stages.route_points.xy_m
-    al_xy = None if stages.alignment is None else stages.alignment.xy_m
+    fs = stages.frame_stages
+    rp_xy = None if fs is None else fs.route_points.xy_m
+    al_xy = None if fs is None else fs.alignment.xy_m
     log_session_static(rec, session, rp_xy, al_xy, map_in_3d=config.map_in_3d)
     frames = config.frame_range(session.num_frames)
     epoch = S.time_is_epoch(float(session.frame_stamp_s[0]))

@@ -19,7 +19,7 @@ import rerun as rr
 
 from navviz.log import streams as S
 from navviz.log.live import LiveViewer
-from navviz.log.recording import FrameProducts, close_recording, log_frame, log_session_static, new_recording
+from navviz.log.recording import LoggedFrame, close_recording, log_frame, log_session_static, new_recording
 from navviz.session import Session
 
 RECORDINGS_DIR = "recordings"
@@ -35,7 +35,7 @@ def default_recording_path(session: Session) -> Path:
     return path
 
 
-def with_cost_mesh(products: FrameProducts) -> FrameProducts:
+def with_cost_mesh(products: LoggedFrame) -> LoggedFrame:
     """``products`` with the 3D cost-map mesh filled in from its cost map (the page computes
     the cost map, not the mesh)."""
     if products.cost_map is None or products.cost_mesh is not None:
@@ -70,13 +70,13 @@ class SessionRecorder:
     def _at(self, frame: int) -> None:
         S.set_frame_time(self.rec, frame, float(self.session.frame_stamp_s[frame]), self._epoch)
 
-    def frame(self, frame: int, products: FrameProducts | None = None) -> None:
+    def frame(self, frame: int, products: LoggedFrame | None = None) -> None:
         """Record frame ``frame`` as shown, with what the page computed for it."""
         with self._lock:
             if self._closed:
                 return
             self._frame = int(frame)
-            log_frame(self.rec, self.session, self._frame, with_cost_mesh(products or FrameProducts()),
+            log_frame(self.rec, self.session, self._frame, with_cost_mesh(products or LoggedFrame()),
                       epoch=self._epoch)
 
     def event(self, kind: str, frame: int | None = None, **fields: Any) -> None:

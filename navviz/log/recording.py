@@ -3,7 +3,7 @@
 A recording always has a sink from the start (a file and/or a live gRPC server): without
 one, rerun keeps everything in memory, so ``new_recording`` refuses to make one.
 ``log_session_static`` logs what does not change over a drive; ``log_frame`` logs one
-frame with whatever the stages computed for it (``FrameProducts``, all fields optional), so
+frame with whatever the stages computed for it (``LoggedFrame``, all fields optional), so
 the export, the evaluation and the web tool's record toggle log the same entities.
 """
 
@@ -69,7 +69,7 @@ def close_recording(rec: rr.RecordingStream) -> None:
 
 
 @dataclass(frozen=True)
-class FrameProducts:
+class LoggedFrame:
     """What the stages computed for one frame; None means "not computed, not logged".
 
     instruction_rgb: (S, S, 3) uint8; fake: "straight" | "left" | "right" | None;
@@ -123,7 +123,7 @@ def log_frame(
     rec: rr.RecordingStream,
     session: Session,
     frame: int,
-    products: FrameProducts = FrameProducts(),
+    products: LoggedFrame = LoggedFrame(),
     laser_stride: int = 1,
     epoch: bool | None = None,
     mesh_stride: int = 3,
@@ -145,7 +145,7 @@ def log_frame(
     _log_products(rec, products, mesh_stride)
 
 
-def _log_products(rec: rr.RecordingStream, p: FrameProducts, mesh_stride: int) -> None:
+def _log_products(rec: rr.RecordingStream, p: LoggedFrame, mesh_stride: int) -> None:
     if p.instruction_rgb is not None:
         S.log_instruction(rec, p.instruction_rgb, p.fake)
     if p.instruction_xy_m is not None:

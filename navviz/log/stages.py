@@ -1,39 +1,29 @@
-"""The core stages one export frame runs through, loaded once per session.
+"""The core stages one export frame runs through: ``navviz.frame.run_frame``, loaded once.
 
-``DriveStages.load(session, config)`` loads the route points, the DTW alignment, the
-instruction renderer and the model (or the geometric baseline); ``products(frame)`` runs one
-frame through instruction -> path -> cost map -> metrics and returns ``FrameProducts`` for
-``log_frame``. Without shipped weights for the default model, the path streams are left out
-and ``missing`` says so; any other failure raises.
+``DriveStages.load(session, config)`` opens the session's ``FrameStages`` and resolves the
+predictor (a shipped model, a checkpoint, or a baseline such as ``geometric``);
+``products(frame)`` runs the frame for the export's ``Probe`` and turns the result into a
+``LoggedFrame`` (``logged_frame``, which the web tool's record toggle uses too). Without
+shipped weights for the default model, the path streams are left out and ``missing`` says
+so; any other failure raises.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 
-from navviz.costmap import build_cost_map, cost_map_mesh, plan_path, render_cost_map, trajectory_nll
+from navviz.costmap import cost_map_mesh, render_cost_map
+from navviz.costmap.planner import DIRECTIONS, Direction
 from navviz.errors import NavvizError
-from navviz.evaluate.metrics import PATH_THRESHOLD, cover_rate, dyaw, iou, path_mask
-from navviz.labels import future_trajectory_vehicle, geometric_path_mask, weak_label
-from navviz.log.recording import FrameProducts
-from navviz.route import (
-    Alignment,
-    Instruction,
-    InstructionRenderer,
-    Offset,
-    RoutePoints,
-    frame_instruction,
-    load_alignment,
-    route_points,
-)
+from navviz.frame import FrameProducts, FrameStages, Predictors, Probe, frame_instruction_of, is_baseline, run_frame
+from navviz.labels import cut_polyline
+from navviz.log.recording import LoggedFrame
+from navviz.model.path import PATH_THRESHOLD
+from navviz.route import Offset
 from navviz.session import Session
-
-Fake = Literal["straight", "left", "right"]
-GEOMETRIC = "geometric"  # the variant name of the precise-localization baseline (no model)
 
 
 @dataclass(frozen=True)
@@ -43,7 +33,7 @@ class ExportConfig:
     frames: tuple[int, int] | None = None  # [start, stop) frame range; None: the whole drive
     variant: str | None = None  # shipped variant, a .safetensors checkpoint, or "geometric"; None: default if shipped
     offset_m_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)  # instruction offset: lateral m, longitudinal m, yaw rad
-    fake: Fake | None = None  # inject a fake instruction on every frame
+    fake: Direction | None = None  # inject a fake instruction on every frame
     source: Literal["gps", "pose"] = "gps"  # where the instruction is centred (the paper: the noisy GPS)
     laser_stride: int = 1  # log every k-th laser point (1: all)
     map_in_3d: bool = True  # lay the plan-view map on the ground in the 3D view
@@ -59,7 +49,7 @@ class ExportConfig:
             a, b = self.frames
             if not 0 <= a < b:
                 raise NavvizError(f"ExportConfig.frames: expected 0 <= A < B, got {a}:{b}")
-        if self.fake not in (None, "straight", "left", "right"):
+        if self.fake is not None and self.fake not in DIRECTIONS:
             raise NavvizError(f"ExportConfig.fake: expected straight, left or right, got {self.fake!r}")
         if self.source not in ("gps", "pose"):
             raise NavvizError(f"ExportConfig.source: expected gps or pose, got {self.source!r}")
@@ -81,17 +71,31 @@ class ExportConfig:
         return range(a, min(b, num_frames))
 
 
+def logged_frame(products: FrameProducts, human_future_m: float = 10.0, with_mesh: bool = False,
+                 cost_image: bool = False, aligned_xy_m: np.ndarray | None = None) -> LoggedFrame:
+    """What ``log_frame`` logs of one ``run_frame`` result (the weak label as the real path)."""
+    cm, planned = products.cost_map, products.planned_vehicle_xy_m
+    future = products.inputs.future_vehicle_xy_m
+    inst = products.instruction
+    return LoggedFrame(
+        instruction_rgb=inst.image, fake=products.probe.fake, instruction_xy_m=np.asarray(inst.center_xy_m, np.float64),
+        aligned_xy_m=aligned_xy_m, path_prob=products.path_prob,
+        path_mask=None if products.label is None else products.label.path_mask, cost_map=cm,
+        cost_mesh=cost_map_mesh(cm) if with_mesh else None,
+        cost_image_rgb=render_cost_map(cm, 2, future, planned) if cost_image else None,
+        human_future_xy_vehicle_m=cut_polyline(future, human_future_m), planned_xy_vehicle_m=planned,
+        metrics=dict(products.metrics))
+
+
 @dataclass
 class DriveStages:
     """The stages loaded for one session (see the module docstring)."""
 
     session: Session
     config: ExportConfig
-    route_points: RoutePoints | None = None
-    alignment: Alignment | None = None
-    predictor: Any = None
-    renderer: InstructionRenderer | None = None
-    variant: str | None = None
+    frame_stages: FrameStages | None = None
+    predictor: str | None = None  # what predicts the path (None: nothing, see ``missing``)
+    variant: str | None = None  # its display name (a checkpoint by its file stem)
     missing: list[str] = field(default_factory=list)
 
     @classmethod
@@ -99,92 +103,45 @@ class DriveStages:
         st = cls(session, config)
         if not config.products:
             return st
-        st.route_points = route_points(session.route, session.manifest.georef)
-        st.alignment, _ = load_alignment(session.folder)
-        st.renderer = InstructionRenderer.for_session(session, st.alignment.settings)
-        st._load_predictor()
+        predictors = Predictors()
+        st.frame_stages = FrameStages.open(session, predictors, threshold=config.threshold)
+        st.predictor = st._resolve(predictors)
+        st.variant = None if st.predictor is None else predictors.display_name(st.predictor)
         return st
 
-    def _load_predictor(self) -> None:
-        variant = self.config.variant
-        if variant == GEOMETRIC:
-            self.variant = GEOMETRIC
-            return
-        from navviz.model import DEFAULT_VARIANT, Predictor, shipped_weights  # torch: only when a model runs
+    def _resolve(self, predictors: Predictors) -> str | None:
+        """The predictor's name (loading its model now, so a bad name fails before logging)."""
+        from navviz.model import DEFAULT_VARIANT
 
-        if variant is not None and variant.endswith(".safetensors"):  # a checkpoint file, not a shipped name
-            path = Path(variant)
-            if not path.is_file():
-                raise NavvizError(f"{path}: no such checkpoint")
-            self.predictor, self.variant = Predictor.load(path), path.stem
-            return
-        name = variant or DEFAULT_VARIANT
+        name = self.config.variant or DEFAULT_VARIANT
+        if is_baseline(name):
+            return name
         try:
-            path = shipped_weights(name)
+            predictors.model(name)
         except (NavvizError, FileNotFoundError, KeyError):
-            if variant is not None:
+            if self.config.variant is not None:
                 raise
             self.missing.append(f"weights of {name}")  # no default weights: log the rest without a path
-            return
-        self.predictor, self.variant = Predictor.load(path), name
+            return None
+        return name
+
+    @property
+    def probe(self) -> Probe:
+        lat, lon, yaw = self.config.offset_m_rad
+        return Probe(self.predictor or "geometric", fake=self.config.fake, offset=Offset(lat, lon, yaw),
+                     centre=self.config.source, plan=None)
 
     # -- one frame ---------------------------------------------------------------------
-    def products(self, frame: int, with_mesh: bool = True) -> FrameProducts:
+    def products(self, frame: int, with_mesh: bool = True) -> LoggedFrame:
         """Run ``frame`` through the loaded stages."""
-        if not self.config.products:
-            return FrameProducts()
-        out: dict[str, Any] = {}
-        inst = self._instruction(frame, out)
-        out["path_mask"] = weak_label(self.session, frame).path_mask
-        out["human_future_xy_vehicle_m"] = future_trajectory_vehicle(self.session, frame, self.config.human_future_m)
-        prob = self._path_prob(frame, inst)
-        if prob is not None:
-            out["path_prob"] = prob
-            out.update(self._cost_map(frame, prob, with_mesh))
-        out["metrics"] = self._metrics(frame, out)
-        return FrameProducts(**out)
-
-    def _instruction(self, frame: int, out: dict[str, Any]) -> Instruction:
-        assert self.alignment is not None and self.renderer is not None
-        lat, lon, yaw = self.config.offset_m_rad
-        inst = frame_instruction(self.session, self.alignment, frame, source=self.config.source,
-                                 offset=Offset(lat, lon, yaw), fake=self.config.fake, renderer=self.renderer)
-        out.update(instruction_rgb=inst.image, fake=self.config.fake,
-                   instruction_xy_m=np.asarray(inst.center_xy_m, np.float64),
-                   aligned_xy_m=np.asarray(self.alignment.xy_m[frame], np.float64))
-        return inst
-
-    def _path_prob(self, frame: int, inst: Instruction) -> np.ndarray | None:
-        if self.variant == GEOMETRIC:
-            assert self.route_points is not None and self.alignment is not None
-            yaw = float(self.session.pose_at_frames(np.array([frame]))[0, 3]) + self.config.offset_m_rad[2]
-            pose = np.array([*np.asarray(inst.center_xy_m, float)[:2], yaw])
-            mask = geometric_path_mask(self.route_points.xy_m, pose, self.session.manifest.calibration,
-                                       near_s_m=float(self.alignment.s_m[frame]))
-            return mask.astype(np.float32)
-        if self.predictor is None:
-            return None
-        return np.asarray(self.predictor.predict(self.session.image(frame), inst.image), np.float32)
-
-    def _cost_map(self, frame: int, prob: np.ndarray, with_mesh: bool) -> dict[str, Any]:
-        cm = build_cost_map(prob, self.session.laser(frame), self.session.manifest.calibration)
-        planned = np.asarray(plan_path(cm, self.config.fake).xy_vehicle_m)
-        future = future_trajectory_vehicle(self.session, frame, 30.0)
-        return {"cost_map": cm, "cost_mesh": cost_map_mesh(cm) if with_mesh else None,
-                "cost_image_rgb": render_cost_map(cm, 2, future, planned),
-                "planned_xy_vehicle_m": planned}
-
-    def _metrics(self, frame: int, out: dict[str, Any]) -> dict[str, float]:
-        m: dict[str, float] = {}
-        prob, real = out.get("path_prob"), out.get("path_mask")
-        if prob is not None and real is not None and real.any():
-            pred = path_mask(prob, self.config.threshold)
-            calib = self.session.manifest.calibration
-            m.update(iou=iou(pred, real), cover_rate=cover_rate(pred, real), dyaw_deg=dyaw(pred, real, calib))
-        cm = out.get("cost_map")
-        if cm is not None:
-            for dist in (5.0, 10.0):
-                fut = future_trajectory_vehicle(self.session, frame, dist)
-                if len(fut) > 1:
-                    m[f"nll_{dist:g}m"] = float(trajectory_nll(cm, fut))
-        return m
+        st = self.frame_stages
+        if st is None:
+            return LoggedFrame()
+        aligned = np.asarray(st.alignment.xy_m[frame], np.float64)
+        label = st.label(frame)
+        if self.predictor is None:  # no model: the instruction and the real path only
+            inst = frame_instruction_of(st, frame, self.probe)
+            return LoggedFrame(instruction_rgb=inst.image, fake=self.config.fake, aligned_xy_m=aligned,
+                               instruction_xy_m=np.asarray(inst.center_xy_m, np.float64), path_mask=label.path_mask)
+        products = run_frame(st, frame, self.probe, label)
+        return logged_frame(products, self.config.human_future_m, with_mesh, cost_image=True, aligned_xy_m=aligned)

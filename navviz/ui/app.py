@@ -16,9 +16,9 @@ from typing import Any
 
 import viser
 
+from navviz.frame import Predictors
 from navviz.ui.page import Page
 from navviz.ui.panels.record import Live
-from navviz.ui.seams import Predictors
 from navviz.ui.sessions import list_sessions
 
 

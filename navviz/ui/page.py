@@ -6,9 +6,10 @@ from one makes the other's next save report a conflict).
 
 Speed (issue 6: <= 50 ms from a control change to the views, >= 20 frames/s playback):
 
-- a frame's probe-independent inputs (camera image, laser scan, human future, route nearby)
-  are read once and kept for a few frames, and results are kept per (session, alignment
-  version, frame, probe, label known), so a probe change or going back re-reads nothing;
+- ``navviz.frame.run_frame`` keeps each part of recent frames in the session's
+  ``FrameCache`` (a probe change re-reads no sensor data, a late weak label recomputes only
+  the metrics), and results are kept per (session, alignment version, frame, probe, label
+  state), so going back recomputes nothing;
 - a redraw re-encodes and resends only the views whose inputs changed (``Shown``);
 - during playback the next frame is computed on a worker thread while the current one is
   drawn and sent (``_prefetch``), so compute and push overlap on the two cores. The weak
@@ -22,13 +23,15 @@ import threading
 import time
 from collections import OrderedDict, deque
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from navviz.errors import NavvizError
+from navviz.frame import Predictors
+from navviz.labels import PathLabel
 from navviz.session import Session
 from navviz.ui import editor
 from navviz.ui.labelcache import LabelCache
@@ -36,16 +39,7 @@ from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels import editor as editor_panel
 from navviz.ui.panels import probing, record, scene, sessions, timeline, views
 from navviz.ui.panels.common import Shown
-from navviz.ui.pipeline import (
-    DriveContext,
-    FrameInputs,
-    FrameResult,
-    Probe,
-    compute_frame,
-    frame_inputs,
-    with_real_mask,
-)
-from navviz.ui.seams import Predictors
+from navviz.ui.pipeline import DriveContext, FrameResult, Probe, compute_frame
 from navviz.ui.sessions import resolve_session
 from navviz.ui.state import AppState, Player, Refresher
 
@@ -72,7 +66,6 @@ class Page:
         self.state = AppState(Path(sessions_root), probe=Probe(variant=predictors.default()))
         self.canvas: MapCanvas | None = None
         self.labels: LabelCache | None = None
-        self._inputs: OrderedDict[tuple, FrameInputs] = OrderedDict()  # per (session, frame)
         self._results: OrderedDict[tuple, FrameResult] = OrderedDict()  # per result_key
         self._pending: dict[tuple, Future] = {}  # results being computed ahead (playback)
         self._cache_lock = threading.Lock()
@@ -92,7 +85,7 @@ class Page:
         self.h = PanelHandles(
             sessions.build(client, self.state, self.open_session),
             timeline.build(client, self.state),
-            probing.build(client, self.state, predictors.variants(), rng),
+            probing.build(client, self.state, predictors.names(), rng),
             views.build(client, self.state),
             scene.build(client, self.state, self.on_ground_click),
             editor_panel.build(client, self.state),
@@ -110,7 +103,7 @@ class Page:
         """Open ``name`` inside the sessions root; a broken one leaves an error in the page."""
         try:
             folder = resolve_session(state.sessions_root, name)
-            ctx = DriveContext.open(Session.open(folder))
+            ctx = DriveContext.open(Session.open(folder), self.predictors)
         except (NavvizError, OSError, ValueError) as exc:
             state.set(session_name=name, ctx=None, error=str(exc), playing=False)
             if notify:
@@ -124,7 +117,6 @@ class Page:
                 self.labels.stop()
             self.canvas, self.labels = canvas, labels
             with self._cache_lock:
-                self._inputs.clear()
                 self._results.clear()
                 self._pending.clear()
             state.set(session_name=name, ctx=ctx, error=None, frame=0, playing=False, edit=editor.fresh_edit(ctx))
@@ -146,41 +138,29 @@ class Page:
     KEEP_FRAMES = 8  # frame inputs and results kept (a few frames back and forth, a few probes)
 
     @staticmethod
-    def result_key(ctx: DriveContext, frame: int, probe: Probe, real_known: bool) -> tuple:
-        return (ctx.serial, ctx.version, frame, probe, real_known)
+    def result_key(ctx: DriveContext, frame: int, probe: Probe, label_state: str) -> tuple:
+        return (ctx.serial, ctx.version, frame, probe, label_state)
 
-    def _frame_inputs(self, ctx: DriveContext, frame: int) -> FrameInputs:
-        key = (ctx.serial, frame)
-        with self._cache_lock:
-            hit = self._inputs.get(key)
-            if hit is not None:
-                self._inputs.move_to_end(key)
-                return hit
-        inputs = frame_inputs(ctx, frame)
-        with self._cache_lock:
-            self._inputs[key] = inputs
-            while len(self._inputs) > self.KEEP_FRAMES:
-                self._inputs.popitem(last=False)
-        return inputs
+    def _label(self, frame: int, playing: bool) -> tuple[PathLabel | None, str | None, str]:
+        """(label, its error, "known" | "failed" | "pending") of ``frame``; during playback
+        the label is not asked for (only taken when already computed)."""
+        if self.labels is None:
+            return None, None, "pending"
+        label = self.labels.peek(frame) if playing else self.labels.get(frame)
+        error = self.labels.error(frame)
+        return label, error, "known" if label is not None else "failed" if error else "pending"
 
-    def _compute(self, ctx: DriveContext, frame: int, probe: Probe, real: np.ndarray | None, key: tuple) -> FrameResult:
+    def _compute(self, ctx: DriveContext, frame: int, probe: Probe, label: PathLabel | None, error: str | None,
+                 key: tuple) -> FrameResult:
         with self._compute_lock:
             with self._cache_lock:
                 hit = self._results.get(key)
-                unlabelled = self._results.get(key[:-1] + (False,)) if real is not None else None
             if hit is not None:
                 return hit
-            if unlabelled is not None:  # the weak label arrived after the result: redo the metrics only
-                res = with_real_mask(ctx, unlabelled, real)
-                self.compute_cpu_ms.append(dict(res.cpu_ms))
-            else:
-                c0 = time.thread_time()
-                inputs = self._frame_inputs(ctx, frame)
-                read_cpu = 1000.0 * (time.thread_time() - c0)
-                res = compute_frame(ctx, frame, probe, self.predictors, real, inputs)
-                cpu = dict(res.cpu_ms)
-                cpu["read"] = cpu.get("read", 0.0) + read_cpu
-                self.compute_cpu_ms.append(cpu)
+            res = compute_frame(ctx, frame, probe, label)
+            if error is not None:
+                res = replace(res, label_error=error)
+            self.compute_cpu_ms.append(dict(res.cpu_ms))
             with self._cache_lock:
                 self._results[key] = res
                 while len(self._results) > self.KEEP_FRAMES:
@@ -192,10 +172,8 @@ class Page:
         ctx = state.ctx
         if ctx is None:
             return None
-        real = None
-        if self.labels is not None:
-            real = self.labels.peek(state.frame) if state.playing else self.labels.get(state.frame)
-        key = self.result_key(ctx, state.frame, state.probe, real is not None)
+        label, error, known = self._label(state.frame, state.playing)
+        key = self.result_key(ctx, state.frame, state.probe, known)
         with self._cache_lock:
             hit = self._results.get(key)
             if hit is not None:
@@ -209,15 +187,15 @@ class Page:
                 return res
             except NavvizError:
                 pass  # computed again below, where the error reaches the page
-        return self._compute(ctx, state.frame, state.probe, real, key)
+        return self._compute(ctx, state.frame, state.probe, label, error, key)
 
     def _prefetch(self, state: AppState) -> None:
         """While playing: compute the next frame on the worker while this one is pushed."""
         ctx, nxt = state.ctx, state.frame + 1
         if ctx is None or nxt >= ctx.session.num_frames:
             return
-        real = self.labels.peek(nxt) if self.labels is not None else None
-        key = self.result_key(ctx, nxt, state.probe, real is not None)
+        label, error, known = self._label(nxt, playing=True)
+        key = self.result_key(ctx, nxt, state.probe, known)
         with self._cache_lock:
             if key in self._results or key in self._pending:
                 return
@@ -226,7 +204,7 @@ class Page:
 
             def job() -> FrameResult:
                 try:
-                    return self._compute(ctx, nxt, state.probe, real, key)
+                    return self._compute(ctx, nxt, state.probe, label, error, key)
                 finally:
                     with self._cache_lock:
                         self._pending.pop(key, None)

@@ -1,11 +1,10 @@
-"""One frame through the core, as the page shows it: instruction, path, cost map, metrics.
+"""One frame as the page shows it, computed by ``navviz.frame.run_frame``.
 
-``DriveContext`` holds what is computed once per opened session (route points, the
-alignment, poses and GPS at frame times: a few numbers per frame, never images).
-``compute_frame(ctx, frame, probe)`` is pure given its inputs and returns a frozen
-``FrameResult``; the page only draws it. What a frame needs whatever the probe (the
-camera image, the laser scan, the human's future, the route nearby) is read by
-``frame_inputs``, so the page can keep it across probe changes.
+``DriveContext`` is an opened session: its ``FrameStages`` (which cache what recent frames
+computed, so a probe change or going back re-reads nothing) and what the alignment editor
+keeps. ``compute_frame(ctx, frame, probe, label)`` runs the probed frame (and, in compare
+mode, the three fake instructions in one batch) and returns a frozen ``FrameResult``; the
+page only draws it. ``Probe`` is what the user chose in the page, in the page's units.
 """
 
 from __future__ import annotations
@@ -13,18 +12,22 @@ from __future__ import annotations
 import itertools
 import time
 from dataclasses import dataclass, field, replace
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 
-from navviz.evaluate import metrics as M
+from navviz.costmap import CostMap
+from navviz.frame import GEOMETRIC, FrameStages, Predictors, frame_inputs, predict_paths, run_frame
+from navviz.frame import Probe as FrameProbe
 from navviz.geometry import world_to_vehicle_2d
+from navviz.labels import PathLabel, cut_polyline
+from navviz.route import Aligner, Alignment, Offset, RoutePoints
 from navviz.session import LaserScan, Session
-from navviz.ui import seams
 
 Source = Literal["route", "straight", "left", "right"]
 SOURCES: tuple[str, ...] = ("route", "straight", "left", "right")
 FAKES: tuple[str, ...] = ("straight", "left", "right")
+FUTURE_SHOWN_M = 15.0  # metres of the human's future drawn in the 3D scene
 _SERIALS = itertools.count(1)
 
 
@@ -36,45 +39,67 @@ class Probe:
     lateral_m: float = 0.0  # GPS offset to the left of the route heading, metres
     longitudinal_m: float = 0.0  # GPS offset along the route heading, metres
     heading_deg: float = 0.0  # heading offset, degrees (counter-clockwise)
-    variant: str = "geometric"  # model variant (see seams.Predictors.variants())
+    variant: str = GEOMETRIC  # who predicts the path (``navviz.frame.Predictors.names()``)
     compare: bool = False  # also predict the three fakes side by side
+    centre: Literal["gps", "pose"] = "gps"  # instruction centred on the GPS fix (the paper), or the precise pose
 
     def __post_init__(self) -> None:
+        if self.centre not in ("gps", "pose"):
+            raise ValueError(f"Probe.centre: expected gps or pose, got {self.centre!r}")
         if self.source not in SOURCES:
             raise ValueError(f"Probe.source: expected one of {SOURCES}, got {self.source!r}")
         for name in ("lateral_m", "longitudinal_m", "heading_deg"):
             if not np.isfinite(getattr(self, name)):
                 raise ValueError(f"Probe.{name}: not finite")
 
+    def for_frame(self, source: str | None = None) -> FrameProbe:
+        """The ``navviz.frame.Probe`` of this choice (of ``source`` instead, in compare mode)."""
+        src = self.source if source is None else source
+        offset = Offset(self.lateral_m, self.longitudinal_m, float(np.radians(self.heading_deg)))
+        return FrameProbe(self.variant, fake=None if src == "route" else src, offset=offset, centre=self.centre)  # type: ignore[arg-type]
+
 
 @dataclass
 class DriveContext:
-    """Per-session data computed once: route points, alignment, poses/GPS at frames."""
+    """An opened session: its frame stages, and what the alignment editor keeps."""
 
-    session: Session
-    rp: Any
-    alignment: Any
-    revision: int | None
-    pose_xyzyaw: np.ndarray  # (N, 4) float64 precise pose at frame stamps
-    gps_xy_m: np.ndarray  # (N, 2) float64 GPS at frame stamps
+    stages: FrameStages
+    revision: int | None  # the stored alignment's revision this context started from
     version: int = 0  # bumped when the alignment changes
-    aligner: Any = None  # the route stage's incremental Aligner, made on the first edit
-    renderer: Any = None  # the route stage's InstructionRenderer (keeps the map's road mask)
-    costmap_tools: Any = None  # (CostMapBuilder, planner Lattice), made once per camera
-    pixel_ground: Any = None  # each pixel's flat-ground point, made once per camera
+    aligner: Aligner | None = None  # the route stage's incremental Aligner, made on the first edit
     serial: int = 0  # unique per opened session (cache keys; ids of freed objects are reused)
 
     @classmethod
-    def open(cls, session: Session) -> DriveContext:
-        alignment, revision = seams.load_alignment(session)
-        rp = seams.route_geometry(session, alignment)
-        return cls(session, rp, alignment, revision, session.pose_at_frames(), session.gps_at_frames(),
-                   renderer=seams.make_renderer(session, alignment),
-                   costmap_tools=seams.costmap_tools(session.manifest.calibration),
-                   pixel_ground=seams.pixel_ground(session.manifest.calibration), serial=next(_SERIALS))
+    def open(cls, session: Session, predictors: Predictors | None = None) -> DriveContext:
+        from navviz.route import load_alignment
 
-    def with_alignment(self, alignment: Any, revision: int | None) -> DriveContext:
-        return replace(self, alignment=alignment, revision=revision, version=self.version + 1)
+        alignment, revision = load_alignment(session.folder)
+        return cls(FrameStages.open(session, predictors, alignment), revision, serial=next(_SERIALS))
+
+    def with_alignment(self, alignment: Alignment, revision: int | None) -> DriveContext:
+        return replace(self, stages=self.stages.with_alignment(alignment), revision=revision, version=self.version + 1)
+
+    @property
+    def session(self) -> Session:
+        return self.stages.session
+
+    @property
+    def alignment(self) -> Alignment:
+        return self.stages.alignment
+
+    @property
+    def rp(self) -> RoutePoints:
+        return self.stages.route_points
+
+    @property
+    def pose_xyzyaw(self) -> np.ndarray:
+        """(N, 4) float64 precise pose at frame stamps."""
+        return self.stages.pose_xyzyaw
+
+    @property
+    def gps_xy_m(self) -> np.ndarray:
+        """(N, 2) float64 GPS at frame stamps."""
+        return self.stages.gps_xy_m
 
 
 @dataclass(frozen=True)
@@ -87,61 +112,17 @@ class FrameResult:
     sources: tuple[str, ...]  # what each instruction / path below is ("route", "left", ...)
     instructions: tuple[np.ndarray, ...]  # (S, S, 3) uint8 each
     path_probs: tuple[np.ndarray, ...]  # (H, W) float32 each, the first is the probed one
-    path_masks: tuple[np.ndarray, ...]  # (H, W) bool each: ``path_mask`` of each prob, made once per frame
+    path_masks: tuple[np.ndarray, ...]  # (H, W) bool each: the path region of each prob
     instruction_center_xy_m: np.ndarray  # (2,) world, where the instruction was centred
-    real_mask: np.ndarray | None  # (H, W) bool weak label, None without navviz.labels
+    real_mask: np.ndarray | None  # (H, W) bool weak label, None while not known
     scan: LaserScan
-    future_vehicle_xy_m: np.ndarray  # (n, 2) the human's next ~15 m
+    future_vehicle_xy_m: np.ndarray  # (n, 2) the human's next FUTURE_SHOWN_M metres
     route_vehicle_xy_m: np.ndarray  # (k, 2) route points within 40 m
-    cost_map: Any | None
+    cost_map: CostMap | None
     planned_vehicle_xy_m: np.ndarray | None
-    metrics: dict[str, float]
-    timings_ms: dict[str, float] = field(default_factory=dict)  # wall time per stage
+    metrics: dict[str, float]  # ``navviz.frame.METRICS`` and the GPS / instruction errors
     cpu_ms: dict[str, float] = field(default_factory=dict)  # CPU time of the computing thread per stage
-
-
-@dataclass(frozen=True)
-class FrameInputs:
-    """What a frame shows whatever the probe: read once per frame, kept across probe changes."""
-
-    frame: int
-    image: np.ndarray  # (H, W, 3) uint8 RGB
-    scan: LaserScan
-    future_vehicle_xy_m: np.ndarray
-    route_vehicle_xy_m: np.ndarray
-
-
-def frame_inputs(ctx: DriveContext, frame: int) -> FrameInputs:
-    """The camera image, laser scan, human future and route nearby of ``frame``."""
-    s = ctx.session
-    return FrameInputs(frame, s.image(frame), s.laser(frame), future_trajectory(ctx, frame), route_nearby(ctx, frame))
-
-
-def future_trajectory(ctx: DriveContext, frame: int, length_m: float = 15.0) -> np.ndarray:
-    """(n, 2) vehicle-frame precise positions from ``frame`` on, until ``length_m`` driven."""
-    s = ctx.session
-    t0 = float(s.frame_stamp_s[frame])
-    a = int(np.searchsorted(s.pose_stamp_s, t0))
-    pose = ctx.pose_xyzyaw[frame]
-    xy_world = [pose[:2]]
-    travelled, b = 0.0, a
-    while b < len(s.pose_stamp_s) and travelled < length_m and b - a < 5000:
-        step = np.asarray(s.poses_xyz_yaw[b:b + 64, :2])
-        xy_world.extend(step)
-        travelled = float(np.sum(np.linalg.norm(np.diff(np.asarray(xy_world), axis=0), axis=1)))
-        b += 64
-    xy = np.asarray(xy_world)
-    seg = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
-    xy = xy[seg <= length_m]
-    return world_to_vehicle_2d(xy, pose[[0, 1, 3]])
-
-
-def cut_at_length(xy: np.ndarray, length_m: float) -> np.ndarray:
-    """The first ``length_m`` metres of a polyline (n, 2)."""
-    if len(xy) < 2:
-        return xy
-    seg = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
-    return xy[seg <= length_m]
+    label_error: str | None = None  # why the frame's weak label failed, shown instead of its metrics
 
 
 def route_nearby(ctx: DriveContext, frame: int, radius_m: float = 40.0) -> np.ndarray:
@@ -152,86 +133,26 @@ def route_nearby(ctx: DriveContext, frame: int, radius_m: float = 40.0) -> np.nd
     return world_to_vehicle_2d(xy[near], pose[[0, 1, 3]])
 
 
-def _metrics(ctx: DriveContext, frame: int, pred: np.ndarray, real: np.ndarray | None, cm: Any,
-             future: np.ndarray, centre_xy_m: np.ndarray) -> dict[str, float]:
-    calib = ctx.session.manifest.calibration
-    nan = float("nan")
-    out = {"iou": nan, "cover_rate": nan, "dyaw_deg": nan}
-    if real is not None:
-        out = {"iou": M.iou(pred, real), "cover_rate": M.cover_rate(pred, real), "dyaw_deg": M.dyaw(pred, real, calib)}
-    out["nll_5m"] = seams.trajectory_nll(cm, cut_at_length(future, 5.0))
-    out["nll_10m"] = seams.trajectory_nll(cm, cut_at_length(future, 10.0))
-    out["gps_error_m"] = float(np.linalg.norm(ctx.gps_xy_m[frame] - ctx.pose_xyzyaw[frame, :2]))
-    out["instruction_error_m"] = float(np.linalg.norm(centre_xy_m - ctx.pose_xyzyaw[frame, :2]))
-    return out
-
-
-def compute_frame(ctx: DriveContext, frame: int, probe: Probe, predictors: seams.Predictors,
-                  real_mask: np.ndarray | None = None, inputs: FrameInputs | None = None) -> FrameResult:
-    """Run one frame through instruction -> path -> cost map -> metrics; ``real_mask`` is
-    the frame's weak label (H, W) bool when known (see ``LabelCache``), for IOU & co.;
-    ``inputs`` the frame's ``frame_inputs`` if already read (else they are read here)."""
-    t = {"start": time.perf_counter()}
-    tc = {"start": time.thread_time()}
-
-    def mark(stage: str) -> None:
-        t[stage], tc[stage] = time.perf_counter(), time.thread_time()
-
-    s = ctx.session
-    if inputs is None or inputs.frame != frame:
-        inputs = frame_inputs(ctx, frame)
-    mark("read")  # ~0 when the page kept the frame's inputs
-    image = inputs.image
+def compute_frame(ctx: DriveContext, frame: int, probe: Probe, label: PathLabel | None = None) -> FrameResult:
+    """The probed frame through ``run_frame`` (``label``: the frame's weak label when known,
+    for IOU & co.); in compare mode the three fakes' paths too, predicted in one batch."""
+    st = ctx.stages
     sources = [probe.source] + ([f for f in FAKES if f != probe.source] if probe.compare else [])
-    offset = (probe.lateral_m, probe.longitudinal_m, float(np.radians(probe.heading_deg)))
-    insts, centre = [], None
-    for src in sources:
-        img, c, _ = seams.instruction_image(s, ctx.alignment, ctx.rp, frame, ctx.gps_xy_m[frame], offset,
-                                            None if src == "route" else src, ctx.renderer)
-        insts.append(img)
-        centre = c if centre is None else centre
-    mark("instruction")
-    directions = [_direction(ctx, frame, src) for src in sources]
-    probs = seams.predict_paths(predictors, probe.variant, [image] * len(sources), insts, directions,
-                                s.manifest.calibration, ctx.pixel_ground)
-    mark("predict")
-    cm = seams.cost_map(probs[0], s, frame, ctx.costmap_tools, inputs.scan)
-    planned = seams.plan(cm, None if probe.source == "route" else probe.source, ctx.costmap_tools)
-    mark("costmap")
-    real = real_mask
-    future = inputs.future_vehicle_xy_m
-    masks = tuple(M.path_mask(p) for p in probs)
-    metrics = _metrics(ctx, frame, masks[0], real, cm, future, centre)
-    mark("metrics")
-    keys = list(t)
-    timings = {k: 1000.0 * (t[k] - t[p]) for p, k in zip(keys[:-1], keys[1:], strict=True)}
-    cpu = {k: 1000.0 * (tc[k] - tc[p]) for p, k in zip(keys[:-1], keys[1:], strict=True)}
+    probes = [probe.for_frame(s) for s in sources]
+    c0 = time.thread_time()
+    if len(probes) > 1:
+        predict_paths(st, frame, probes)  # one batch; run_frame and the panes below find them cached
+    batch_ms = 1000.0 * (time.thread_time() - c0)
+    main = run_frame(st, frame, probes[0], label)
+    cpu = dict(main.cpu_ms)
+    cpu["predict"] = cpu.get("predict", 0.0) + batch_ms
+    paths = predict_paths(st, frame, probes)
+    inputs = frame_inputs(st, frame)
+    metrics = {**main.metrics, "gps_error_m": main.gps_error_m, "instruction_error_m": main.instruction_error_m}
     return FrameResult(
-        frame, float(s.frame_stamp_s[frame]), image, tuple(sources), tuple(insts), tuple(probs), masks, centre, real,
-        inputs.scan, future, inputs.route_vehicle_xy_m, cm, planned, metrics, timings, cpu,
+        frame, float(ctx.session.frame_stamp_s[frame]), inputs.image, tuple(sources),
+        tuple(p.instruction.image for p in paths), tuple(p.path_prob for p in paths),
+        tuple(p.path_region for p in paths), np.asarray(main.instruction.center_xy_m, np.float64),
+        None if label is None else label.path_mask, inputs.scan, cut_polyline(inputs.future_vehicle_xy_m, FUTURE_SHOWN_M),
+        route_nearby(ctx, frame), main.cost_map, main.planned_vehicle_xy_m, metrics, cpu,
     )
-
-
-def with_real_mask(ctx: DriveContext, res: FrameResult, real_mask: np.ndarray | None) -> FrameResult:
-    """``res`` with the frame's weak label arriving late: only the metrics that compare with
-    the label change (the instruction, paths and cost map do not depend on it), so this
-    equals ``compute_frame(..., real_mask)`` without running the stages again."""
-    t0, c0 = time.perf_counter(), time.thread_time()
-    metrics = _metrics(ctx, res.frame, res.path_masks[0], real_mask, res.cost_map, res.future_vehicle_xy_m,
-                       res.instruction_center_xy_m)
-    wall = {k: 0.0 for k in res.timings_ms} | {"metrics": 1000.0 * (time.perf_counter() - t0)}
-    cpu = {k: 0.0 for k in res.cpu_ms} | {"metrics": 1000.0 * (time.thread_time() - c0)}
-    return replace(res, real_mask=real_mask, metrics=metrics, timings_ms=wall, cpu_ms=cpu)
-
-
-def _direction(ctx: DriveContext, frame: int, source: str) -> str:
-    """The direction the geometric variant draws: the fake, or where the route turns."""
-    if source != "route":
-        return source
-    ahead = route_nearby(ctx, frame, 25.0)
-    ahead = ahead[ahead[:, 0] > 3.0]
-    if len(ahead) == 0:
-        return "straight"
-    far = ahead[np.argmax(np.linalg.norm(ahead, axis=1))]
-    ang = np.degrees(np.arctan2(far[1], far[0]))
-    return "left" if ang > 30 else "right" if ang < -30 else "straight"

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from navviz.costmap import CostMapConfig
-from navviz.costmap.drive import evaluate_drive
-from navviz.labels import check_labels, weak_label
+from navviz.frame import WEAK_LABEL, FrameStages, Probe, score_drive
+from navviz.labels import check_labels
 from navviz.session import Session
 from navviz.sim import SimConfig, simulate
 
@@ -27,12 +26,13 @@ def test_labelled_path_pixels_are_drivable(drive: Session) -> None:
 
 
 def test_cost_maps_of_the_real_path_predict_the_human_and_plans_stay_clear(drive: Session) -> None:
-    rep = evaluate_drive(drive, range(0, 16, 5), lambda i: weak_label(drive, i).path_mask.astype(np.float32))
+    oracle = Probe(WEAK_LABEL)  # the weak label as the path
+    rep = score_drive(FrameStages.open(drive), range(0, 16, 5), lambda i: oracle)
     s = rep.summary()
     assert s["prob_5m"] > 0.8 and s["prob_10m"] > 0.8  # the weak label is where the human drives
     assert rep.clear.all() and s["min_clearance_m"] >= 0.9
     assert s["dev_5m_median"] < 0.5
     # without the near-field rules the first metres are unknown (p = 0.5) and the NLL is worse
-    bare = evaluate_drive(drive, range(0, 16, 5), lambda i: weak_label(drive, i).path_mask.astype(np.float32),
-                          config=CostMapConfig(near_fill_m=0.0, ego_box_m=None))
+    bare_stages = FrameStages.open(drive, costmap_config=CostMapConfig(near_fill_m=0.0, ego_box_m=None))
+    bare = score_drive(bare_stages, range(0, 16, 5), lambda i: oracle)
     assert bare.summary()["nll_5m"] > s["nll_5m"]

@@ -77,20 +77,23 @@ def test_cover_misses_split_beyond_and_beside_the_real_mask() -> None:
 
 
 def test_beyond_the_label_is_split_by_where_the_label_ends() -> None:
-    from navviz.evaluate.run import frame_metrics
+    from navviz.frame import frame_metrics
+    from navviz.labels import PathLabel
+
+    def label(mask: np.ndarray, blocked: bool) -> PathLabel:
+        return PathLabel(mask, np.zeros_like(mask), np.zeros_like(mask), blocked=blocked)
 
     calib = _calib()
     real = _band(calib, 0.0)
     rows = np.nonzero(real.any(axis=1))[0]
     pred = real.copy()
     pred[rows.min() - 5: rows.min()] = real[rows.min()]  # painted 5 rows on past the label's end
-    none = np.zeros((0, 2))
-    blocked = frame_metrics(pred, real, True, None, none, none, calib)  # the label ends at an obstacle
+    blocked = frame_metrics(pred, label(real, True), None, {}, calib)  # the label ends at an obstacle
     assert blocked["miss_beyond"] == pytest.approx(5 / (len(rows) + 5))
     assert (blocked["miss_beyond_obstacle"], blocked["miss_beyond_limit"]) == (blocked["miss_beyond"], 0.0)
-    free = frame_metrics(pred, real, False, None, none, none, calib)  # it ends at its length limit
+    free = frame_metrics(pred, label(real, False), None, {}, calib)  # it ends at its length limit
     assert (free["miss_beyond_obstacle"], free["miss_beyond_limit"]) == (0.0, blocked["miss_beyond"])
-    nothing = frame_metrics(np.zeros_like(real), real, True, None, none, none, calib)
+    nothing = frame_metrics(np.zeros_like(real), label(real, True), None, {}, calib)
     assert np.isnan(nothing["miss_beyond_obstacle"]) and np.isnan(nothing["miss_beyond_limit"])
 
 

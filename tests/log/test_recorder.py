@@ -10,7 +10,7 @@ import numpy as np
 from navviz.log import streams as S
 from navviz.log.readback import component_values, read_rrd
 from navviz.log.recorder import RECORDINGS_DIR, SessionRecorder
-from navviz.log.recording import FrameProducts
+from navviz.log.recording import LoggedFrame
 from navviz.session import Session
 
 
@@ -18,7 +18,7 @@ def test_events_land_at_the_frame_shown(tiny_session: Path) -> None:
     s = Session.open(tiny_session)
     recorder = SessionRecorder.start(s)
     assert recorder.path is not None and recorder.path.parent == tiny_session / RECORDINGS_DIR
-    recorder.frame(3, FrameProducts(metrics={"iou": 0.5}))
+    recorder.frame(3, LoggedFrame(metrics={"iou": 0.5}))
 
     def callback() -> None:  # a viser callback on another thread: no rerun time set there
         recorder.event("instruction_injected", fake="left")
@@ -70,7 +70,7 @@ def test_recorder_adds_the_cost_map_mesh(tiny_session: Path, tmp_path: Path) -> 
     prob[40:, 30:66] = 1.0
     cm = build_cost_map(prob, s.laser(2), s.manifest.calibration)
     recorder = SessionRecorder.start(s, tmp_path / "cm.rrd")
-    recorder.frame(2, FrameProducts(path_prob=prob, cost_map=cm))
+    recorder.frame(2, LoggedFrame(path_prob=prob, cost_map=cm))
     recorder.close()
     summary = read_rrd(tmp_path / "cm.rrd")
     assert summary.rows[S.COST_MESH]["frame"] == 1 and summary.rows[S.COST_IMAGE]["frame"] == 1

@@ -53,8 +53,8 @@ def settle(pg, page) -> None:  # noqa: ANN001
 @pytest.fixture(scope="module")
 def tab(app, browser):  # noqa: ANN001, ANN201, F811
     pg, page = open_page(browser, app)
-    # the tests check the page's mechanics with the geometric baseline, whose path follows
-    # the instruction by construction (a trained model on these random test images need not)
+    # the tests check the page's mechanics with the geometric baseline (no network): its path
+    # is the drawn route placed with the erroneous pose, so it moves with a GPS offset
     choose(pg, "Model variant", "geometric")
     wait_for(lambda: page.state.probe.variant == "geometric")
     wait_idle(page)
@@ -91,24 +91,31 @@ def test_timeline_step_moves_the_frame(tab) -> None:  # noqa: ANN001
     wait_for(lambda: page.state.frame == 0)
 
 
-def test_turn_left_changes_predicted_path(tab) -> None:  # noqa: ANN001
+def test_turn_left_changes_the_instruction_and_an_offset_moves_the_path(tab) -> None:  # noqa: ANN001
     pg, page = tab
     settle(pg, page)
-    before_prob = page.last_result.path_probs[0]
-    before_img = shot(camera_img(pg))
+    before = page.last_result
     choose(pg, "Instruction", "turn left")
     wait_for(lambda: page.state.probe.source == "left")
     settle(pg, page)
     assert page.last_result.sources[0] == "left"
+    assert not np.array_equal(page.last_result.instructions[0], before.instructions[0]), "the fake instruction"
+    choose(pg, "Instruction", "aligned route")
+    wait_for(lambda: page.state.probe.source == "route")
+    settle(pg, page)
+    before_img = shot(camera_img(pg))
+    pg.get_by_role("button", name="hard").click()  # a GPS error of about 4 m in a random direction
+    wait_for(lambda: page.state.probe.lateral_m != 0.0 or page.state.probe.longitudinal_m != 0.0)
+    settle(pg, page)
     after_prob = page.last_result.path_probs[0]
-    assert np.abs(after_prob - before_prob).mean() > 0.01, "the predicted path changed"
+    assert np.abs(after_prob - before.path_probs[0]).mean() > 0.01, "the predicted path moved"
     after_img = shot(camera_img(pg))
     h, w = min(before_img.shape[0], after_img.shape[0]), min(before_img.shape[1], after_img.shape[1])
     diff = np.abs(after_img[:h, :w] - before_img[:h, :w]).max(axis=2) > 40
     assert diff.mean() > 0.01, "the camera view in the page changed"
-    pg.screenshot(path=str(ARTIFACTS / "ui_turn_left.png"))
-    choose(pg, "Instruction", "aligned route")
-    wait_for(lambda: page.state.probe.source == "route")
+    pg.screenshot(path=str(ARTIFACTS / "ui_offset.png"))
+    pg.get_by_role("button", name="none").click()
+    wait_for(lambda: page.state.probe.lateral_m == 0.0 and page.state.probe.longitudinal_m == 0.0)
 
 
 def test_compare_mode_shows_three_fakes(tab) -> None:  # noqa: ANN001
@@ -118,8 +125,9 @@ def test_compare_mode_shows_three_fakes(tab) -> None:  # noqa: ANN001
     settle(pg, page)
     res = page.last_result
     assert res.sources[0] == "route" and set(res.sources[1:]) == {"straight", "left", "right"}
-    left, right = res.path_probs[res.sources.index("left")], res.path_probs[res.sources.index("right")]
-    assert np.abs(left - right).mean() > 0.01, "the fakes give different paths"
+    assert len(res.path_probs) == 4 and page.h.views.compare.visible
+    left, right = res.instructions[res.sources.index("left")], res.instructions[res.sources.index("right")]
+    assert not np.array_equal(left, right), "the fakes are different instructions"
     pg.screenshot(path=str(ARTIFACTS / "ui_compare.png"))
     pg.get_by_label("Compare straight / left / right", exact=True).uncheck()
     wait_for(lambda: not page.state.probe.compare)

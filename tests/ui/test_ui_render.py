@@ -8,7 +8,6 @@ from factories import tiny_calibration
 from navviz.session import LaserScan
 from navviz.ui import render
 from navviz.ui.mapview import MapCanvas
-from navviz.ui.seams import arc_centreline, band_mask
 
 
 def test_camera_overlay_tints_the_path_and_draws_toggles() -> None:
@@ -28,16 +27,6 @@ def test_camera_overlay_tints_the_path_and_draws_toggles() -> None:
     with_laser = render.camera_overlay(img, np.zeros_like(prob), calib, render.Toggles(False, True, False), scan=scan)
     assert 1 <= int((with_laser != img).any(axis=2).sum()) <= 2  # one pixel per point in view
 
-
-def test_geometric_paths_turn_the_way_they_are_told() -> None:
-    calib = tiny_calibration(64, 96)
-    cols = {}
-    for d in ("straight", "left", "right"):
-        m = band_mask(arc_centreline(d), 3.0, calib)
-        assert m.any()
-        top = np.nonzero(m.any(axis=1))[0][0]
-        cols[d] = np.nonzero(m[top])[0].mean()  # where the far end of the band is
-    assert cols["left"] < cols["straight"] < cols["right"]
 
 
 def test_map_view_centres_the_current_pose_and_ground_texture_faces_forward() -> None:

@@ -7,15 +7,12 @@ from typing import Any
 
 import numpy as np
 
-from navviz.ui import seams
+from navviz.route import LEVELS, sample_offset
 from navviz.ui.panels.common import from_user
 from navviz.ui.pipeline import SOURCES
 from navviz.ui.state import AppState
 
 SOURCE_LABELS = {"route": "aligned route", "straight": "go straight", "left": "turn left", "right": "turn right"}
-# The paper's levels: offsets of 0-6 %, 6-12 %, 12-18 % of the instruction, ~1, 2.5, 4 m.
-PRESET_M = {"minor": 1.0, "moderate": 2.5, "hard": 4.0}
-PRESET_DEG = {"minor": 5.0, "moderate": 10.0, "hard": 15.0}
 
 
 @dataclass
@@ -31,16 +28,12 @@ class Handles:
 
 def preset_offset(level: str, rng: np.random.Generator) -> tuple[float, float, float]:
     """(lateral m, longitudinal m, heading deg) for a preset: a random direction at the
-    level's distance ('random' picks a level too); the route stage's sampler when present."""
+    level's distance ('random' picks a level too): the route stage's sampler, the paper's
+    levels (offsets of 0-6 %, 6-12 %, 12-18 % of the instruction, ~1, 2.5, 4 m)."""
     if level == "random":
-        level = str(rng.choice(list(PRESET_M)))
-    route = getattr(seams, "_route", None)
-    if route is not None and hasattr(route, "sample_offset"):
-        off = route.sample_offset(level, rng)
-        return float(off.lateral_m), float(off.longitudinal_m), float(np.degrees(off.yaw_rad))
-    ang = rng.uniform(0, 2 * np.pi)
-    r = PRESET_M[level]
-    return r * np.sin(ang), r * np.cos(ang), float(rng.uniform(-1, 1) * PRESET_DEG[level])
+        level = str(rng.choice(list(LEVELS)))
+    off = sample_offset(level, rng)
+    return float(off.lateral_m), float(off.longitudinal_m), float(np.degrees(off.yaw_rad))
 
 
 def build(client: Any, state: AppState, variants: list[str], rng: np.random.Generator) -> Handles:

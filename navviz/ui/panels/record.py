@@ -9,7 +9,7 @@ from typing import Any
 
 from navviz.log.live import LiveViewer
 from navviz.log.recorder import SessionRecorder
-from navviz.log.recording import FrameProducts
+from navviz.log.recording import LoggedFrame
 from navviz.ui.panels.common import from_user
 from navviz.ui.pipeline import FrameResult
 from navviz.ui.state import AppState
@@ -76,7 +76,7 @@ def update(h: Handles, state: AppState, res: FrameResult | None, live: Live) -> 
 
 def products(res: FrameResult) -> Any:
     """What the page computed for a frame, in navviz.log's terms."""
-    return FrameProducts(
+    return LoggedFrame(
         instruction_rgb=res.instructions[0], fake=None if res.sources[0] == "route" else res.sources[0],
         instruction_xy_m=res.instruction_center_xy_m, path_prob=res.path_probs[0], path_mask=res.real_mask,
         cost_map=res.cost_map, human_future_xy_vehicle_m=res.future_vehicle_xy_m,

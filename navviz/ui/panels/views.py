@@ -104,12 +104,13 @@ def metrics_markdown(res: FrameResult) -> str:
     m = res.metrics
     p5 = float(np.exp(-m["nll_5m"])) if m["nll_5m"] == m["nll_5m"] else float("nan")
     p10 = float(np.exp(-m["nll_10m"])) if m["nll_10m"] == m["nll_10m"] else float("nan")
-    timing = " · ".join(f"{k} {v:.1f}" for k, v in (res.cpu_ms or res.timings_ms).items())
+    timing = " · ".join(f"{k} {v:.1f}" for k, v in res.cpu_ms.items())
+    failed = f"\n\n**No label metrics:** {res.label_error}" if res.label_error else ""
     return (
         "| IOU | cover_rate | dyaw | NLL 5 m (p) | NLL 10 m (p) | GPS error | instr. error |\n"
         "|---|---|---|---|---|---|---|\n"
         f"| {fmt(m['iou'])} | {fmt(m['cover_rate'])} | {fmt(m['dyaw_deg'], '°', 1)} | "
         f"{fmt(m['nll_5m'])} ({fmt(p5, '', 2)}) | {fmt(m['nll_10m'])} ({fmt(p10, '', 2)}) | "
         f"{fmt(m['gps_error_m'], ' m', 2)} | {fmt(m['instruction_error_m'], ' m', 2)} |\n\n"
-        f"<small>compute CPU ms: {timing}</small>"
+        f"<small>compute CPU ms: {timing}</small>{failed}"
     )

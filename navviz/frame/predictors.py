@@ -1,0 +1,106 @@
+"""Who predicts a frame's path: a trained model, or a baseline that needs no training.
+
+Every path in navviz comes from a *predictor*, named once here: the shipped models
+(``navviz.model.SHIPPED``), a ``.safetensors`` checkpoint file, a model handed in by the
+caller (the evaluation's), or a baseline of ``BASELINES``. The web tool's dropdown, the
+evaluation's tables, ``export-rrd --variant`` and ``costmap`` all take these names.
+
+``geometric`` is the baseline of a precise-localization system: the drawn route, placed in
+the vehicle frame with the *erroneous* pose (the instruction's centre, the vehicle heading
+plus the probe's heading error), swept to the vehicle width. It ignores a fake instruction
+(a localization system follows its route). ``weak_label`` is the oracle: the frame's weak
+label taken as the path (``navviz costmap --real-path``), not a predictor the tables compare.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from navviz.errors import NavvizError
+from navviz.labels import geometric_path_mask
+
+if TYPE_CHECKING:  # the model stage pulls in torch: imported when a model is loaded
+    from navviz.frame.stages import FrameStages
+    from navviz.model import Predictor
+    from navviz.route import Instruction
+
+GEOMETRIC = "geometric"
+WEAK_LABEL = "weak_label"
+
+
+def geometric_prob(stages: FrameStages, frame: int, instruction: Instruction, yaw_error_rad: float) -> np.ndarray:
+    """(H, W) float32 0/1: the drawn route placed with the erroneous pose (see the module)."""
+    yaw = float(stages.pose_xyzyaw[frame, 3]) + yaw_error_rad
+    centre = np.asarray(instruction.center_xy_m, np.float64)
+    cfg = stages.label_config
+    mask = geometric_path_mask(stages.route_points.xy_m, np.array([centre[0], centre[1], yaw]),
+                               stages.session.manifest.calibration, cfg.vehicle_width_m, cfg.max_distance_m,
+                               near_s_m=float(stages.alignment.s_m[frame]))
+    return mask.astype(np.float32)
+
+
+def weak_label_prob(stages: FrameStages, frame: int, instruction: Instruction, yaw_error_rad: float) -> np.ndarray:
+    """(H, W) float32 0/1: the frame's weak label as the path (whatever the instruction)."""
+    return stages.label(frame).path_mask.astype(np.float32)
+
+
+Baseline = Callable[["FrameStages", int, "Instruction", float], np.ndarray]
+BASELINES: dict[str, Baseline] = {GEOMETRIC: geometric_prob}  # compared in the tables and offered in the page
+ORACLES: dict[str, Baseline] = {WEAK_LABEL: weak_label_prob}  # for looking at cost maps, not for the tables
+
+
+def is_baseline(name: str) -> bool:
+    """A predictor that is not a network (a baseline or an oracle)."""
+    return name in BASELINES or name in ORACLES
+
+
+class Predictors:
+    """Path models by name, loaded on first use and shared (by every page of the web tool).
+
+    ``models`` are models the caller already holds (the evaluation's), by name; other names
+    are shipped models or ``.safetensors`` files.
+    """
+
+    def __init__(self, models: Mapping[str, Predictor] | None = None) -> None:
+        self._loaded: dict[str, Predictor] = dict(models or {})
+        self._lock = threading.Lock()
+
+    def names(self) -> list[str]:
+        """The models given or shipped with weights present, then the baselines."""
+        from navviz.model import SHIPPED, WEIGHTS_DIR
+
+        shipped = [v for v in SHIPPED if (WEIGHTS_DIR / f"{v}.safetensors").is_file()]
+        return list(dict.fromkeys([*self._loaded, *shipped, *BASELINES]))
+
+    def default(self) -> str:
+        """The shipped default model if its weights are present, else the first name."""
+        from navviz.model import DEFAULT_VARIANT
+
+        names = self.names()
+        return DEFAULT_VARIANT if DEFAULT_VARIANT in names else names[0]
+
+    def model(self, name: str) -> Predictor:
+        """The network of ``name`` (a given model, a shipped one, or a checkpoint file)."""
+        if is_baseline(name):
+            raise NavvizError(f"{name!r} is a baseline, not a model")
+        with self._lock:
+            if name not in self._loaded:
+                from navviz.model import Predictor, shipped_weights
+
+                if name.endswith(".safetensors"):
+                    path = Path(name)
+                    if not path.is_file():
+                        raise NavvizError(f"{path}: no such checkpoint")
+                else:
+                    path = shipped_weights(name)
+                self._loaded[name] = Predictor.load(path)
+            return self._loaded[name]
+
+    def display_name(self, name: str) -> str:
+        """What a report or a recording calls ``name`` (a checkpoint by its file stem)."""
+        return Path(name).stem if name.endswith(".safetensors") else name
