@@ -101,16 +101,16 @@ def drive_controls(pg, page, n: int) -> list[float]:  # noqa: ANN001
     """Alternate instruction changes and frame steps; latency of each change's redraw."""
     out = []
     for k in range(n):
-        before = len(page.refresher.latency_ms)
+        before = len(page.meter.latency_ms)
         if k % 2 == 0:
             choose(pg, "Instruction", "turn left" if k % 4 == 0 else "aligned route")
         else:
             pg.get_by_role("button", name="step ▶").click()
         t0 = time.time()
-        while len(page.refresher.latency_ms) == before and time.time() - t0 < 60:
+        while len(page.meter.latency_ms) == before and time.time() - t0 < 60:
             time.sleep(0.01)
         assert page.refresher.wait_drawn(page.state.revision, 60)
-        out.extend(list(page.refresher.latency_ms)[before:])
+        out.extend(list(page.meter.latency_ms)[before:])
     return out
 
 
@@ -158,16 +158,16 @@ def main() -> int:
             assert page.refresher.wait_drawn(page.state.revision, 120)
         if args.screenshots:
             screenshots(pg, page, args.screenshots)
-        draws0 = len(page.refresher.times_ms)
-        cpu0 = len(page.refresher.cpu_ms)
-        comp0, push0 = len(page.compute_cpu_ms), len(page.push_cpu_ms)
+        draws0 = len(page.meter.redraw_ms)
+        cpu0 = len(page.meter.redraw_cpu_ms)
+        comp0, push0 = len(page.meter.compute_cpu_ms), len(page.meter.push_cpu_ms)
         proc0 = time.process_time()
         lat = drive_controls(pg, page, args.changes)
         proc = time.process_time() - proc0
-        draws = list(page.refresher.times_ms)[draws0:]
-        cpu = list(page.refresher.cpu_ms)[cpu0:]
-        comp = list(page.compute_cpu_ms)[comp0:]
-        pushes = list(page.push_cpu_ms)[push0:]
+        draws = list(page.meter.redraw_ms)[draws0:]
+        cpu = list(page.meter.redraw_cpu_ms)[cpu0:]
+        comp = list(page.meter.compute_cpu_ms)[comp0:]
+        pushes = list(page.meter.push_cpu_ms)[push0:]
         # baseline in the same run: the core pipeline alone on the frames just shown
         ctx, probe = page.state.ctx, page.state.probe
         base = []
@@ -186,26 +186,26 @@ def main() -> int:
               f"load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} on {os.cpu_count()} cores")
         print(f"stage split, CPU ms p50 -- compute ({len(comp)} results): {stage_split(comp)}")
         print(f"stage split, CPU ms p50 -- drawing + sending ({len(pushes)} redraws): {stage_split(pushes)}")
-        push = list(page.push_ms)[push0:]
+        push = list(page.meter.push_ms)[push0:]
         print(f"drawing + sending the views (part of each redraw): wall p50 {pct(push, 50):.1f} ms")
         print(f"predictor forward: {forward_baseline(page)}")
         choose(pg, "Speed", "8x")
-        n0, t0, c0 = page.player.frames_drawn, time.time(), len(page.refresher.cpu_ms)
-        comp0, push0, hits0, proc0 = len(page.compute_cpu_ms), len(page.push_cpu_ms), page.prefetch_hits, time.process_time()
+        n0, t0, c0 = page.meter.frames_played, time.time(), len(page.meter.redraw_cpu_ms)
+        comp0, push0, hits0, proc0 = len(page.meter.compute_cpu_ms), len(page.meter.push_cpu_ms), page.meter.prefetch_hits, time.process_time()
         pg.get_by_role("button", name="Play").click()
         time.sleep(args.play_s)
         pg.get_by_role("button", name="Pause").click()
         dt = time.time() - t0
-        frames = page.player.frames_drawn - n0
+        frames = page.meter.frames_played - n0
         fps = frames / dt
         proc = time.process_time() - proc0
-        play_cpu = list(page.refresher.cpu_ms)[c0:]
-        print(f"playback at 8x: {fps:.1f} frames/s drawn (target >= 20); {page.prefetch_hits - hits0} of {frames} "
+        play_cpu = list(page.meter.redraw_cpu_ms)[c0:]
+        print(f"playback at 8x: {fps:.1f} frames/s drawn (target >= 20); {page.meter.prefetch_hits - hits0} of {frames} "
               f"frames computed ahead on the prefetch thread; refresher CPU p50 {pct(play_cpu, 50):.1f} ms per frame; "
               f"server process CPU {1000 * proc / max(frames, 1):.1f} ms per frame ({100 * proc / dt:.0f} % of a core); "
               f"load average {os.getloadavg()[0]:.1f}")
-        print(f"playback stage split, CPU ms p50 -- compute: {stage_split(list(page.compute_cpu_ms)[comp0:])}")
-        print(f"playback stage split, CPU ms p50 -- drawing + sending: {stage_split(list(page.push_cpu_ms)[push0:])}")
+        print(f"playback stage split, CPU ms p50 -- compute: {stage_split(list(page.meter.compute_cpu_ms)[comp0:])}")
+        print(f"playback stage split, CPU ms p50 -- drawing + sending: {stage_split(list(page.meter.push_cpu_ms)[push0:])}")
         browser.close()
     app.stop()
     return 0

@@ -12,13 +12,13 @@ import cv2
 import numpy as np
 
 from navviz.costmap import (
-    DIRECTIONS,
     CostMap,
     cost_map_mesh,
     path_deviation,
     render_cost_map,
     save_ros_map,
 )
+from navviz.directions import DIRECTIONS
 from navviz.errors import NavvizError, SessionError
 from navviz.labels import LabelConfig, check_labels, weak_label
 from navviz.session import Session, atomic_write_bytes
@@ -51,7 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="instruction centred on the low-cost GPS fix (default) or the precise pose")
     p.add_argument("--offset", default=None, metavar="LAT,LON[,YAW_DEG]",
                    help="extra localization error: metres left, metres ahead, degrees CCW")
-    p.add_argument("--fake", choices=("straight", "left", "right"), default=None, help="inject a fake instruction")
+    p.add_argument("--fake", choices=DIRECTIONS, default=None, help="inject a fake instruction")
     p.add_argument("--real-path", action="store_true", help="use the weak label as the path (no model)")
     p.add_argument("--plan", choices=("auto", "none", *DIRECTIONS), default="auto",
                    help="planner direction (auto: the --fake direction if given, else the simulator's junction "

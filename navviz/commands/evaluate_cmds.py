@@ -31,7 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _load_models(weights: Path | None, names: list[str] | None) -> dict:
-    from navviz.model import BASELINES, SHIPPED, Predictor, shipped_weights
+    from navviz.model import ABLATIONS, SHIPPED, Predictor, shipped_weights
 
     names = names or list(SHIPPED)
     models = {}
@@ -39,7 +39,7 @@ def _load_models(weights: Path | None, names: list[str] | None) -> dict:
         path = (weights / f"{n}.safetensors") if weights else shipped_weights(n)
         if path.is_file():
             models[n] = Predictor.load(path)
-        elif weights is not None or n not in BASELINES:  # a shipped baseline may be absent: skipped
+        elif weights is not None or n not in ABLATIONS:  # a shipped baseline may be absent: skipped
             raise NavvizError(f"{path}: no weights for model {n!r}")
     return models
 

@@ -6,6 +6,7 @@ import argparse
 import math
 import time
 
+from navviz.directions import DIRECTIONS
 from navviz.errors import NavvizError
 
 
@@ -43,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "(default: the default variant if its weights are shipped)")
     p.add_argument("--offset", type=_offset, default=(0.0, 0.0, 0.0), metavar="LAT_M,LON_M[,YAW_DEG]",
                    help="shift the instruction's GPS position: metres left, metres ahead, degrees CCW")
-    p.add_argument("--fake", choices=("straight", "left", "right"), default=None,
+    p.add_argument("--fake", choices=DIRECTIONS, default=None,
                    help="inject this fake instruction on every frame")
     p.add_argument("--source", choices=("gps", "pose"), default="gps",
                    help="centre the instruction on the noisy GPS (default, as in the paper) or the precise pose")

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from navviz.model.config import VARIANTS, DiscriminatorConfig, GeneratorConfig, TrainConfig
+from navviz.model.config import RECIPES, DiscriminatorConfig, GeneratorConfig, TrainConfig
 
 # the shipped architecture: light enough for the UI's 50 ms budget on a 2-core CPU
 DEFAULT_INPUT_HW = (64, 128)
@@ -19,7 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Train the pix2pix-style path generator on the sessions' (image, instruction, "
                        "weak path) samples. Under `torchrun --nproc-per-node N` the same command trains with "
                        "DistributedDataParallel (gloo on CPU, nccl on GPU).")
-    p.add_argument("--variant", choices=VARIANTS, default="basic", help="which inputs get random offsets")
+    p.add_argument("--recipe", "--variant", dest="recipe", choices=RECIPES, default="basic",
+                   help="training recipe, the paper's variants: which inputs get random offsets (--variant: the old name)")
     p.add_argument("--sessions", nargs="+", required=True, metavar="FOLDER", help="training session folders")
     p.add_argument("--out", required=True, help="output folder (checkpoint.safetensors, generator.safetensors)")
     _add_sample_args(p)
@@ -81,7 +82,7 @@ def run_train(args: argparse.Namespace) -> int:
     gen = GeneratorConfig(tuple(args.input_hw), ngf=args.ngf, depth=args.depth,
                           dropout_blocks=min(3, args.depth - 2) if args.dropout_blocks is None else args.dropout_blocks)
     disc = DiscriminatorConfig(in_channels=gen.in_channels + gen.out_channels, ndf=args.ndf, n_layers=args.n_layers)
-    cfg = TrainConfig(variant=args.variant, max_offset_rate=args.max_offset_rate,
+    cfg = TrainConfig(recipe=args.recipe, max_offset_rate=args.max_offset_rate,
                       flip_prob=args.flip_prob, epochs=args.epochs,
                       epochs_decay=args.epochs_decay, batch_size=args.batch_size, lr=args.lr,
                       lambda_l1=args.lambda_l1, recon_loss=args.recon_loss, gan_weight=0.0 if args.l1_only else args.gan_weight,

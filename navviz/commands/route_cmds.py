@@ -10,6 +10,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from navviz.directions import DIRECTIONS
 from navviz.errors import NavvizError
 from navviz.route import (
     LEVELS,
@@ -77,7 +78,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="localization error: metres left, metres ahead, degrees CCW")
     p.add_argument("--level", choices=tuple(LEVELS), default=None, help="random offset of a paper level")
     p.add_argument("--seed", type=int, default=0, help="seed of the --level offset")
-    p.add_argument("--fake", choices=("straight", "left", "right"), default=None, help="fake instruction")
+    p.add_argument("--fake", choices=DIRECTIONS, default=None, help="fake instruction")
     p.add_argument("--size", type=int, default=cfg.size_px, help=f"output size, px ({cfg.size_px})")
     p.add_argument("--extent", type=float, default=cfg.extent_m, help=f"crop side, metres ({cfg.extent_m:g})")
     p.add_argument("--out", required=True, help="output PNG")

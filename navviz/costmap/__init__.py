@@ -6,7 +6,6 @@ from navviz.costmap.fusion import CostMap, CostMapBuilder, CostMapConfig, build_
 from navviz.costmap.grid import GridConfig, top_view
 from navviz.costmap.ground import GroundProjection, cast_obstacles, ground_projection, path_to_ground, visible_cells
 from navviz.costmap.planner import (
-    DIRECTIONS,
     Lattice,
     PlannedPath,
     PlannerConfig,
@@ -16,7 +15,7 @@ from navviz.costmap.planner import (
 )
 
 __all__ = [
-    "DIRECTIONS", "CostMap", "CostMapBuilder", "CostMapConfig", "GridConfig", "GroundProjection", "Lattice", "PlannedPath", "PlannerConfig",
+    "CostMap", "CostMapBuilder", "CostMapConfig", "GridConfig", "GroundProjection", "Lattice", "PlannedPath", "PlannerConfig",
     "build_cost_map", "build_lattice", "cast_obstacles", "cost_map_mesh", "ground_projection", "path_deviation", "path_to_ground",
     "plan_path", "render_cost_map", "save_ros_map", "top_view", "trajectory_nll", "visible_cells",
 ]

@@ -18,17 +18,14 @@ ahead, or turned by more than ``turn_min_rad``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 
 from navviz.costmap.fusion import CostMap
 from navviz.costmap.grid import GridConfig
+from navviz.directions import DIRECTIONS, Direction
 from navviz.errors import NavvizError
 from navviz.labels.trajectory import arc_length
-
-Direction = Literal["straight", "left", "right"]
-DIRECTIONS: tuple[Direction, ...] = ("straight", "left", "right")
 
 
 def _default_curvatures() -> tuple[float, ...]:

@@ -17,10 +17,9 @@ Definitions (the paper, "Evaluation Metrics"):
 
 from __future__ import annotations
 
-from typing import Literal
-
 import numpy as np
 
+from navviz.directions import Direction
 from navviz.geometry import pixels_to_ground
 from navviz.model.path import PATH_THRESHOLD, path_mask
 from navviz.model.preprocess import resize_mask, upsample_prob
@@ -29,7 +28,6 @@ from navviz.session import Calibration
 __all__ = ["PATH_THRESHOLD", "centre_line", "cover_misses", "cover_rate", "dyaw", "ground_centre_line", "iou",
            "label_ceiling", "path_mask", "path_yaw", "turn_direction", "wilson_interval"]
 
-Turn = Literal["straight", "left", "right"]
 
 
 def iou(pred: np.ndarray, real: np.ndarray) -> float:
@@ -120,7 +118,7 @@ def dyaw(pred: np.ndarray, real: np.ndarray, calibration: Calibration, max_range
 
 
 def turn_direction(mask: np.ndarray, calibration: Calibration, threshold_deg: float = 20.0,
-                   max_range_m: float = 25.0) -> Turn | None:
+                   max_range_m: float = 25.0) -> Direction | None:
     """Which way a predicted path goes: the yaw of its centre line against +/- ``threshold_deg``."""
     yaw = path_yaw(mask, calibration, max_range_m)
     if np.isnan(yaw):

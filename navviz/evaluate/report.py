@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from navviz.directions import DIRECTIONS
 from navviz.evaluate import paper
 from navviz.evaluate.metrics import wilson_interval
 from navviz.evaluate.run import EvalConfig, Records
@@ -64,7 +65,7 @@ def tables(rec: Records, cfg: EvalConfig) -> dict[str, Any]:
             comp[m] = {"pct": 100 * (hits / len(rows)), "probes": len(rows),
                        "interval_95_pct": [100 * lo, 100 * hi],
                        "by_told": {t: 100 * float(np.mean([r["ok"] for r in rows if r["told"] == t]))
-                                   for t in ("straight", "left", "right") if any(r["told"] == t for r in rows)},
+                                   for t in DIRECTIONS if any(r["told"] == t for r in rows)},
                        "misses": [{k: r[k] for k in ("session", "frame", "told", "went")} for r in rows if not r["ok"]]}
     sizes = list(dict.fromkeys(r["input_hw"] for r in rec.ceiling))
     ceiling = {hw: _path_row([r for r in rec.ceiling if r["input_hw"] == hw]) for hw in sizes}

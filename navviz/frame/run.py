@@ -25,7 +25,7 @@ from typing import Literal
 import numpy as np
 
 from navviz.costmap import CostMap, PlannedPath, plan_path, trajectory_nll
-from navviz.costmap.planner import Direction
+from navviz.directions import DIRECTIONS, Direction
 from navviz.errors import NavvizError
 from navviz.evaluate.metrics import cover_misses, cover_rate, dyaw, iou, path_mask  # a leaf module: no cycle
 from navviz.frame.predictors import BASELINES, ORACLES
@@ -41,8 +41,8 @@ METRICS = ("iou", "cover_rate", "dyaw_deg", "miss_beyond", "miss_beyond_obstacle
 STAGES = ("read", "instruction", "predict", "costmap", "metrics")  # the parts timed in ``FrameProducts.cpu_ms``
 
 
-class ProbeError(NavvizError):
-    """A probe that names no valid instruction, offset or predictor."""
+class ProbeError(NavvizError, ValueError):
+    """A probe that names no valid instruction, offset or predictor (the web tool's too)."""
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,7 @@ class Probe:
 
     def __post_init__(self) -> None:
         for name in ("fake", "plan"):
-            if getattr(self, name) not in (None, "straight", "left", "right"):
+            if getattr(self, name) is not None and getattr(self, name) not in DIRECTIONS:
                 raise ProbeError(f"Probe.{name}: expected straight, left, right or None, got {getattr(self, name)!r}")
         if self.centre not in ("gps", "pose"):
             raise ProbeError(f"Probe.centre: expected gps or pose, got {self.centre!r}")

@@ -26,7 +26,7 @@ def build_blueprint(follow_vehicle: bool = True) -> rrb.Blueprint:
     evaluation = rrb.TimeSeriesView(name="evaluation", origin="evaluation")
     events = rrb.TextLogView(name="events", origin=S.EVENTS)
     eval_log = rrb.TextLogView(name="evaluation log", origin="evaluation")
-    worst = rrb.TextDocumentView(name="worst frames", origin="evaluation/worst")
+    worst = rrb.TextDocumentView(name="worst frames", origin=S.WORST_DOC)
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(camera, rrb.Horizontal(instruction, cost_image), row_shares=[3, 2]),

@@ -27,9 +27,7 @@ from navviz.log import streams as S
 from navviz.log.recording import LoggedFrame, log_frame, log_session_static
 from navviz.session import Session
 
-EVALUATION = "evaluation"
-WORST_DOC = "evaluation/worst"
-WORST_LOG = "evaluation/worst_frames"
+EVALUATION, WORST_DOC, WORST_LOG, COMPLIANCE_LOG = S.EVALUATION, S.WORST_DOC, S.WORST_LOG, S.COMPLIANCE_LOG  # (streams.py names them)
 
 
 def _time_columns(frames: np.ndarray, stamps_s: np.ndarray | None) -> list[rr.TimeColumn]:
@@ -129,7 +127,6 @@ def worst_frames(frames: np.ndarray, values: np.ndarray, n: int = 10, higher_is_
 
 
 EVAL_METRICS = ("iou", "cover_rate", "dyaw_deg", "nll_5m", "nll_10m")
-COMPLIANCE_LOG = "evaluation/compliance"
 
 
 def _worst_by_mean(frames: np.ndarray, series: Mapping[str, np.ndarray], condition: str, metric: str,

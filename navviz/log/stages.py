@@ -16,7 +16,7 @@ from typing import Literal
 import numpy as np
 
 from navviz.costmap import cost_map_mesh, render_cost_map
-from navviz.costmap.planner import DIRECTIONS, Direction
+from navviz.directions import DIRECTIONS, Direction
 from navviz.errors import NavvizError
 from navviz.frame import FrameProducts, FrameStages, Predictors, Probe, frame_instruction_of, is_baseline, run_frame
 from navviz.labels import cut_polyline

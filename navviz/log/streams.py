@@ -52,6 +52,7 @@ import cv2
 import numpy as np
 import rerun as rr
 
+from navviz.costmap import CostMap
 from navviz.errors import NavvizError
 from navviz.session import Calibration, Georef, LaserScan
 
@@ -84,6 +85,10 @@ GEO_ROUTE = "geo/route"
 GEO_VEHICLE = "geo/vehicle"
 METRICS = "metrics"
 EVENTS = "events"
+EVALUATION = "evaluation"  # navviz evaluate --rrd: metric series under it
+WORST_DOC = "evaluation/worst"
+WORST_LOG = "evaluation/worst_frames"
+COMPLIANCE_LOG = "evaluation/compliance"
 
 FRAME_TIMELINE = "frame"
 TIME_TIMELINE = "time"
@@ -315,7 +320,7 @@ def grid_mesh(vertices: np.ndarray, colors: np.ndarray | None, shape: tuple[int,
     return v.reshape(-1, 3), faces, None if c is None else c.reshape(x * y, -1)
 
 
-def log_cost_map(rec: rr.RecordingStream, cost_map: Any, mesh: Any | None = None,
+def log_cost_map(rec: rr.RecordingStream, cost_map: CostMap, mesh: Any | None = None,
                  image_rgb: np.ndarray | None = None, mesh_stride: int = 1) -> None:
     """Cost map (``CostMap``: ``potential``, ``known``) as a top-down image (``image_rgb: (h, w, 3)
     uint8`` if given, e.g. ``render_cost_map``, else the potential) and, given ``mesh``
@@ -323,7 +328,7 @@ def log_cost_map(rec: rr.RecordingStream, cost_map: Any, mesh: Any | None = None
     ``cost_map_mesh(cost_map)``), as a 3D surface under the vehicle. A mesh with one vertex per
     cell is logged on every ``mesh_stride``-th row and column (it is the biggest stream: a
     150 x 150 grid is ~0.9 MB a frame at stride 1, ~0.1 MB at stride 3)."""
-    img = image_rgb if image_rgb is not None else cost_map_image(cost_map.potential, getattr(cost_map, "known", None))
+    img = image_rgb if image_rgb is not None else cost_map_image(cost_map.potential, cost_map.known)
     rec.log(COST_IMAGE, _png(np.asarray(img, np.uint8)))
     if mesh is None:
         return

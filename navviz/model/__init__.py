@@ -1,7 +1,7 @@
 """The path model: a pix2pix-style cGAN from (camera image, instruction) to the path.
 
 Configs (``GeneratorConfig``, ``DiscriminatorConfig``, ``TrainConfig``), the networks,
-the dataset with the training variants, training (single process or DDP), checkpoints,
+the dataset with the training recipes (the paper's variants), training (single process or DDP), checkpoints,
 the ``Predictor``, and the weights shipped in ``navviz/weights``.
 """
 
@@ -13,12 +13,12 @@ from typing import Any
 
 from navviz.errors import NavvizError
 from navviz.model.config import (
-    VARIANTS,
+    RECIPES,
     DiscriminatorConfig,
     GeneratorConfig,
     ModelConfigError,
+    Recipe,
     TrainConfig,
-    Variant,
     unet_256,
 )
 
@@ -27,7 +27,7 @@ from navviz.model.config import (
 _LAZY = {
     "CheckpointError": "checkpoint", "CheckpointInfo": "checkpoint", "load_networks": "checkpoint",
     "read_info": "checkpoint", "save_checkpoint": "checkpoint",
-    "VARIANT_OFFSETS": "dataset", "PathDataset": "dataset", "Sample": "dataset", "SampleArrays": "dataset",
+    "RECIPE_OFFSETS": "dataset", "PathDataset": "dataset", "Sample": "dataset", "SampleArrays": "dataset",
     "build_discriminator": "networks", "build_generator": "networks", "count_parameters": "networks",
     "Predictor": "predictor", "InputError": "preprocess", "TrainResult": "train", "train": "train",
 }
@@ -42,10 +42,12 @@ def __getattr__(name: str) -> Any:
 
 
 WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
-# The shipped models: the three variants and two baselines without the GAN term
-# (l1_only: the paper's L1 on rand_per data; bce_only: basic's settings).
-BASELINES = ("l1_only", "bce_only")  # generators without the GAN (navviz.model.ship.BASELINE_OF says how)
-SHIPPED = ("basic", "rand_navi", "rand_per", *BASELINES)
+# The model names, in one place: the shipped models are the three training recipes (the
+# paper's variants) and two ablations without the GAN term (l1_only: the paper's L1 on
+# rand_per data; bce_only: basic's settings). The baselines that are not networks
+# (geometric, ...) are named in navviz.frame.predictors.
+ABLATIONS = ("l1_only", "bce_only")  # generators without the GAN (navviz.model.ship.ABLATION_OF says how)
+SHIPPED = ("basic", "rand_navi", "rand_per", *ABLATIONS)
 # The variant the UI opens with: the one that holds up best under localization error.
 # Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 84.5 % at the hard
 # level (1.0 point below minor) and 82.9 % at 8 m of GPS error, where basic falls to 67.1 %
@@ -54,11 +56,11 @@ SHIPPED = ("basic", "rand_navi", "rand_per", *BASELINES)
 DEFAULT_VARIANT = "rand_navi"
 
 
-def shipped_weights(variant: str = DEFAULT_VARIANT) -> Path:
-    """Path of the shipped generator ``navviz/weights/<variant>.safetensors``."""
-    if variant not in SHIPPED:
-        raise NavvizError(f"no shipped model {variant!r}; choose one of {SHIPPED}")
-    path = WEIGHTS_DIR / f"{variant}.safetensors"
+def shipped_weights(name: str = DEFAULT_VARIANT) -> Path:
+    """Path of the shipped generator ``navviz/weights/<name>.safetensors``."""
+    if name not in SHIPPED:
+        raise NavvizError(f"no shipped model {name!r}; choose one of {SHIPPED}")
+    path = WEIGHTS_DIR / f"{name}.safetensors"
     if not path.is_file():
         from navviz.model.checkpoint import CheckpointError
 
@@ -67,9 +69,9 @@ def shipped_weights(variant: str = DEFAULT_VARIANT) -> Path:
 
 
 __all__ = [
-    "BASELINES", "DEFAULT_VARIANT", "SHIPPED", "VARIANTS", "VARIANT_OFFSETS", "WEIGHTS_DIR", "CheckpointError",
+    "ABLATIONS", "DEFAULT_VARIANT", "SHIPPED", "RECIPES", "RECIPE_OFFSETS", "WEIGHTS_DIR", "CheckpointError",
     "CheckpointInfo", "DiscriminatorConfig", "GeneratorConfig", "InputError", "ModelConfigError", "PathDataset",
-    "Predictor", "Sample", "SampleArrays", "TrainConfig", "TrainResult", "Variant", "build_discriminator",
+    "Predictor", "Sample", "SampleArrays", "TrainConfig", "TrainResult", "Recipe", "build_discriminator",
     "build_generator", "count_parameters", "load_networks", "read_info", "save_checkpoint", "shipped_weights",
     "train", "unet_256",
 ]

@@ -12,8 +12,8 @@ from typing import Any, Literal, get_args
 
 from navviz.errors import NavvizError
 
-Variant = Literal["basic", "rand_navi", "rand_per"]
-VARIANTS: tuple[str, ...] = get_args(Variant)
+Recipe = Literal["basic", "rand_navi", "rand_per"]
+RECIPES: tuple[str, ...] = get_args(Recipe)
 
 
 class ModelConfigError(NavvizError):
@@ -99,7 +99,7 @@ class DiscriminatorConfig:
 class TrainConfig:
     """One training run: the paper's / pix2pix's defaults unless told otherwise."""
 
-    variant: str = "basic"  # one of VARIANTS: which inputs get a random horizontal offset
+    recipe: str = "basic"  # one of RECIPES, the paper's training variants: which inputs get a random horizontal offset
     max_offset_rate: float = 0.15  # largest random horizontal offset, as a share of the input width
     flip_prob: float = 0.5  # mirror a whole sample left-right with this probability (pix2pix flips by default)
     epochs: int = 100  # epochs at the initial learning rate (pix2pix n_epochs)
@@ -116,8 +116,8 @@ class TrainConfig:
     max_steps: int = 0  # stop after this many optimizer steps in total (0 = run all epochs)
 
     def __post_init__(self) -> None:
-        if self.variant not in VARIANTS:
-            raise ModelConfigError(f"TrainConfig.variant must be one of {VARIANTS}, got {self.variant!r}")
+        if self.recipe not in RECIPES:
+            raise ModelConfigError(f"TrainConfig.recipe must be one of {RECIPES}, got {self.recipe!r}")
         if not 0.0 <= self.max_offset_rate < 0.5:
             raise ModelConfigError(f"TrainConfig.max_offset_rate must be in [0, 0.5), got {self.max_offset_rate}")
         if not 0.0 <= self.flip_prob <= 1.0:
@@ -148,4 +148,9 @@ class TrainConfig:
 
     @classmethod
     def from_dict(cls, raw: dict[str, Any]) -> TrainConfig:
+        """From ``to_dict``'s output; a checkpoint written before the field was renamed
+        (``variant``, up to December 2026) loads as well."""
+        raw = dict(raw)
+        if "variant" in raw and "recipe" not in raw:
+            raw["recipe"] = raw.pop("variant")
         return _from_dict(cls, raw)

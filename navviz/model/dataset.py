@@ -1,8 +1,8 @@
-"""Training samples (image, instruction, path mask) and the three training variants.
+"""Training samples (image, instruction, path mask) and the three training recipes (the paper's variants).
 
 ``SampleArrays`` holds the samples at the network input size as uint8 (built and cached
 per session by ``navviz.model.cache``). ``PathDataset`` turns them into tensors and applies
-the variant's random horizontal offsets (the paper's "random cropping strategy"):
+the recipe's random horizontal offsets (the paper's "random cropping strategy"):
 
 - ``basic``: no offset;
 - ``rand_navi``: the instruction only is shifted by a random offset;
@@ -10,7 +10,7 @@ the variant's random horizontal offsets (the paper's "random cropping strategy")
   by its own random offset.
 
 Offsets are uniform integers in [-r W, r W] pixels, r = ``max_offset_rate``. Like pix2pix
-(which flips by default), every variant also mirrors the whole sample left-right with
+(which flips by default), every recipe also mirrors the whole sample left-right with
 probability ``flip_prob``: a drive that only turns left then also teaches right turns.
 The randomness
 of sample i in epoch e comes from ``(seed, epoch, i)`` alone, so a run is reproducible
@@ -26,7 +26,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from navviz.model.config import VARIANTS, ModelConfigError
+from navviz.model.config import RECIPES, ModelConfigError
 from navviz.model.preprocess import InputError, network_input, shift_horizontal
 
 
@@ -89,8 +89,8 @@ def _offsets_rand_per(rng: np.random.Generator, max_px: int) -> tuple[int, int]:
     return int(rng.integers(-max_px, max_px + 1)), int(rng.integers(-max_px, max_px + 1))
 
 
-# variant -> (rng, max offset px) -> (image+mask offset px, instruction offset px)
-VARIANT_OFFSETS: dict[str, Augment] = {
+# recipe -> (rng, max offset px) -> (image+mask offset px, instruction offset px)
+RECIPE_OFFSETS: dict[str, Augment] = {
     "basic": _offsets_basic,
     "rand_navi": _offsets_rand_navi,
     "rand_per": _offsets_rand_per,
@@ -99,7 +99,7 @@ VARIANT_OFFSETS: dict[str, Augment] = {
 
 @dataclass(frozen=True)
 class Sample:
-    """One training pair after the variant's offsets, still uint8 (for tests and viewers)."""
+    """One training pair after the recipe's offsets, still uint8 (for tests and viewers)."""
 
     image: np.ndarray  # (H, W, 3) uint8
     instruction: np.ndarray  # (H, W, 3) uint8
@@ -112,17 +112,17 @@ class Sample:
 class PathDataset(Dataset):
     """Tensors for training: x (6, H, W) float32 in [-1, 1], y (1, H, W) float32 in {-1, 1}."""
 
-    def __init__(self, samples: SampleArrays, variant: str = "basic", max_offset_rate: float = 0.15,
+    def __init__(self, samples: SampleArrays, recipe: str = "basic", max_offset_rate: float = 0.15,
                  seed: int = 0, flip_prob: float = 0.0) -> None:
-        if variant not in VARIANT_OFFSETS:
-            raise ModelConfigError(f"unknown variant {variant!r}; choose one of {VARIANTS}")
+        if recipe not in RECIPE_OFFSETS:
+            raise ModelConfigError(f"unknown training recipe {recipe!r}; choose one of {RECIPES}")
         if not 0.0 <= max_offset_rate < 0.5:
             raise ModelConfigError(f"max_offset_rate must be in [0, 0.5), got {max_offset_rate}")
         if not 0.0 <= flip_prob <= 1.0:
             raise ModelConfigError(f"flip_prob must be in [0, 1], got {flip_prob}")
         self.flip_prob = flip_prob
         self.samples = samples
-        self.variant = variant
+        self.recipe = recipe
         self.max_offset_px = int(round(max_offset_rate * samples.input_hw[1]))
         self.seed = seed
         self.epoch = 0
@@ -137,7 +137,7 @@ class PathDataset(Dataset):
     def sample(self, i: int) -> Sample:
         """Sample ``i`` of the current epoch with its offsets applied."""
         rng = np.random.default_rng([self.seed, self.epoch, int(i)])
-        d_img, d_ins = VARIANT_OFFSETS[self.variant](rng, self.max_offset_px)
+        d_img, d_ins = RECIPE_OFFSETS[self.recipe](rng, self.max_offset_px)
         flip = bool(rng.random() < self.flip_prob)
         s = self.samples
         image, mask, instruction = np.asarray(s.images[i]), np.asarray(s.masks[i]), np.asarray(s.instructions[i])

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import torch
 
-from navviz.model import BASELINES, SHIPPED, WEIGHTS_DIR
+from navviz.model import ABLATIONS, SHIPPED, WEIGHTS_DIR
 from navviz.model.cache import sessions_samples
 from navviz.model.checkpoint import load_networks, save_checkpoint
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig, TrainConfig
@@ -125,9 +125,9 @@ def row_weight(folders: list[Path]) -> tuple[float, ...]:
 
 
 # The baselines train a variant's data without the adversarial term: name -> (variant, recon loss).
-BASELINE_OF = {"l1_only": ("rand_per", "l1"),  # the paper's L1-only baseline (pix2pix's L1)
+ABLATION_OF = {"l1_only": ("rand_per", "l1"),  # the paper's L1-only baseline (pix2pix's L1)
                "bce_only": ("basic", RECON_LOSS)}  # the GAN ablation under our loss: basic minus the GAN
-assert tuple(BASELINE_OF) == BASELINES
+assert tuple(ABLATION_OF) == ABLATIONS
 
 
 def model_config(name: str, epochs: int | None = None, epochs_decay: int | None = None,
@@ -135,8 +135,8 @@ def model_config(name: str, epochs: int | None = None, epochs_decay: int | None 
     """The training settings of shipped model ``name``: its own epochs (``epochs_of``) unless
     given; ``weights``: the loss's row weights; ``seed``: 0 for every shipped model."""
     own = epochs_of(name)
-    variant, recon = BASELINE_OF.get(name, (name, RECON_LOSS))
-    return TrainConfig(variant=variant, gan_weight=0.0 if name in BASELINE_OF else 1.0, recon_loss=recon, lr=LR,
+    recipe, recon = ABLATION_OF.get(name, (name, RECON_LOSS))
+    return TrainConfig(recipe=recipe, gan_weight=0.0 if name in ABLATION_OF else 1.0, recon_loss=recon, lr=LR,
                        flip_prob=FLIP_PROB,
                        epochs=own[0] if epochs is None else epochs,
                        epochs_decay=own[1] if epochs_decay is None else epochs_decay, row_weight=weights,

@@ -13,7 +13,6 @@ from navviz.route.align import (
 )
 from navviz.route.dtw import DtwResult, dtw
 from navviz.route.instruction import (
-    FAKES,
     LEVELS,
     Instruction,
     InstructionConfig,
@@ -39,7 +38,7 @@ from navviz.route.store import (
 )
 
 __all__ = [
-    "FAKES", "LEVELS", "AlignSettings", "Aligner", "Alignment", "AlignmentConflict", "AlignmentQuality",
+    "LEVELS", "AlignSettings", "Aligner", "Alignment", "AlignmentConflict", "AlignmentQuality",
     "DtwResult", "Instruction", "InstructionConfig", "InstructionRenderer", "JunctionAhead", "Offset", "Pin",
     "RoadColours", "RoutePoints", "align", "align_session", "alignment_history", "alignment_quality",
     "apply_offset", "current_revision", "driving_heading", "dtw", "find_junction_ahead", "frame_instruction", "load_alignment",

@@ -3,7 +3,7 @@
 As in the paper's Fig. 3: a square crop of ``extent_m`` metres around a position (precise
 pose, GPS fix, or either plus an offset), turned so that the route heading at the aligned
 route point points up, with the route ahead drawn as a coloured line and the vehicle
-marked. Fake instructions (go straight / turn left / turn right) are drawn in the same
+marked. Direction instructions (go straight / turn left / turn right) are drawn in the same
 style; a turn happens at the next junction ahead on the map's road mask when one is in
 view, else ``default_turn_m`` ahead.
 
@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Literal
 import cv2
 import numpy as np
 
+from navviz.directions import DIRECTIONS
 from navviz.errors import NavvizError
 from navviz.route.align import Alignment, AlignSettings, session_route_points
 from navviz.route.junctions import JunctionAhead, RoadColours, find_junction_ahead
@@ -28,8 +29,6 @@ from navviz.session.manifest import Georef
 if TYPE_CHECKING:
     from navviz.session import Session
 
-Fake = Literal["straight", "left", "right"]
-FAKES: tuple[str, ...] = ("straight", "left", "right")
 # the paper's localization-error levels: offset as a fraction of the instruction image size
 LEVELS: dict[str, tuple[float, float]] = {"minor": (0.0, 0.06), "moderate": (0.06, 0.12), "hard": (0.12, 0.18)}
 
@@ -182,8 +181,8 @@ class InstructionRenderer:
                fake: str | None = None) -> Instruction:
         """The instruction of a crop at ``center_xy_m`` turned to ``heading_rad``, the route
         drawn from arc length ``route_s_m`` on (or the ``fake`` route from the same point)."""
-        if fake is not None and fake not in FAKES:
-            raise NavvizError(f"unknown fake instruction {fake!r}; choose one of {', '.join(FAKES)}")
+        if fake is not None and fake not in DIRECTIONS:
+            raise NavvizError(f"unknown fake instruction {fake!r}; choose one of {', '.join(DIRECTIONS)}")
         c = self.config
         M = self.out_from_world(center_xy_m, heading_rad)
         img = self._crop(M)

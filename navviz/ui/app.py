@@ -34,27 +34,6 @@ class App:
     pages: dict[int, Page] = field(default_factory=dict)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
-    def wait_for_pages(self, n: int, timeout_s: float = 30.0) -> list[Page]:
-        """Block until ``n`` tabs are connected (tests and the bench use this)."""
-        t0 = time.time()
-        while time.time() - t0 < timeout_s:
-            with self.lock:
-                if len(self.pages) >= n:
-                    return list(self.pages.values())
-            time.sleep(0.05)
-        raise TimeoutError(f"{n} pages did not connect within {timeout_s} s")
-
-    def wait_for_new_page(self, known: set[int], timeout_s: float = 60.0) -> Page:
-        """The page of the first tab that connects and is not in ``known`` (client ids)."""
-        t0 = time.time()
-        while time.time() - t0 < timeout_s:
-            with self.lock:
-                new = [p for cid, p in self.pages.items() if cid not in known]
-            if new:
-                return new[0]
-            time.sleep(0.05)
-        raise TimeoutError(f"no new page connected within {timeout_s} s")
-
     def stop(self) -> None:
         for p in list(self.pages.values()):
             p.close()

@@ -15,6 +15,7 @@ import numpy as np
 
 from navviz.errors import NavvizError
 from navviz.geometry import T_world_vehicle
+from navviz.route import Aligner, Alignment
 from navviz.ui import seams
 from navviz.ui.pipeline import DriveContext
 from navviz.ui.state import AppState, EditState
@@ -22,10 +23,10 @@ from navviz.ui.state import AppState, EditState
 
 def fresh_edit(ctx: DriveContext) -> EditState:
     """A clean edit state for a freshly opened (or reloaded) alignment."""
-    return EditState(pins=tuple(getattr(ctx.alignment, "pins", ())))
+    return EditState(pins=tuple(ctx.alignment.pins))
 
 
-def _aligner(ctx: DriveContext) -> Any:
+def _aligner(ctx: DriveContext) -> Aligner:
     """The page's incremental aligner (made on the first edit, kept in the context)."""
     if ctx.aligner is None:
         ctx.aligner = seams.make_aligner(ctx.session, ctx.alignment)
@@ -44,7 +45,7 @@ def _apply(state: AppState, new_pins: tuple, message: str) -> None:
     state.edit.redo.clear()
 
 
-def _swap(state: AppState, new: Any, message: str, resolved: int | None = None) -> None:
+def _swap(state: AppState, new: Alignment, message: str, resolved: int | None = None) -> None:
     """Make ``new`` the current alignment and compute which frames moved and how far."""
     ctx, edit = state.ctx, state.edit
     old = ctx.alignment
@@ -97,7 +98,7 @@ def redo(state: AppState) -> None:
         _swap(state, nxt, "redo")
 
 
-def _reset_aligner(state: AppState, alignment: Any) -> None:
+def _reset_aligner(state: AppState, alignment: Alignment) -> None:
     if state.ctx.aligner is not None:
         state.ctx.aligner.set_pins(tuple(alignment.pins))
 

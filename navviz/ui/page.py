@@ -21,7 +21,7 @@ from __future__ import annotations
 import copy
 import threading
 import time
-from collections import OrderedDict, deque
+from collections import OrderedDict
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -36,6 +36,7 @@ from navviz.session import Session
 from navviz.ui import editor
 from navviz.ui.labelcache import LabelCache
 from navviz.ui.mapview import MapCanvas
+from navviz.ui.meter import Meter
 from navviz.ui.panels import editor as editor_panel
 from navviz.ui.panels import probing, record, scene, sessions, timeline, views
 from navviz.ui.panels.common import Shown
@@ -59,7 +60,7 @@ class Page:
     """A connected tab: builds the panels, opens the first session, redraws on change."""
 
     def __init__(self, client: Any, sessions_root: Path, session_name: str | None, predictors: Predictors,
-                 live: record.Live | None = None) -> None:
+                 live: record.Live | None = None, meter: Meter | None = None) -> None:
         self.client = client
         self.live = live or record.Live()
         self.predictors = predictors
@@ -73,10 +74,7 @@ class Page:
         self._prefetcher = ThreadPoolExecutor(1, thread_name_prefix="navviz-prefetch")
         self.shown = Shown()
         self.last_result: FrameResult | None = None
-        self.push_ms: deque[float] = deque(maxlen=2000)  # drawing + sending the views, per redraw
-        self.push_cpu_ms: deque[dict[str, float]] = deque(maxlen=2000)  # its CPU time per part, per redraw
-        self.compute_cpu_ms: deque[dict[str, float]] = deque(maxlen=2000)  # stage CPU times per computed result
-        self.prefetch_hits = 0
+        self.meter = meter or Meter()  # timings, for the bench (the page only reports to it)
         self._closed = False
         self._draw_lock = threading.Lock()
         if session_name:
@@ -94,7 +92,7 @@ class Page:
         client.camera.up_direction = (0.0, 0.0, 1.0)
         client.camera.position = (-14.0, 0.0, 11.0)
         client.camera.look_at = (10.0, 0.0, 0.0)
-        self.refresher = Refresher(self.state, self.draw)
+        self.refresher = Refresher(self.state, self.draw, self.meter)
         self.player = Player(self.state, self.refresher, self.camera_rate_hz)
         self.state.set()  # first draw
 
@@ -160,7 +158,7 @@ class Page:
             res = compute_frame(ctx, frame, probe, label)
             if error is not None:
                 res = replace(res, label_error=error)
-            self.compute_cpu_ms.append(dict(res.cpu_ms))
+            self.meter.computed(res.cpu_ms)
             with self._cache_lock:
                 self._results[key] = res
                 while len(self._results) > self.KEEP_FRAMES:
@@ -183,7 +181,7 @@ class Page:
         if pending is not None:
             try:
                 res = pending.result()
-                self.prefetch_hits += 1
+                self.meter.prefetch_hit()
                 return res
             except NavvizError:
                 pass  # computed again below, where the error reaches the page
@@ -254,8 +252,7 @@ class Page:
                 raise
             lap("send")  # leaving atomic(): the messages are handed to the websocket thread
             self.last_result = res
-            self.push_ms.append(1000.0 * (time.perf_counter() - t_push))
-            self.push_cpu_ms.append(cpu)
+            self.meter.push(1000.0 * (time.perf_counter() - t_push), cpu)
 
     def close(self) -> None:
         self._closed = True  # (no lock: close may run on the server's event loop, which a draw may wait on)

@@ -17,16 +17,16 @@ from typing import Literal
 import numpy as np
 
 from navviz.costmap import CostMap
-from navviz.frame import GEOMETRIC, FrameStages, Predictors, frame_inputs, predict_paths, run_frame
+from navviz.directions import DIRECTIONS, Direction
+from navviz.frame import GEOMETRIC, FrameStages, Predictors, ProbeError, frame_inputs, predict_paths, run_frame
 from navviz.frame import Probe as FrameProbe
 from navviz.geometry import world_to_vehicle_2d
 from navviz.labels import PathLabel, cut_polyline
-from navviz.route import Aligner, Alignment, Offset, RoutePoints
+from navviz.route import Aligner, Alignment, Offset, RoutePoints, load_alignment
 from navviz.session import LaserScan, Session
 
-Source = Literal["route", "straight", "left", "right"]
-SOURCES: tuple[str, ...] = ("route", "straight", "left", "right")
-FAKES: tuple[str, ...] = ("straight", "left", "right")
+Source = Literal["route"] | Direction  # the aligned route, or a fake instruction
+SOURCES: tuple[str, ...] = ("route", *DIRECTIONS)
 FUTURE_SHOWN_M = 15.0  # metres of the human's future drawn in the 3D scene
 _SERIALS = itertools.count(1)
 
@@ -45,12 +45,12 @@ class Probe:
 
     def __post_init__(self) -> None:
         if self.centre not in ("gps", "pose"):
-            raise ValueError(f"Probe.centre: expected gps or pose, got {self.centre!r}")
+            raise ProbeError(f"Probe.centre: expected gps or pose, got {self.centre!r}")
         if self.source not in SOURCES:
-            raise ValueError(f"Probe.source: expected one of {SOURCES}, got {self.source!r}")
+            raise ProbeError(f"Probe.source: expected one of {SOURCES}, got {self.source!r}")
         for name in ("lateral_m", "longitudinal_m", "heading_deg"):
             if not np.isfinite(getattr(self, name)):
-                raise ValueError(f"Probe.{name}: not finite")
+                raise ProbeError(f"Probe.{name}: not finite")
 
     def for_frame(self, source: str | None = None) -> FrameProbe:
         """The ``navviz.frame.Probe`` of this choice (of ``source`` instead, in compare mode)."""
@@ -71,8 +71,6 @@ class DriveContext:
 
     @classmethod
     def open(cls, session: Session, predictors: Predictors | None = None) -> DriveContext:
-        from navviz.route import load_alignment
-
         alignment, revision = load_alignment(session.folder)
         return cls(FrameStages.open(session, predictors, alignment), revision, serial=next(_SERIALS))
 
@@ -137,7 +135,7 @@ def compute_frame(ctx: DriveContext, frame: int, probe: Probe, label: PathLabel 
     """The probed frame through ``run_frame`` (``label``: the frame's weak label when known,
     for IOU & co.); in compare mode the three fakes' paths too, predicted in one batch."""
     st = ctx.stages
-    sources = [probe.source] + ([f for f in FAKES if f != probe.source] if probe.compare else [])
+    sources = [probe.source] + ([f for f in DIRECTIONS if f != probe.source] if probe.compare else [])
     probes = [probe.for_frame(s) for s in sources]
     c0 = time.thread_time()
     if len(probes) > 1:

@@ -8,28 +8,29 @@ loudly instead of being hidden behind a fallback.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from navviz import route as _route
+from navviz.costmap import CostMap
+from navviz.route import Alignment
 from navviz.session import Session
 
 
 # -- alignment -------------------------------------------------------------------------
-def load_alignment(session: Session) -> tuple[Any, int]:
+def load_alignment(session: Session) -> tuple[Alignment, int]:
     """(alignment, revision) from the session's store (computed and saved if missing)."""
     return _route.load_alignment(session.folder)
 
 
-def make_aligner(session: Session, alignment: Any) -> Any:
+def make_aligner(session: Session, alignment: Alignment) -> _route.Aligner:
     """The route stage's incremental Aligner, primed with the alignment's pins."""
     aligner = _route.session_aligner(session, alignment.settings, tuple(alignment.pins))
     aligner.solve()  # prime the block cache, so the next edit re-solves only its blocks
     return aligner
 
 
-def pin_type() -> Any:
+def pin_type() -> type[_route.Pin]:
     return _route.Pin
 
 
@@ -37,12 +38,12 @@ def conflict_type() -> type[Exception]:
     return _route.AlignmentConflict
 
 
-def save_alignment(folder: Path, alignment: Any, expected_revision: int | None) -> int:
+def save_alignment(folder: Path, alignment: Alignment, expected_revision: int | None) -> int:
     """Save through the route stage's store; raises its AlignmentConflict on a conflict."""
     return int(_route.save_alignment(folder, alignment, expected_revision=expected_revision))
 
 
-def cost_map_cells(cm: Any, height_m_per_cost: float = 0.15,
+def cost_map_cells(cm: CostMap | None, height_m_per_cost: float = 0.15,
                    xy: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
     """The cost map as a coloured height field of cells: ((n, 3) float32 vehicle-frame cell
     centres at z = cost * scale, (n, 3) uint8 colours of the cost-map stage), or None.

@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal, TypedDict, Unpack
 
+import numpy as np
+
+from navviz.route import Alignment, Pin
+from navviz.ui.meter import Meter
 from navviz.ui.pipeline import DriveContext, Probe
 from navviz.ui.render import Toggles
 
@@ -28,13 +31,31 @@ class EditState:
     """The alignment being edited: pins, undo / redo stacks of (pins, alignment), the
     frames the last re-solve moved, and the revision the edit started from."""
 
-    pins: tuple = ()
-    undo: list = field(default_factory=list)
-    redo: list = field(default_factory=list)
-    moved_frames: Any = None  # (n,) int64 frames whose aligned route point changed
-    moved_m: Any = None  # (n,) float64 how far each moved along the route, metres
+    pins: tuple[Pin, ...] = ()
+    undo: list[Alignment] = field(default_factory=list)
+    redo: list[Alignment] = field(default_factory=list)
+    moved_frames: np.ndarray | None = None  # (n,) int64 frames whose aligned route point changed
+    moved_m: np.ndarray | None = None  # (n,) float64 how far each moved along the route, metres
     dirty: bool = False  # unsaved edits
     message: str = ""
+
+
+class StateChanges(TypedDict, total=False):
+    """The fields ``AppState.set`` may change, with their types (a type checker checks
+    every call; ``set`` refuses any other name at run time)."""
+
+    session_name: str | None
+    ctx: DriveContext | None
+    error: str | None
+    frame: int
+    playing: bool
+    speed: float
+    probe: Probe
+    toggles: Toggles
+    click_mode: str
+    selected_route_index: int | None
+    edit: EditState
+    recording: bool
 
 
 @dataclass
@@ -59,24 +80,25 @@ class AppState:
     lock: threading.RLock = field(default_factory=threading.RLock, repr=False)
     wake: threading.Event = field(default_factory=threading.Event, repr=False)
 
-    def set(self, **changes: Any) -> None:
+    def set(self, **changes: Unpack[StateChanges]) -> None:
         """Change fields under the lock and ask for a redraw."""
+        unknown = set(changes) - set(StateChanges.__annotations__)
+        if unknown:
+            raise AttributeError(f"AppState.set: no settable field {sorted(unknown)}")
         with self.lock:
             for k, v in changes.items():
-                if not hasattr(self, k):
-                    raise AttributeError(f"AppState has no field {k!r}")
                 setattr(self, k, v)
             if not self.changed_at:
                 self.changed_at = time.perf_counter()
             self.revision += 1
         self.wake.set()
 
-    def set_probe(self, **changes: Any) -> None:
+    def set_probe(self, **changes: str | float | bool) -> None:
         """Change probe fields (validated by ``Probe``)."""
         with self.lock:
             self.set(probe=replace(self.probe, **changes))
 
-    def set_toggles(self, **changes: Any) -> None:
+    def set_toggles(self, **changes: str | bool) -> None:
         with self.lock:
             self.set(toggles=replace(self.toggles, **changes))
 
@@ -89,14 +111,12 @@ class AppState:
 
 class Refresher:
     """One thread per page: waits for a change, then calls ``draw(state)`` once for the
-    newest state (changes that arrive while drawing coalesce into one more draw).
-    ``times_ms`` keeps the last refresh durations for the bench and the status line."""
+    newest state (changes that arrive while drawing coalesce into one more draw); each
+    draw's time goes to ``meter``."""
 
-    def __init__(self, state: AppState, draw: Callable[[AppState], None]) -> None:
+    def __init__(self, state: AppState, draw: Callable[[AppState], None], meter: Meter | None = None) -> None:
         self.state, self.draw = state, draw
-        self.times_ms: deque[float] = deque(maxlen=2000)  # draw durations
-        self.latency_ms: deque[float] = deque(maxlen=2000)  # from the state change to the views pushed
-        self.cpu_ms: deque[float] = deque(maxlen=2000)  # CPU time of this thread per draw (shared machines)
+        self.meter = meter or Meter()
         self.drawn_revision = -1
         self.done = threading.Condition()
         self._stop = False
@@ -119,9 +139,8 @@ class Refresher:
                 self.draw(self.state)
             finally:
                 t1 = time.perf_counter()
-                self.cpu_ms.append(1000.0 * (time.thread_time() - c0))
-                self.times_ms.append(1000.0 * (t1 - t0))
-                self.latency_ms.append(1000.0 * (t1 - (changed_at or t0)))
+                self.meter.redraw(1000.0 * (t1 - t0), 1000.0 * (t1 - (changed_at or t0)),
+                                  1000.0 * (time.thread_time() - c0))
                 with self.done:
                     self.drawn_revision = rev
                     self.done.notify_all()
@@ -142,7 +161,6 @@ class Player:
 
     def __init__(self, state: AppState, refresher: Refresher, rate_hz: Callable[[], float]) -> None:
         self.state, self.refresher, self.rate_hz = state, refresher, rate_hz
-        self.frames_drawn = 0
         self._stop = False
         self.thread = threading.Thread(target=self._run, name="navviz-player", daemon=True)
         self.thread.start()
@@ -161,7 +179,7 @@ class Player:
                 self.state.set(frame=self.state.frame + 1)
                 rev = self.state.revision
             self.refresher.wait_drawn(rev, timeout_s=5.0)
-            self.frames_drawn += 1
+            self.refresher.meter.played()
             period = 1.0 / max(self.rate_hz() * self.state.speed, 1e-3)
             time.sleep(max(0.0, period - (time.perf_counter() - t0)))
 

@@ -16,5 +16,5 @@ if __name__ == "__main__":
     torch.set_num_threads(1)
     out = Path(sys.argv[1])
     train(synthetic_samples(24, (32, 64)), GeneratorConfig((32, 64), ngf=8, depth=5, dropout_blocks=1),
-          TrainConfig(variant="rand_per", epochs=2, epochs_decay=1, batch_size=6, seed=2), out,
+          TrainConfig(recipe="rand_per", epochs=2, epochs_decay=1, batch_size=6, seed=2), out,
           disc_cfg=DiscriminatorConfig(ndf=8, n_layers=2), progress=False, save_every_rank=True)

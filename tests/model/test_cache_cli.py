@@ -37,7 +37,7 @@ def test_samples_match_the_stages_and_are_cached(tiny_session, tmp_path):
 
 def test_train_command_writes_a_loadable_generator(tiny_session, tmp_path, capsys):
     out = tmp_path / "run"
-    rc = main(["train", "--variant", "rand_navi", "--sessions", str(tiny_session), "--out", str(out),
+    rc = main(["train", "--recipe", "rand_navi", "--sessions", str(tiny_session), "--out", str(out),
                "--input-hw", "32", "64", "--depth", "5", "--ngf", "4", "--ndf", "4", "--n-layers", "2",
                "--epochs", "1", "--epochs-decay", "1", "--batch-size", "4", "--cache-dir", str(tmp_path / "c"),
                "--quiet"])
@@ -45,7 +45,7 @@ def test_train_command_writes_a_loadable_generator(tiny_session, tmp_path, capsy
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["epochs"] == 2 and summary["steps"] == 10
     info = read_info(out / "checkpoint.safetensors")
-    assert info.train.variant == "rand_navi" and info.extra["sessions"] == ["tiny"]
+    assert info.train.recipe == "rand_navi" and info.extra["sessions"] == ["tiny"]
     session = Session.open(tiny_session)
     prob = Predictor.load(out / "generator.safetensors").predict(session.image(0), np.zeros((64, 64, 3), np.uint8))
     assert prob.shape == session.manifest.calibration.image_hw

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from navviz.model import VARIANT_OFFSETS, VARIANTS, InputError, ModelConfigError, PathDataset, SampleArrays
+from navviz.model import RECIPE_OFFSETS, RECIPES, InputError, ModelConfigError, PathDataset, SampleArrays
 from navviz.model.preprocess import resize_mask, shift_horizontal
 
 
@@ -19,7 +19,7 @@ def _offsets(ds: PathDataset, epochs: int = 3) -> np.ndarray:
 
 
 def test_every_variant_is_registered():
-    assert set(VARIANT_OFFSETS) == set(VARIANTS) == {"basic", "rand_navi", "rand_per"}
+    assert set(RECIPE_OFFSETS) == set(RECIPES) == {"basic", "rand_navi", "rand_per"}
 
 
 def test_basic_never_shifts(samples):

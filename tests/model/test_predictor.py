@@ -121,3 +121,30 @@ def test_shipped_weights_load_and_are_small():
         assert out.shape == (60, 120)
     with pytest.raises(NavvizError, match="no shipped model"):
         shipped_weights("fancy")
+
+
+def test_checkpoints_written_before_the_recipe_rename_still_load(tmp_path):
+    """``TrainConfig.variant`` became ``recipe``: the shipped weights (written before) keep
+    the old key in their metadata and load with the recipe they were trained with."""
+    import json
+
+    from safetensors import safe_open
+
+    from navviz.model import RECIPES
+    from navviz.model.ship import ABLATION_OF
+
+    for name in SHIPPED:
+        path = shipped_weights(name)
+        with safe_open(str(path), "np") as f:
+            stored = json.loads(f.metadata()["train_config"])
+        assert "variant" in stored and "recipe" not in stored  # the old spelling, as shipped
+        info = read_info(path)
+        want = ABLATION_OF[name][0] if name in ABLATION_OF else name
+        assert info.train.recipe == stored["variant"] == want and want in RECIPES
+    # a new checkpoint carries the new key and reads back the same
+    from navviz.model import GeneratorConfig, TrainConfig, build_generator, save_checkpoint
+
+    cfg = TrainConfig(recipe="rand_per")
+    ckpt = save_checkpoint(tmp_path / "new.safetensors", build_generator(GeneratorConfig((32, 64), ngf=4, depth=5)),
+                           train=cfg)
+    assert read_info(ckpt).train == cfg

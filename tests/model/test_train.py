@@ -21,7 +21,7 @@ def _l1_of(generator_path, samples) -> float:
 
 
 def test_a_few_steps_reduce_the_loss(samples, tmp_path):
-    cfg = TrainConfig(variant="basic", epochs=15, epochs_decay=0, batch_size=6, seed=1)
+    cfg = TrainConfig(recipe="basic", epochs=15, epochs_decay=0, batch_size=6, seed=1)
     before = _l1_of(train(samples, GEN, TrainConfig(epochs=1, epochs_decay=0, max_steps=1, lr=1e-12),
                           tmp_path / "init", disc_cfg=DISC, progress=False).generator, samples)
     res = train(samples, GEN, cfg, tmp_path / "run", disc_cfg=DISC, progress=False)
@@ -40,11 +40,11 @@ def test_l1_only_trains_no_discriminator(samples, tmp_path):
 
 
 def test_same_seed_same_weights_and_resume_matches(samples, tmp_path):
-    cfg = TrainConfig(variant="rand_per", epochs=2, epochs_decay=2, batch_size=6, seed=3)
+    cfg = TrainConfig(recipe="rand_per", epochs=2, epochs_decay=2, batch_size=6, seed=3)
     full = train(samples, GEN, cfg, tmp_path / "full", disc_cfg=DISC, progress=False)
     again = train(samples, GEN, cfg, tmp_path / "again", disc_cfg=DISC, progress=False)
     # stop after 2 of 4 epochs, then resume from that checkpoint to the end
-    half_cfg = TrainConfig(variant="rand_per", epochs=2, epochs_decay=2, batch_size=6, seed=3, max_steps=8)
+    half_cfg = TrainConfig(recipe="rand_per", epochs=2, epochs_decay=2, batch_size=6, seed=3, max_steps=8)
     half = train(samples, GEN, half_cfg, tmp_path / "half", disc_cfg=DISC, progress=False)
     assert half.epochs == 2
     assert "opt_G" in load_train_state(half.checkpoint)
@@ -67,7 +67,7 @@ def test_mismatched_sizes_are_refused(samples, tmp_path):
     with pytest.raises(ModelConfigError):
         train(samples, GeneratorConfig((64, 64), ngf=4, depth=5), TrainConfig(), tmp_path, progress=False)
     with pytest.raises(ModelConfigError):
-        TrainConfig(variant="fancy")
+        TrainConfig(recipe="fancy")
 
 
 def test_bce_reconstruction_trains_and_is_logged(samples, tmp_path):

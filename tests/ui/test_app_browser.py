@@ -14,7 +14,16 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 from PIL import Image
-from uihelpers import ARTIFACTS, HoldingRelay, app, browser, choose, open_page, sessions_root  # noqa: F401
+from uihelpers import (  # noqa: F401
+    ARTIFACTS,
+    HoldingRelay,
+    app,
+    browser,
+    choose,
+    open_page,
+    sessions_root,
+    wait_for_new_page,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -271,7 +280,7 @@ def relayed_tab(app, browser) -> Iterator[tuple]:  # noqa: ANN001, F811
     pg.set_default_timeout(120_000)
     try:
         pg.goto(f"http://127.0.0.1:{relay.port}")
-        page = app.wait_for_new_page(before)
+        page = wait_for_new_page(app, before)
         assert page.refresher.wait_drawn(1, timeout_s=60)
         yield pg, page, relay
         wait_idle(page)

@@ -10,6 +10,7 @@ import pytest
 from factories import write_tiny_session
 
 from navviz.session import Session
+from navviz.ui.meter import Meter
 from navviz.ui.pipeline import DriveContext, Probe
 from navviz.ui.state import AppState, Player, Refresher
 
@@ -43,7 +44,8 @@ def test_probe_is_validated() -> None:
 def test_player_steps_until_the_end(tmp_path: Path) -> None:
     ctx = DriveContext.open(Session.open(write_tiny_session(tmp_path / "d", frames=12)))
     st = AppState(tmp_path, ctx=ctx)
-    r = Refresher(st, lambda s: None)
+    meter = Meter()
+    r = Refresher(st, lambda s: None, meter)
     p = Player(st, r, lambda: 100.0)
     st.set(playing=True)
     t0 = time.time()
@@ -51,4 +53,5 @@ def test_player_steps_until_the_end(tmp_path: Path) -> None:
         time.sleep(0.02)
     p.stop()
     r.stop()
-    assert not st.playing and st.frame == 11 and p.frames_drawn == 11
+    assert not st.playing and st.frame == 11 and meter.frames_played == 11
+    assert len(meter.redraw_ms) >= 11  # the refresher reported each draw

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -10,6 +11,7 @@ import pytest
 from factories import require_tool, write_tiny_session
 
 from navviz.ui.app import App, build_app
+from navviz.ui.page import Page
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -57,6 +59,18 @@ def choose(pg: object, label: str, option: str) -> None:
     pg.get_by_role("option", name=option, exact=True).click()
 
 
+def wait_for_new_page(app: App, known: set[int], timeout_s: float = 120.0) -> Page:
+    """The server's Page of the first tab that connects and is not in ``known`` (client ids)."""
+    t0 = time.time()
+    while time.time() - t0 < timeout_s:
+        with app.lock:
+            new = [p for cid, p in app.pages.items() if cid not in known]
+        if new:
+            return new[0]
+        time.sleep(0.05)
+    raise TimeoutError(f"no new page connected within {timeout_s} s")
+
+
 def open_page(browser: object, app: App, width: int = 1280, height: int = 800) -> tuple:
     """A new tab on the app: (playwright page, the server's Page made for it), first drawn."""
     with app.lock:
@@ -64,7 +78,7 @@ def open_page(browser: object, app: App, width: int = 1280, height: int = 800) -
     pg = browser.new_page(viewport={"width": width, "height": height})
     pg.set_default_timeout(120_000)  # software WebGL on a busy 2-core machine is slow
     pg.goto(f"http://127.0.0.1:{app.server.get_port()}")
-    page = app.wait_for_new_page(before)
+    page = wait_for_new_page(app, before)
     assert page.refresher.wait_drawn(1, timeout_s=60)
     pg.get_by_text("Views", exact=True).first.wait_for()
     # the first frames compile the scene's shaders (seconds with software WebGL): wait for them

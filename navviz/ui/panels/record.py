@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from navviz.log.live import LiveViewer
@@ -19,10 +20,10 @@ from navviz.ui.state import AppState
 class Live:
     """The one live viewer of the app (shared by every tab; started on demand)."""
 
-    viewer: Any = None
+    viewer: LiveViewer | None = None
     lock: threading.Lock = field(default_factory=threading.Lock)
 
-    def get(self) -> Any:
+    def get(self) -> LiveViewer:
         with self.lock:
             if self.viewer is None:
                 self.viewer = LiveViewer.start()
@@ -34,8 +35,8 @@ class Handles:
     toggle: Any
     live: Any
     info: Any
-    recorder: Any = None
-    last_path: Any = None
+    recorder: SessionRecorder | None = None
+    last_path: Path | None = None
 
 
 def build(client: Any, state: AppState, live: Live) -> Handles:
@@ -74,7 +75,7 @@ def update(h: Handles, state: AppState, res: FrameResult | None, live: Live) -> 
         h.recorder.frame(res.frame, products(res))
 
 
-def products(res: FrameResult) -> Any:
+def products(res: FrameResult) -> LoggedFrame:
     """What the page computed for a frame, in navviz.log's terms."""
     return LoggedFrame(
         instruction_rgb=res.instructions[0], fake=None if res.sources[0] == "route" else res.sources[0],

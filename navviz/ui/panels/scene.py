@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from navviz.costmap import GridConfig
 from navviz.ui import render, seams
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels.common import Shown
@@ -52,7 +53,7 @@ class Handles:
     route: Any
     vehicle: Any
     costmap: Any | None = None
-    cells_xy: Any = None  # (grid, (n, 2) float32 cell centres) of the cost-map grid, made once per grid
+    cells_xy: tuple[GridConfig, np.ndarray] | None = None  # (grid, (n, 2) float32 cell centres) of the cost-map grid, made once per grid
 
 
 def _segments(xy: np.ndarray, z: float) -> np.ndarray:

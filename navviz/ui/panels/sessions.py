@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,7 +21,7 @@ class Handles:
     by_label: dict[str, str]
 
 
-def build(client: Any, state: AppState, open_session: Any) -> Handles:
+def build(client: Any, state: AppState, open_session: Callable[[AppState, str], None]) -> Handles:
     """Add the dropdown; choosing an entry calls ``open_session(state, name)``."""
     infos = list_sessions(state.sessions_root)
     by_label = {i.label: i.name for i in infos}

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from navviz.directions import DIRECTIONS
 from navviz.ui import render
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels.common import Shown, fmt, from_user
@@ -79,7 +80,7 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, sho
                                                 res.path_masks[0])
     if len(res.sources) > 1:
         if shown.changed("compare", (frame_key, replace(probe, source="route"), overlays)):
-            order = [res.sources.index(s) for s in ("straight", "left", "right")]
+            order = [res.sources.index(s) for s in DIRECTIONS]
             tiles = [render.label(render.inset(render.camera_overlay(res.image, res.path_probs[k], calib, t,
                                                                      path=res.path_masks[k]),
                                                res.instructions[k]), res.sources[k]) for k in order]
