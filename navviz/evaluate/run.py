@@ -24,7 +24,8 @@ from navviz.evaluate.metrics import PATH_THRESHOLD, cover_rate, dyaw, iou, label
 from navviz.frame import BASELINES, FrameStages, Predictors, Probe, is_baseline, predict_paths, run_frame
 from navviz.frame.predictors import GEOMETRIC
 from navviz.model import Predictor
-from navviz.route import Offset, sample_offset
+from navviz.model.baselines import trivial_predictors
+from navviz.route import InstructionConfig, Offset, sample_offset
 from navviz.session import Session
 
 __all__ = ["GEOMETRIC", "Condition", "EvalConfig", "EvalConfigError", "Records", "compliance_rows",
@@ -46,6 +47,11 @@ class EvalConfig:
     threshold: float = PATH_THRESHOLD  # path probability above which a pixel is path (then ``path_mask``)
     seed: int = 0  # offsets are sampled from this seed, so every model sees the same ones
     compliance: bool = True
+    # the honest-evaluation additions (issue 18), off by default so the legacy report reproduces:
+    # the gps_only condition, nll_norm_5m / nll_norm_10m, and the trivial baselines beside the models
+    honest: bool = False
+    instruction_style: str = "ahead"  # "ahead" (what the shipped weights know) or "whole" (navviz.route.instruction)
+    default_model: str | None = None  # the model blank_instruction wraps (None: navviz.model.DEFAULT_VARIANT if given)
 
     def __post_init__(self) -> None:
         if self.stride < 1:
@@ -62,9 +68,15 @@ class EvalConfig:
 class Condition:
     """One localization condition: a name, its group and the pose offset it applies."""
 
-    name: str  # e.g. "precise", "minor", "gps_2.5m"
-    group: str  # "precise" | "level" | "gps"
+    name: str  # e.g. "precise", "minor", "gps_2.5m", "gps_only"
+    group: str  # "precise" | "level" | "gps" | "gps_only"
     offset: Offset
+    source: str = "pose"  # where the crop is placed: the precise pose (+ offset) or "gps_only"
+
+    def probe(self, variant: str, fake: str | None = None) -> Probe:
+        """The ``navviz.frame.Probe`` of this condition for ``variant``."""
+        centre = "gps_only" if self.source == "gps_only" else "pose"
+        return Probe(variant, fake=fake, offset=Offset() if centre == "gps_only" else self.offset, centre=centre)  # type: ignore[arg-type]
 
 
 @dataclass
@@ -74,6 +86,7 @@ class Records:
     rows: list[dict] = field(default_factory=list)
     compliance: list[dict] = field(default_factory=list)
     ceiling: list[dict] = field(default_factory=list)  # per frame and network input size: ``label_ceiling``'s metrics
+    default_model: str | None = None  # honest evaluation: the model the trivial baselines stand beside
 
 
 def conditions_for_frame(cfg: EvalConfig, rng: np.random.Generator) -> list[Condition]:
@@ -86,6 +99,8 @@ def conditions_for_frame(cfg: EvalConfig, rng: np.random.Generator) -> list[Cond
             continue
         a = rng.uniform(0, 2 * np.pi)
         out.append(Condition(f"gps_{e:g}m", "gps", Offset(e * np.cos(a), e * np.sin(a), 0.0)))
+    if cfg.honest:
+        out.append(Condition("gps_only", "gps_only", Offset(), "gps_only"))
     return out
 
 
@@ -101,14 +116,15 @@ def evaluate_frame(stages: FrameStages, frame: int, names: list[str], cfg: EvalC
         return [], []
     calib = session.manifest.calibration
     ceiling = []
-    for hw in sorted({tuple(stages.predictors.model(n).input_hw) for n in names if not is_baseline(n)}):
+    hws = {stages.predictors.model(n).input_hw for n in names if not is_baseline(n)}
+    for hw in sorted(tuple(hw) for hw in hws if hw is not None):  # (a trivial baseline has no input size)
         best = path_mask(label_ceiling(real, hw), cfg.threshold)
         ceiling.append({"session": session.name, "input_hw": f"{hw[0]}x{hw[1]}", "frame": frame, "iou": iou(best, real),
                         "cover_rate": cover_rate(best, real), "dyaw_deg": dyaw(best, real, calib)})
     conds = conditions_for_frame(cfg, rng)
     rows = []
     for name in names:
-        probes = [Probe(name, offset=c.offset, centre="pose") for c in conds]
+        probes = [c.probe(name) for c in conds]
         predict_paths(stages, frame, probes)  # a model answers all conditions in one batch
         for c, probe in zip(conds, probes, strict=True):
             products = run_frame(stages, frame, probe, label, plan=False)
@@ -138,24 +154,47 @@ def compliance_rows(stages: FrameStages, names: list[str]) -> list[dict]:
     return rows
 
 
+def default_model_of(models: dict, cfg: EvalConfig) -> str | None:
+    """The model the trivial baselines stand beside (``blank_instruction`` wraps it)."""
+    from navviz.model import DEFAULT_VARIANT
+
+    name = cfg.default_model or (DEFAULT_VARIANT if DEFAULT_VARIANT in models else next(iter(models), None))
+    if name is not None and name not in models:
+        raise NavvizError(f"default model {name!r} is not among the evaluated models {sorted(models)}")
+    return name
+
+
+def honest_baselines(models: dict, cfg: EvalConfig, session: Session, inst_cfg: InstructionConfig) -> dict:
+    """The trivial baselines for one drive's camera (none unless ``cfg.honest``)."""
+    name = default_model_of(models, cfg)
+    if not cfg.honest or name is None:
+        return {}
+    return trivial_predictors(models[name], session.manifest.calibration, inst_cfg)
+
+
 def evaluate_sessions(folders: list[Path], models: dict[str, Predictor], cfg: EvalConfig = EvalConfig()) -> Records:
-    """Run the whole evaluation over test sessions (``models`` and every baseline of
-    ``navviz.frame.BASELINES``); returns the raw per-frame records."""
+    """Run the whole evaluation over test sessions (``models``, the trivial baselines when
+    ``cfg.honest``, and every baseline of ``navviz.frame.BASELINES``); returns the raw
+    per-frame records."""
     rec = Records()
     rng = np.random.default_rng(cfg.seed)
-    predictors = Predictors(models)
-    names = [*models, *BASELINES]
+    inst_cfg = InstructionConfig(style=cfg.instruction_style)
     for folder in folders:
-        stages = FrameStages.open(Session.open(folder), predictors, threshold=cfg.threshold)
-        frames = list(range(0, stages.session.num_frames, cfg.stride))
+        session = Session.open(folder)
+        session_models = {**models, **honest_baselines(models, cfg, session, inst_cfg)}
+        rec.default_model = default_model_of(models, cfg) if cfg.honest else None
+        stages = FrameStages.open(session, Predictors(session_models), threshold=cfg.threshold,
+                                  instruction_config=inst_cfg, normalised_nll=cfg.honest)
+        names = [*session_models, *BASELINES]
+        frames = list(range(0, session.num_frames, cfg.stride))
         if cfg.max_frames is not None:
             frames = frames[: cfg.max_frames]
-        for f in tqdm(frames, desc=f"evaluate {stages.session.name}", unit="frame"):
+        for f in tqdm(frames, desc=f"evaluate {session.name}", unit="frame"):
             rows, ceiling = evaluate_frame(stages, f, names, cfg, rng)
             rec.rows += rows
             rec.ceiling += ceiling
         if cfg.compliance:
-            rec.compliance += compliance_rows(stages, list(models))
+            rec.compliance += compliance_rows(stages, list(session_models))
     if not rec.rows:
         raise NavvizError("evaluation found no frame with a path label; is the drive empty?")
     return rec

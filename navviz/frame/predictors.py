@@ -7,7 +7,8 @@ evaluation's tables, ``export-rrd --variant`` and ``costmap`` all take these nam
 
 ``geometric`` is the baseline of a precise-localization system: the drawn route, placed in
 the vehicle frame with the *erroneous* pose (the instruction's centre, the vehicle heading
-plus the probe's heading error), swept to the vehicle width. It ignores a fake instruction
+plus the probe's heading error; under ``gps_only`` the GPS fix and track heading), swept to
+the vehicle width. It ignores a fake instruction
 (a localization system follows its route). ``weak_label`` is the oracle: the frame's weak
 label taken as the path (``navviz costmap --real-path``), not a predictor the tables compare.
 """
@@ -23,8 +24,10 @@ import numpy as np
 
 from navviz.errors import NavvizError
 from navviz.labels import geometric_path_mask
+from navviz.route.localize import nearest_route_s
 
 if TYPE_CHECKING:  # the model stage pulls in torch: imported when a model is loaded
+    from navviz.frame.run import Probe
     from navviz.frame.stages import FrameStages
     from navviz.model import Predictor
     from navviz.route import Instruction
@@ -33,23 +36,30 @@ GEOMETRIC = "geometric"
 WEAK_LABEL = "weak_label"
 
 
-def geometric_prob(stages: FrameStages, frame: int, instruction: Instruction, yaw_error_rad: float) -> np.ndarray:
-    """(H, W) float32 0/1: the drawn route placed with the erroneous pose (see the module)."""
-    yaw = float(stages.pose_xyzyaw[frame, 3]) + yaw_error_rad
+def geometric_prob(stages: FrameStages, frame: int, instruction: Instruction, probe: Probe) -> np.ndarray:
+    """(H, W) float32 0/1: the drawn route placed with the erroneous pose (see the module).
+    Under ``gps_only`` the pose is the condition's own (the GPS fix and track heading) and
+    the route is searched near the route point nearest it: no precise pose, no alignment."""
     centre = np.asarray(instruction.center_xy_m, np.float64)
+    if probe.centre == "gps_only":
+        yaw = float(instruction.heading_rad)
+        near_s = nearest_route_s(stages.route_points, centre, yaw)
+    else:
+        yaw = float(stages.pose_xyzyaw[frame, 3]) + probe.offset.yaw_rad
+        near_s = float(stages.alignment.s_m[frame])
     cfg = stages.label_config
     mask = geometric_path_mask(stages.route_points.xy_m, np.array([centre[0], centre[1], yaw]),
                                stages.session.manifest.calibration, cfg.vehicle_width_m, cfg.max_distance_m,
-                               near_s_m=float(stages.alignment.s_m[frame]))
+                               near_s_m=near_s)
     return mask.astype(np.float32)
 
 
-def weak_label_prob(stages: FrameStages, frame: int, instruction: Instruction, yaw_error_rad: float) -> np.ndarray:
+def weak_label_prob(stages: FrameStages, frame: int, instruction: Instruction, probe: Probe) -> np.ndarray:
     """(H, W) float32 0/1: the frame's weak label as the path (whatever the instruction)."""
     return stages.label(frame).path_mask.astype(np.float32)
 
 
-Baseline = Callable[["FrameStages", int, "Instruction", float], np.ndarray]
+Baseline = Callable[["FrameStages", int, "Instruction", "Probe"], np.ndarray]
 BASELINES: dict[str, Baseline] = {GEOMETRIC: geometric_prob}  # compared in the tables and offered in the page
 ORACLES: dict[str, Baseline] = {WEAK_LABEL: weak_label_prob}  # for looking at cost maps, not for the tables
 

@@ -27,7 +27,8 @@ import numpy as np
 from navviz.costmap import CostMap, PlannedPath, plan_path, trajectory_nll
 from navviz.directions import DIRECTIONS, Direction
 from navviz.errors import NavvizError
-from navviz.evaluate.metrics import cover_misses, cover_rate, dyaw, iou, path_mask  # a leaf module: no cycle
+from navviz.evaluate.likelihood import step_nll  # leaf modules of pure functions: no cycle
+from navviz.evaluate.metrics import cover_misses, cover_rate, dyaw, iou, path_mask
 from navviz.frame.predictors import BASELINES, ORACLES
 from navviz.frame.stages import FrameStages
 from navviz.labels import PathLabel, future_trajectory_vehicle
@@ -52,15 +53,18 @@ class Probe:
     variant: str = "geometric"  # who predicts: a model, a checkpoint file or a baseline (``navviz.frame.predictors``)
     fake: Direction | None = None  # a fake instruction instead of the route's (None: the aligned route)
     offset: Offset = field(default_factory=Offset)  # extra localization error: lateral m, longitudinal m, yaw rad
-    centre: Literal["gps", "pose"] = "gps"  # the instruction is centred on the GPS fix (the paper) or the pose
+    centre: Literal["gps", "pose", "gps_only"] = "gps"  # the crop at the GPS fix (the paper), the precise pose
+    # (+ offset), or "gps_only": the latest fix turned to the GPS track (no pose, no alignment; no offset)
     plan: Direction | None = None  # the planner's direction when no fake gives one (None: any)
 
     def __post_init__(self) -> None:
         for name in ("fake", "plan"):
             if getattr(self, name) is not None and getattr(self, name) not in DIRECTIONS:
                 raise ProbeError(f"Probe.{name}: expected straight, left, right or None, got {getattr(self, name)!r}")
-        if self.centre not in ("gps", "pose"):
-            raise ProbeError(f"Probe.centre: expected gps or pose, got {self.centre!r}")
+        if self.centre not in ("gps", "pose", "gps_only"):
+            raise ProbeError(f"Probe.centre: expected gps, pose or gps_only, got {self.centre!r}")
+        if self.centre == "gps_only" and self.offset != Offset():
+            raise ProbeError("Probe: the gps_only condition takes no offset (the GPS fix is the error)")
         o = self.offset
         if not all(np.isfinite(v) for v in (o.lateral_m, o.longitudinal_m, o.yaw_rad)):
             raise ProbeError(f"Probe.offset: not finite ({o})")
@@ -158,7 +162,7 @@ def predict_paths(stages: FrameStages, frame: int, probes: Sequence[Probe]) -> l
         insts = [frame_instruction_of(stages, frame, p) for p in group]
         baseline = BASELINES.get(name) or ORACLES.get(name)
         if baseline is not None:
-            probs = [baseline(stages, frame, inst, p.offset.yaw_rad) for inst, p in zip(insts, group, strict=True)]
+            probs = [baseline(stages, frame, inst, p) for inst, p in zip(insts, group, strict=True)]
         else:
             image = frame_inputs(stages, frame).image
             model = stages.predictors.model(name)
@@ -172,9 +176,12 @@ def predict_paths(stages: FrameStages, frame: int, probes: Sequence[Probe]) -> l
 
 
 def frame_metrics(region: np.ndarray, label: PathLabel | None, cost_map: CostMap | None,
-                  nll_futures: Mapping[float, np.ndarray], calibration: Calibration) -> dict[str, float]:
+                  nll_futures: Mapping[float, np.ndarray], calibration: Calibration,
+                  seen: np.ndarray | None = None) -> dict[str, float]:
     """METRICS of one path region against the weak label, and the human trajectory's NLL on
-    its cost map (definitions: the module docstring; ``navviz.evaluate.metrics``)."""
+    its cost map (definitions: the module docstring; ``navviz.evaluate.metrics``); given
+    ``seen`` (the cells the camera sees), the normalised likelihood ``nll_norm_5m`` /
+    ``nll_norm_10m`` too (``navviz.evaluate.likelihood``: per step among 8 neighbours)."""
     nan = float("nan")
     out = dict.fromkeys(METRICS, nan)
     if label is not None and label.path_mask.any():
@@ -186,6 +193,8 @@ def frame_metrics(region: np.ndarray, label: PathLabel | None, cost_map: CostMap
                    miss_beyond_limit=0.0 * beyond if label.blocked else beyond)
     for d, fut in nll_futures.items():
         out[f"nll_{d:g}m"] = float(trajectory_nll(cost_map, fut)) if cost_map is not None and len(fut) > 1 else nan
+        if seen is not None and cost_map is not None:
+            out[f"nll_norm_{d:g}m"] = step_nll(cost_map.potential, seen, fut, cost_map.grid, cost_map.config.eps)
     return out
 
 
@@ -216,7 +225,8 @@ def run_frame(stages: FrameStages, frame: int, probe: Probe, label: PathLabel | 
                if plan else None)
     lap("costmap")
     metrics = stages.cache.get("metrics", (key, label is not None), lambda: frame_metrics(
-        path.path_region, label, cm, inputs.nll_futures, stages.session.manifest.calibration))
+        path.path_region, label, cm, inputs.nll_futures, stages.session.manifest.calibration,
+        stages.costmaps.projection.visible if stages.normalised_nll else None))
     pose_xy = stages.pose_xyzyaw[frame, :2]
     gps_err = float(np.linalg.norm(stages.gps_xy_m[frame] - pose_xy))
     inst_err = float(np.linalg.norm(np.asarray(inst.center_xy_m, np.float64)[:2] - pose_xy))

@@ -95,13 +95,14 @@ class FrameStages:
     gps_xy_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (N, 2) GPS at frame stamps
     cache: FrameCache = field(default_factory=FrameCache)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
+    normalised_nll: bool = False  # also score nll_norm_5m / 10m (the honest evaluation; off in the page)
     _lattice: list[Lattice] = field(default_factory=list, repr=False)
 
     @classmethod
     def open(cls, session: Session, predictors: Predictors | None = None, alignment: Alignment | None = None,
              threshold: float = PATH_THRESHOLD, label_config: LabelConfig | None = None,
              instruction_config: InstructionConfig | None = None,
-             costmap_config: CostMapConfig | None = None) -> FrameStages:
+             costmap_config: CostMapConfig | None = None, normalised_nll: bool = False) -> FrameStages:
         """Load the stages of ``session`` (its stored alignment unless one is given)."""
         if not 0.0 < threshold < 1.0:
             raise NavvizError(f"threshold: expected a value in (0, 1), got {threshold}")
@@ -112,7 +113,7 @@ class FrameStages:
             InstructionRenderer.for_session(session, alignment.settings, instruction_config or InstructionConfig()),
             CostMapBuilder(session.manifest.calibration, costmap_config or CostMapConfig()),
             predictors or Predictors(), label_config or LabelConfig(), threshold,
-            session.pose_at_frames(), session.gps_at_frames(),
+            session.pose_at_frames(), session.gps_at_frames(), normalised_nll=normalised_nll,
         )
 
     def with_alignment(self, alignment: Alignment) -> FrameStages:
