@@ -23,8 +23,8 @@ def _offset(text: str) -> tuple[float, float, float]:
         vals = [float(v) for v in text.split(",")]
     except ValueError:
         vals = []
-    if len(vals) not in (2, 3):
-        raise argparse.ArgumentTypeError(f"expected LAT_M,LON_M[,YAW_DEG], got {text!r}")
+    if len(vals) not in (2, 3) or not all(math.isfinite(v) for v in vals) or max(abs(vals[0]), abs(vals[1])) > 1000:
+        raise argparse.ArgumentTypeError(f"expected LAT_M,LON_M[,YAW_DEG] finite (metres within +-1000), got {text!r}")
     lat, lon, yaw_deg = (*vals, 0.0)[:3]
     return lat, lon, math.radians(yaw_deg)
 
@@ -85,7 +85,7 @@ def run_export(args: argparse.Namespace) -> int:
         return _serve(args, config)
     res = export_session(args.session, args.out, config, progress=True)
     _report(res)
-    if args.summary:
+    if args.summary and res.path is not None:
         from navviz.log.readback import entity_tree, read_rrd
 
         print(entity_tree(read_rrd(res.path)))

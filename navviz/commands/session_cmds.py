@@ -6,7 +6,9 @@ import argparse
 import json
 import sys
 
+from navviz.errors import NavvizError
 from navviz.session import Session, summary, validate
+from navviz.session.stale import stale_text
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,11 +40,20 @@ def run_info(args: argparse.Namespace) -> int:
     print(f"  gps        {s['gps']['count']} fixes at {s['gps']['rate_hz']:g} Hz")
     prov = info["provenance"]
     print(f"  provenance {prov['kind']}: {prov['generator']} {json.dumps(prov['params'])}")
+    stale = stale_text(args.session)
+    al = "none saved (computed on first use)" if not info["alignment"]["saved"] else "saved, current"
+    print(f"  alignment  {'STALE: ' + stale if stale else al}")
     return 0
 
 
 def run_validate(args: argparse.Namespace) -> int:
+    from navviz.route.store import validate_alignment
+
+    if args.decode_every < 0:
+        raise NavvizError(f"--decode-every must be >= 0, got {args.decode_every}")
     problems = validate(args.session, decode_every=args.decode_every)
+    if not problems:
+        problems = validate_alignment(args.session)
     for p in problems[:20]:
         print(f"error: {p}", file=sys.stderr)
     if len(problems) > 20:

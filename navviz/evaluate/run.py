@@ -26,6 +26,7 @@ from navviz.frame.predictors import GEOMETRIC
 from navviz.model import Predictor
 from navviz.model.baselines import trivial_predictors
 from navviz.route import InstructionConfig, Offset, sample_offset
+from navviz.route.junctions import graph_probes
 from navviz.session import Session
 
 __all__ = ["GEOMETRIC", "Condition", "EvalConfig", "EvalConfigError", "Records", "compliance_rows",
@@ -52,6 +53,9 @@ class EvalConfig:
     honest: bool = False
     instruction_style: str = "ahead"  # "ahead" (what the shipped weights know) or "whole" (navviz.route.instruction)
     default_model: str | None = None  # the model blank_instruction wraps (None: navviz.model.DEFAULT_VARIANT if given)
+    # the geometric baseline's route: None = the session's drawn route (the instruction's, with the
+    # drawing error the drive was simulated with); a number = the driven path redrawn with that RMS error
+    geometric_route_error_m: float | None = None
 
     def __post_init__(self) -> None:
         if self.stride < 1:
@@ -104,6 +108,19 @@ def conditions_for_frame(cfg: EvalConfig, rng: np.random.Generator) -> list[Cond
     return out
 
 
+def geometric_route(session: Session, error_m: float, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """A route for the geometric baseline drawn with a chosen error: the driven path (precise
+    poses) displaced sideways by a smooth error of RMS ``error_m`` (the simulator's drawing
+    model, ``navviz.sim.mapdraw.smooth_error``); ``(xy (N, 2), arc length at each frame (N,))``."""
+    from navviz.sim.mapdraw import smooth_error
+
+    pose = session.pose_at_frames()
+    xy = pose[:, :2]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+    off = smooth_error(s, error_m, np.random.default_rng([seed, 23])) if error_m > 0 else np.zeros_like(s)
+    return xy + off[:, None] * np.stack([-np.sin(pose[:, 3]), np.cos(pose[:, 3])], 1), s
+
+
 def evaluate_frame(stages: FrameStages, frame: int, names: list[str], cfg: EvalConfig,
                    rng: np.random.Generator) -> tuple[list[dict], list[dict]]:
     """All rows of one frame: every predictor in ``names`` (models and baselines) under every
@@ -134,15 +151,20 @@ def evaluate_frame(stages: FrameStages, frame: int, names: list[str], cfg: EvalC
 
 
 def compliance_rows(stages: FrameStages, names: list[str]) -> list[dict]:
-    """At each junction of the drive's truth, inject every possible fake and check the turn
-    each model's path region takes (the baselines follow the route, not the instruction)."""
+    """At each junction of the drive's truth (else of the map's road graph, an OSM map),
+    inject every possible fake and check the turn each model's path region takes (the
+    baselines follow the route, not the instruction)."""
     session = stages.session
     path = session.folder / "truth" / "junctions.json"
-    if not path.is_file():
+    if path.is_file():
+        probes = json.loads(path.read_text())
+    elif stages.renderer.graph_junctions is not None:
+        probes = graph_probes(session.pose_at_frames()[:, [0, 1, 3]], stages.renderer.graph_junctions)
+    else:
         return []
     calib = session.manifest.calibration
     rows = []
-    for j in json.loads(path.read_text()):
+    for j in probes:
         f = int(j["frame"])
         if not 0 <= f < session.num_frames:
             continue
@@ -166,8 +188,8 @@ def default_model_of(models: dict, cfg: EvalConfig) -> str | None:
 
 def honest_baselines(models: dict, cfg: EvalConfig, session: Session, inst_cfg: InstructionConfig) -> dict:
     """The trivial baselines for one drive's camera (none unless ``cfg.honest``)."""
-    name = default_model_of(models, cfg)
-    if not cfg.honest or name is None:
+    name = default_model_of(models, cfg) if cfg.honest else None
+    if name is None:
         return {}
     return trivial_predictors(models[name], session.manifest.calibration, inst_cfg)
 
@@ -185,6 +207,8 @@ def evaluate_sessions(folders: list[Path], models: dict[str, Predictor], cfg: Ev
         rec.default_model = default_model_of(models, cfg) if cfg.honest else None
         stages = FrameStages.open(session, Predictors(session_models), threshold=cfg.threshold,
                                   instruction_config=inst_cfg, normalised_nll=cfg.honest)
+        if cfg.geometric_route_error_m is not None:
+            stages.geometric_route = geometric_route(session, cfg.geometric_route_error_m, cfg.seed)
         names = [*session_models, *BASELINES]
         frames = list(range(0, session.num_frames, cfg.stride))
         if cfg.max_frames is not None:

@@ -41,14 +41,17 @@ def geometric_prob(stages: FrameStages, frame: int, instruction: Instruction, pr
     Under ``gps_only`` the pose is the condition's own (the GPS fix and track heading) and
     the route is searched near the route point nearest it: no precise pose, no alignment."""
     centre = np.asarray(instruction.center_xy_m, np.float64)
+    own = stages.geometric_route  # a route of its own (the evaluation's --geometric-route-error)
+    route_xy = stages.route_points.xy_m if own is None else own[0]
+    near_s: float | None
     if probe.centre == "gps_only":
         yaw = float(instruction.heading_rad)
-        near_s = nearest_route_s(stages.route_points, centre, yaw)
+        near_s = None if own is not None else nearest_route_s(stages.route_points, centre, yaw)
     else:
         yaw = float(stages.pose_xyzyaw[frame, 3]) + probe.offset.yaw_rad
-        near_s = float(stages.alignment.s_m[frame])
+        near_s = float(stages.alignment.s_m[frame]) if own is None else float(own[1][frame])
     cfg = stages.label_config
-    mask = geometric_path_mask(stages.route_points.xy_m, np.array([centre[0], centre[1], yaw]),
+    mask = geometric_path_mask(route_xy, np.array([centre[0], centre[1], yaw]),
                                stages.session.manifest.calibration, cfg.vehicle_width_m, cfg.max_distance_m,
                                near_s_m=near_s)
     return mask.astype(np.float32)

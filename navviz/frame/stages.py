@@ -96,6 +96,8 @@ class FrameStages:
     cache: FrameCache = field(default_factory=FrameCache)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     normalised_nll: bool = False  # also score nll_norm_5m / 10m (the honest evaluation; off in the page)
+    # the geometric baseline's own route (xy (N, 2), arc length at each frame (N,)); None: the drawn route
+    geometric_route: tuple[np.ndarray, np.ndarray] | None = None
     _lattice: list[Lattice] = field(default_factory=list, repr=False)
 
     @classmethod

@@ -46,7 +46,13 @@ WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
 # paper's variants) and two ablations without the GAN term (l1_only: the paper's L1 on
 # rand_per data; bce_only: basic's settings). The baselines that are not networks
 # (geometric, ...) are named in navviz.frame.predictors.
+# (l1_only: L1 alone, no GAN term, on rand_per data -- an ablation of the paper's cGAN + L1, not
+# the paper's recipe; bce_only: basic's settings without the GAN term).
 ABLATIONS = ("l1_only", "bce_only")  # generators without the GAN (navviz.model.ship.ABLATION_OF says how)
+# The paper's own training settings (cGAN + 100 L1 at lr 2e-4), trainable (navviz.model.ship.PAPER_RECIPES), not shipped yet.
+TRAINABLE_ONLY = ("paper",)
+# Trivial baselines: predictors that need no weights (navviz.model.baselines), beside every model.
+TRIVIAL_BASELINES = ("all_path", "blank_instruction", "lane_keep")
 SHIPPED = ("basic", "rand_navi", "rand_per", *ABLATIONS)
 # The variant the UI opens with: the one that holds up best under localization error.
 # Measured on the test drive (reports/test_0.md): rand_navi keeps IOU 84.5 % at the hard
@@ -69,7 +75,8 @@ def shipped_weights(name: str = DEFAULT_VARIANT) -> Path:
 
 
 __all__ = [
-    "ABLATIONS", "DEFAULT_VARIANT", "SHIPPED", "RECIPES", "RECIPE_OFFSETS", "WEIGHTS_DIR", "CheckpointError",
+    "ABLATIONS", "DEFAULT_VARIANT", "RECIPES", "RECIPE_OFFSETS", "TRAINABLE_ONLY", "TRIVIAL_BASELINES", "SHIPPED", "WEIGHTS_DIR",
+    "CheckpointError",
     "CheckpointInfo", "DiscriminatorConfig", "GeneratorConfig", "InputError", "ModelConfigError", "PathDataset",
     "Predictor", "Sample", "SampleArrays", "TrainConfig", "TrainResult", "Recipe", "build_discriminator",
     "build_generator", "count_parameters", "load_networks", "read_info", "save_checkpoint", "shipped_weights",

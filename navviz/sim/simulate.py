@@ -14,11 +14,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from navviz.atomic import staged_folder
 from navviz.errors import SessionError
 from navviz.geometry import T_world_vehicle
 from navviz.session import LaserScan, Provenance, SessionWriter, atomic_write_bytes
 from navviz.session import layout as L
-from navviz.sim.agents import moving_boxes, spawn_crossers, spawn_pedestrians, spawn_vehicles
+from navviz.sim.agents import Crosser, Pedestrian, moving_boxes, spawn_crossers, spawn_pedestrians, spawn_vehicles
 from navviz.sim.appearance import make_appearance
 from navviz.sim.boxes import Boxes
 from navviz.sim.config import SimConfig
@@ -58,7 +59,7 @@ def drive(world: World, config: SimConfig, progress: bool = False) -> Drive:
     rng = np.random.default_rng([config.world_seed, config.drive_seed, 3])
     ego = Vehicle(0, path, spec.start_m, config.cruise_mps)
     vehicles = spawn_vehicles(world.graph, ego, rng, config.cars, config.cyclists)
-    peds = spawn_pedestrians(world.graph, rng, config.pedestrians, len(vehicles))
+    peds: list[Pedestrian | Crosser] = [*spawn_pedestrians(world.graph, rng, config.pedestrians, len(vehicles))]
     peds += spawn_crossers(world.graph, rng, config.crossers, len(vehicles) + len(peds))
     junction_xy = np.array([world.graph.nodes[n] for n in world.graph.nodes if world.graph.degree(n) >= 3])
     traffic = Traffic(vehicles, junction_xy, peds, np.random.default_rng([config.drive_seed, 5]),
@@ -102,6 +103,9 @@ def simulate(config: SimConfig, out_folder: Path | str, overwrite: bool = False,
     out = Path(out_folder)
     if (out / L.MANIFEST).exists() and not overwrite:
         raise SessionError(out, "a session already exists here (use --overwrite to replace it)")
+    if out.exists() and not out.is_dir():
+        raise SessionError(out, "exists and is not a folder")
+    out.parent.mkdir(parents=True, exist_ok=True)  # fail on an unwritable place before minutes of work
     world = build_world(config.world_seed, config.layout)
     d = drive(world, config, progress)
     look = make_appearance(world, config.drive_seed, config.shadows)
@@ -118,7 +122,8 @@ def simulate(config: SimConfig, out_folder: Path | str, overwrite: bool = False,
                        config.gps_bias_tau_s, config.gps_noise_sigma_m, np.random.default_rng([config.drive_seed, 17]))
     route_s = drawing.drawn_s_of(d.s_m)
     noise = np.random.default_rng([config.drive_seed, 19])
-    with SessionWriter(out, overwrite=overwrite, jpeg_quality=config.jpeg_quality) as wr:
+    # written beside ``out`` and swapped in when complete: a kill keeps the old session (navviz.atomic)
+    with staged_folder(out) as tmp, SessionWriter(tmp, jpeg_quality=config.jpeg_quality) as wr:
         for i in tqdm(range(len(d.stamp_s)), desc="rendering", unit="frame", disable=not progress):
             T = T_world_vehicle(*d.poses_xyz_yaw[i])
             boxes = Boxes.concat([world.static, d.moving[i]])
@@ -134,7 +139,7 @@ def simulate(config: SimConfig, out_folder: Path | str, overwrite: bool = False,
             gps_lat_lon=enu_to_lat_lon(gps.enu_m, georef.origin_lat_lon), gps_enu_m=gps.enu_m, map_rgb=map_rgb,
             route=drawing.route,
         )
-    atomic_write_bytes(out / L.TRUTH_JUNCTIONS, json.dumps(junction_truth(d.path, d.s_m), indent=1).encode())
+        atomic_write_bytes(tmp / L.TRUTH_JUNCTIONS, json.dumps(junction_truth(d.path, d.s_m), indent=1).encode())
     return out
 
 

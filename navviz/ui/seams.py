@@ -20,7 +20,7 @@ from navviz.session import Session
 # -- alignment -------------------------------------------------------------------------
 def load_alignment(session: Session) -> tuple[Alignment, int]:
     """(alignment, revision) from the session's store (computed and saved if missing)."""
-    return _route.load_alignment(session.folder)
+    return _route.load_alignment(session.folder, save=True)
 
 
 def make_aligner(session: Session, alignment: Alignment) -> _route.Aligner:
