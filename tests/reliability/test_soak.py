@@ -36,13 +36,24 @@ def _usage() -> dict[str, float]:
     return {"rss_mib": p.memory_info().rss / 2**20, "threads": threading.active_count(), "fds": p.num_fds()}
 
 
+def _wait_for_new_page(app, known: set[int], timeout_s: float) -> None:  # noqa: ANN001
+    """Until a tab not in ``known`` (client ids) has its page."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        with app.lock:
+            if set(app.pages) - known:
+                return
+        time.sleep(0.05)
+    raise TimeoutError(f"no new page connected within {timeout_s} s")
+
+
 def _visit(port: int, app, stay_s: float) -> None:  # noqa: ANN001
     """One tab: handshake, wait until its page exists, stay ``stay_s``, leave."""
     known = set(app.pages)
     with connect(f"ws://127.0.0.1:{port}", origin=f"http://127.0.0.1:{port}",
                  subprotocols=[f"viser-v{viser.__version__}"], open_timeout=60, max_size=None) as ws:
         ws.send(CAMERA)  # viser counts a client as connected at its first camera message, as the browser sends
-        app.wait_for_new_page(known, timeout_s=120)
+        _wait_for_new_page(app, known, timeout_s=120)
         t_end = time.monotonic() + stay_s
         while time.monotonic() < t_end:
             try:

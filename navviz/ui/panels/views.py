@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from navviz.directions import DIRECTIONS
 from navviz.ui import render
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels.common import Shown, fmt, from_user
@@ -79,7 +80,7 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, sho
                                                 res.path_masks[0])
     if len(res.sources) > 1:
         if shown.changed("compare", (frame_key, replace(probe, source="route"), overlays)):
-            order = [res.sources.index(s) for s in ("straight", "left", "right")]
+            order = [res.sources.index(s) for s in DIRECTIONS]
             tiles = [render.label(render.inset(render.camera_overlay(res.image, res.path_probs[k], calib, t,
                                                                      path=res.path_masks[k]),
                                                res.instructions[k]), res.sources[k]) for k in order]
@@ -104,12 +105,13 @@ def metrics_markdown(res: FrameResult) -> str:
     m = res.metrics
     p5 = float(np.exp(-m["nll_5m"])) if m["nll_5m"] == m["nll_5m"] else float("nan")
     p10 = float(np.exp(-m["nll_10m"])) if m["nll_10m"] == m["nll_10m"] else float("nan")
-    timing = " · ".join(f"{k} {v:.1f}" for k, v in (res.cpu_ms or res.timings_ms).items())
+    timing = " · ".join(f"{k} {v:.1f}" for k, v in res.cpu_ms.items())
+    failed = f"\n\n**No label metrics:** {res.label_error}" if res.label_error else ""
     return (
         "| IOU | cover_rate | dyaw | NLL 5 m (p) | NLL 10 m (p) | GPS error | instr. error |\n"
         "|---|---|---|---|---|---|---|\n"
         f"| {fmt(m['iou'])} | {fmt(m['cover_rate'])} | {fmt(m['dyaw_deg'], '°', 1)} | "
         f"{fmt(m['nll_5m'])} ({fmt(p5, '', 2)}) | {fmt(m['nll_10m'])} ({fmt(p10, '', 2)}) | "
         f"{fmt(m['gps_error_m'], ' m', 2)} | {fmt(m['instruction_error_m'], ' m', 2)} |\n\n"
-        f"<small>compute CPU ms: {timing}</small>"
+        f"<small>compute CPU ms: {timing}</small>{failed}"
     )
