@@ -12,10 +12,12 @@ from navviz.errors import NavvizError
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "evaluate", help="Tables I-III, IOU vs GPS error and junction compliance on test drives",
-        description="Evaluate every shipped variant, the L1-only baseline and the geometric baseline "
+        description="Evaluate every shipped variant, the GAN-less ablations (l1_only: L1 alone; bce_only) and "
+        "the geometric baseline "
         "(the drawn route placed with the erroneous pose) on held-out drives: Table I (precise pose), "
         "Table II (minor/moderate/hard offsets), Table III (trajectory NLL over 5 m / 10 m, also at GPS "
-        "errors 0-8 m), IOU vs GPS error, and instruction compliance at junctions.")
+        "errors 0-8 m), IOU vs GPS error, and instruction compliance at junctions. --honest adds the GPS-only "
+        "condition, the normalised likelihood nll_norm and the trivial baselines (docs/evaluation.md).")
     p.add_argument("--sessions", nargs="+", required=True, help="test session folders")
     p.add_argument("--weights", type=Path, default=None, help="folder of <variant>.safetensors (default: shipped)")
     p.add_argument("--models", nargs="+", default=None,
@@ -30,6 +32,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--style", choices=("ahead", "whole"), default="ahead",
                    help="instruction style: ahead (what the shipped weights know) or whole (the whole route)")
     p.add_argument("--default-model", default=None, help="the model blank_instruction wraps (default: rand_navi)")
+    p.add_argument("--geometric-route-error", type=float, default=None, metavar="M",
+                   help="the geometric baseline's route: the driven path redrawn with this RMS error, metres "
+                   "(default: the drive's own drawn route, the same one the instruction shows)")
     p.add_argument("--json", action="store_true", help="print the tables as JSON")
     p.add_argument("--out", type=Path, default=None, help="write a Markdown report here (and .csv, .json beside)")
     p.add_argument("--rrd", type=Path, default=None, help="also log the evaluation to this Rerun .rrd file")
@@ -55,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
     from navviz.evaluate.run import EvalConfig, evaluate_sessions
 
     cfg = EvalConfig(stride=args.stride, max_frames=args.max_frames, seed=args.seed, honest=args.honest,
-                     instruction_style=args.style, default_model=args.default_model)
+                     instruction_style=args.style, default_model=args.default_model,
+                     geometric_route_error_m=args.geometric_route_error)
     models = _load_models(args.weights, args.models)
     rec = evaluate_sessions([Path(s) for s in args.sessions], models, cfg)
     t = tables(rec, cfg)
