@@ -3,9 +3,9 @@ navviz once, then forks one child per command (stdout/stderr to files, a hard ti
 on a hang) and reports ``{"rc", "hung", "seconds", "stdout", "stderr"}`` per job as JSON lines.
 
 Started by ``tests/reliability/cli_runner.py`` as ``python forkserver.py PARALLEL TIMEOUT_S`` with
-one JSON job per stdin line (``{"id", "argv", "cwd"}``). The parent never runs torch, so the
-children start from a clean OpenMP state; OMP_NUM_THREADS=1, set before torch is imported,
-gives each child one intra-op thread (jobs run side by side on a 2-core machine).
+one JSON job per stdin line (``{"id", "argv", "cwd"}``). The parent imports neither torch nor
+rerun, so a child that needs them starts them fresh; OMP_NUM_THREADS=1 gives each child one
+intra-op thread (jobs run side by side on a 2-core machine).
 """
 
 from __future__ import annotations
@@ -54,8 +54,8 @@ def _collect(job: dict, pid: int, t0: float, hung: bool, status: int, tmp: str) 
 
 def serve(parallel: int, timeout_s: float) -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    import navviz.cli  # noqa: F401  - import once, every child inherits it
-    import navviz.model  # noqa: F401  (not rerun: its import starts threads, which a fork must not copy)
+    import navviz.cli  # noqa: F401  - import once, every child inherits it. Not torch (a forked child
+    # inherits its OpenMP pool: inference ran ~6x slower) and not rerun (its import starts threads).
 
     jobs = [json.loads(line) for line in sys.stdin if line.strip()]
     running: dict[int, tuple[dict, float]] = {}
