@@ -35,12 +35,12 @@ def _late_client_rows(viewer: LiveViewer, tmp_path: Path, want_static: str, time
             time.sleep(0.5)
             if out.is_file() and out.stat().st_size > 0:
                 try:
-                    rows = read_rrd(out).rows
+                    rows = read_rrd(out, salvage=True).rows  # still being written: no footer yet
                 except Exception:  # noqa: BLE001 - the file is still being written
                     continue
                 if want_static in rows:
                     time.sleep(1.5)
-                    again = read_rrd(out).rows
+                    again = read_rrd(out, salvage=True).rows
                     if again == rows:
                         return rows
         return rows
@@ -77,7 +77,7 @@ def test_live_replay_buffer_is_capped(tmp_path: Path, tiny_session: Path) -> Non
         close_recording(rec)
         rows = _late_client_rows(viewer, tmp_path, S.TRAJECTORY)
     assert S.TRAJECTORY in rows  # static: never dropped
-    kept = [t for t, _ in component_values(tmp_path / "replayed.rrd", S.CAMERA_IMAGE, "EncodedImage:blob")]
+    kept = [t for t, _ in component_values(tmp_path / "replayed.rrd", S.CAMERA_IMAGE, "EncodedImage:blob", salvage=True)]
     assert 0 < len(kept) < 20
     assert kept[-1] == 19 and kept[0] > 0  # the oldest frames went, the newest stayed
 
