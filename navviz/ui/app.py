@@ -8,6 +8,8 @@ sessions root.
 from __future__ import annotations
 
 import argparse
+import gc
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -16,9 +18,10 @@ from typing import Any
 
 import viser
 
+from navviz.frame import Predictors
 from navviz.ui.page import Page
 from navviz.ui.panels.record import Live
-from navviz.ui.seams import Predictors
+from navviz.ui.security import OriginPolicy, host_warning, start_viser
 from navviz.ui.sessions import list_sessions
 
 
@@ -33,27 +36,6 @@ class App:
     live: Live = field(default_factory=Live)  # the shared live Rerun viewer (started on demand)
     pages: dict[int, Page] = field(default_factory=dict)
     lock: threading.Lock = field(default_factory=threading.Lock)
-
-    def wait_for_pages(self, n: int, timeout_s: float = 30.0) -> list[Page]:
-        """Block until ``n`` tabs are connected (tests and the bench use this)."""
-        t0 = time.time()
-        while time.time() - t0 < timeout_s:
-            with self.lock:
-                if len(self.pages) >= n:
-                    return list(self.pages.values())
-            time.sleep(0.05)
-        raise TimeoutError(f"{n} pages did not connect within {timeout_s} s")
-
-    def wait_for_new_page(self, known: set[int], timeout_s: float = 60.0) -> Page:
-        """The page of the first tab that connects and is not in ``known`` (client ids)."""
-        t0 = time.time()
-        while time.time() - t0 < timeout_s:
-            with self.lock:
-                new = [p for cid, p in self.pages.items() if cid not in known]
-            if new:
-                return new[0]
-            time.sleep(0.05)
-        raise TimeoutError(f"no new page connected within {timeout_s} s")
 
     def stop(self) -> None:
         for p in list(self.pages.values()):
@@ -83,10 +65,12 @@ def _one_inference_thread() -> None:
 
 
 def build_app(sessions_root: Path, session_name: str | None = None, host: str = "127.0.0.1",
-              port: int = 8080, verbose: bool = False) -> App:
-    """Start the server; pages are built as tabs connect."""
+              port: int = 8080, verbose: bool = False, allow_origins: tuple[str, ...] = ()) -> App:
+    """Start the server; pages are built as tabs connect. Websocket handshakes from another
+    site's page are refused unless their origin is in ``allow_origins`` (navviz.ui.security)."""
     _one_inference_thread()
-    server = viser.ViserServer(host=host, port=port, label="navviz", verbose=verbose)
+    server = start_viser(OriginPolicy.from_list(allow_origins), host=host, port=port, label="navviz",
+                         verbose=verbose)
     server.gui.configure_theme(control_width="large", show_share_button=False, dark_mode=False)
     app = App(server, Path(sessions_root), default_session(Path(sessions_root), session_name), Predictors())
 
@@ -102,6 +86,10 @@ def build_app(sessions_root: Path, session_name: str | None = None, host: str = 
             page = app.pages.pop(client.client_id, None)
         if page is not None:
             page.close()
+            del page
+            # a page's panels and callbacks form reference cycles that only the cycle collector
+            # frees: collect now (off the event loop) so its memory, mapped session and fds come back
+            threading.Thread(target=gc.collect, name="navviz-free-page", daemon=True).start()
 
     return app
 
@@ -112,6 +100,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--session", default=None, help="session to open first (default: demo, else the first)")
     p.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1: this machine only)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    p.add_argument("--allow-origin", action="append", default=[], metavar="SCHEME://HOST[:PORT]",
+                   help="also accept websocket connections from pages of this origin, e.g. the public "
+                   "address of a reverse proxy (repeatable; default: only the page's own origin)")
     return p.parse_args(argv)
 
 
@@ -121,7 +112,15 @@ def main(argv: list[str] | None = None) -> int:
     if not args.sessions.is_dir():
         print(f"app.py: error: {args.sessions}: sessions root does not exist (run `make demo`)")
         return 1
-    app = build_app(args.sessions, args.session, args.host, args.port, verbose=True)
+    try:
+        policy_origins = tuple(OriginPolicy.from_list(args.allow_origin).allowed_origins)
+    except ValueError as exc:
+        print(f"app.py: error: --allow-origin: {exc}", file=sys.stderr)
+        return 1
+    warning = host_warning(args.host, args.port)
+    if warning:
+        print(warning, file=sys.stderr, flush=True)
+    app = build_app(args.sessions, args.session, args.host, args.port, verbose=True, allow_origins=policy_origins)
     print(f"navviz: serving http://{args.host}:{app.server.get_port()} (sessions from {args.sessions})")
     try:
         while True:
