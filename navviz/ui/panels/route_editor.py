@@ -4,7 +4,8 @@ import GPX / GeoJSON (viser's upload button), download route and alignment.
 
 The draft route is drawn in the scene under ``/route_edit``, a frame posed at the inverse
 of the current vehicle pose so its children are in world metres; beside the ground map
-around the vehicle, ``/route_edit/map`` lays the whole map flat (clickable) while editing.
+around the vehicle, ``/route_edit/map`` lays the whole map flat (clickable). All of it shows,
+and follows the frame, only while editing: otherwise a redraw sends nothing for it.
 """
 
 from __future__ import annotations
@@ -62,6 +63,7 @@ class Handles:
     on_click_world: Callable[[float, float], None] | None = None  # whole-map clicks (vehicle metres)
     labels: list = field(default_factory=list)
     shown: tuple = ()  # (draft version, serial) last drawn in the scene
+    pushed: dict = field(default_factory=dict)  # what the page shows now, so a redraw sends only changes
     map_of: int = -1  # the session serial the whole-map texture was made for
 
 
@@ -88,7 +90,7 @@ def build(client: Any, state: AppState, hooks: Hooks, on_click_world: Callable[[
         dl_route = gui.add_button("Download route (GPX)")
         dl_al = gui.add_button("Download alignment (JSON)")
         info = gui.add_markdown("")
-    frame = sc.add_frame("/route_edit", show_axes=False)
+    frame = sc.add_frame("/route_edit", show_axes=False, visible=False)
     line = sc.add_line_segments("/route_edit/line", _segments(np.zeros((0, 2)), 0), DRAFT_RGB, thickness=0.35)
     points = sc.add_point_cloud("/route_edit/points", np.zeros((1, 3), np.float32), POINT_RGB, point_size=1.4)
     selected = sc.add_point_cloud("/route_edit/selected", np.zeros((1, 3), np.float32), SELECTED_RGB, point_size=2.2,
@@ -223,18 +225,25 @@ def update(client: Any, h: Handles, state: AppState, draft: route_edit.RouteDraf
     """Push the draft: info text, and (when it changed) the scene nodes."""
     ctx = state.ctx
     if ctx is None or draft is None:
-        h.info.content = ""
+        if _changed(h, "info", ""):
+            h.info.content = ""
         return
-    if h.map_of != ctx.serial:
+    if draft.enabled and h.map_of != ctx.serial:  # the whole map's texture, sent once editing starts
         _whole_map(client, h, ctx)
         h.map_of = ctx.serial
-    T_vw = np.linalg.inv(T_world_vehicle(*ctx.pose_xyzyaw[state.frame]))
-    h.frame.position = tuple(float(v) for v in T_vw[:3, 3])
-    yaw = float(np.arctan2(T_vw[1, 0], T_vw[0, 0]))
-    h.frame.wxyz = (float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2)))
-    h.enabled.value, h.mode.value, h.snap.value = draft.enabled, draft.mode, draft.snap
-    h.whole_map.visible = draft.enabled
-    if h.shown != (draft.version, ctx.serial):
+        h.pushed.pop("switches", None)
+    if _changed(h, "visible", draft.enabled):
+        h.frame.visible = draft.enabled  # the draft shows while editing (no scene traffic otherwise)
+    if draft.enabled and _changed(h, "pose", (ctx.serial, state.frame)):
+        T_vw = np.linalg.inv(T_world_vehicle(*ctx.pose_xyzyaw[state.frame]))
+        yaw = float(np.arctan2(T_vw[1, 0], T_vw[0, 0]))
+        h.frame.position = tuple(float(v) for v in T_vw[:3, 3])
+        h.frame.wxyz = (float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2)))
+    if _changed(h, "switches", (draft.enabled, draft.mode, draft.snap, ctx.serial)):
+        h.enabled.value, h.mode.value, h.snap.value = draft.enabled, draft.mode, draft.snap
+        if h.whole_map is not None:
+            h.whole_map.visible = draft.enabled
+    if draft.enabled and h.shown != (draft.version, ctx.serial):
         _draw_draft(client, h, draft)
         h.shown = (draft.version, ctx.serial)
     pts = draft.points_xy_m
@@ -242,8 +251,18 @@ def update(client: Any, h: Handles, state: AppState, draft: route_edit.RouteDraf
         "road graph: yes (snapping off)" if draft.graph is not None else "road graph: none (raster map)")
     sel = "" if draft.selected is None else f" · selected point **{draft.selected}**"
     rev = f"route revision {draft.revision}" + (" · **unsaved route edits**" if draft.dirty else "")
-    h.info.content = (f"**{len(pts)} points**{sel} · {rev} · undo {len(draft.undo)} / redo {len(draft.redo)}\n\n"
-                      f"{draft.heading_text()}\n\n{graph}\n\n{draft.message}")
+    info = (f"**{len(pts)} points**{sel} · {rev} · undo {len(draft.undo)} / redo {len(draft.redo)}\n\n"
+            f"{draft.heading_text()}\n\n{graph}\n\n{draft.message}")
+    if _changed(h, "info", info):
+        h.info.content = info
+
+
+def _changed(h: Handles, key: str, value: Any) -> bool:
+    """True (and remembered) when ``value`` differs from what was last pushed under ``key``."""
+    if h.pushed.get(key) == value:
+        return False
+    h.pushed[key] = value
+    return True
 
 
 def _draw_draft(client: Any, h: Handles, draft: route_edit.RouteDraft) -> None:
