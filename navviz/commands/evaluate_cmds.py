@@ -42,7 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _load_models(weights: Path | None, names: list[str] | None) -> dict:
-    from navviz.model import BASELINES, SHIPPED, Predictor, shipped_weights
+    from navviz.model import ABLATIONS, SHIPPED, Predictor, shipped_weights
 
     names = names or list(SHIPPED)
     models = {}
@@ -50,7 +50,7 @@ def _load_models(weights: Path | None, names: list[str] | None) -> dict:
         path = (weights / f"{n}.safetensors") if weights else shipped_weights(n)
         if path.is_file():
             models[n] = Predictor.load(path)
-        elif weights is not None or n not in BASELINES:  # a shipped baseline may be absent: skipped
+        elif weights is not None or n not in ABLATIONS:  # a shipped baseline may be absent: skipped
             raise NavvizError(f"{path}: no weights for model {n!r}")
     return models
 
@@ -59,6 +59,8 @@ def run(args: argparse.Namespace) -> int:
     from navviz.evaluate.report import csv_text, markdown, tables
     from navviz.evaluate.run import EvalConfig, evaluate_sessions
 
+    if args.stride < 1 or (args.max_frames is not None and args.max_frames < 1):
+        raise NavvizError(f"--stride and --max-frames must be >= 1, got {args.stride} and {args.max_frames}")
     cfg = EvalConfig(stride=args.stride, max_frames=args.max_frames, seed=args.seed, honest=args.honest,
                      instruction_style=args.style, default_model=args.default_model,
                      geometric_route_error_m=args.geometric_route_error)

@@ -6,6 +6,7 @@ import argparse
 import math
 import time
 
+from navviz.directions import DIRECTIONS
 from navviz.errors import NavvizError
 
 
@@ -22,8 +23,8 @@ def _offset(text: str) -> tuple[float, float, float]:
         vals = [float(v) for v in text.split(",")]
     except ValueError:
         vals = []
-    if len(vals) not in (2, 3):
-        raise argparse.ArgumentTypeError(f"expected LAT_M,LON_M[,YAW_DEG], got {text!r}")
+    if len(vals) not in (2, 3) or not all(math.isfinite(v) for v in vals) or max(abs(vals[0]), abs(vals[1])) > 1000:
+        raise argparse.ArgumentTypeError(f"expected LAT_M,LON_M[,YAW_DEG] finite (metres within +-1000), got {text!r}")
     lat, lon, yaw_deg = (*vals, 0.0)[:3]
     return lat, lon, math.radians(yaw_deg)
 
@@ -43,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "(default: the default variant if its weights are shipped)")
     p.add_argument("--offset", type=_offset, default=(0.0, 0.0, 0.0), metavar="LAT_M,LON_M[,YAW_DEG]",
                    help="shift the instruction's GPS position: metres left, metres ahead, degrees CCW")
-    p.add_argument("--fake", choices=("straight", "left", "right"), default=None,
+    p.add_argument("--fake", choices=DIRECTIONS, default=None,
                    help="inject this fake instruction on every frame")
     p.add_argument("--source", choices=("gps", "pose"), default="gps",
                    help="centre the instruction on the noisy GPS (default, as in the paper) or the precise pose")
@@ -84,7 +85,7 @@ def run_export(args: argparse.Namespace) -> int:
         return _serve(args, config)
     res = export_session(args.session, args.out, config, progress=True)
     _report(res)
-    if args.summary:
+    if args.summary and res.path is not None:
         from navviz.log.readback import entity_tree, read_rrd
 
         print(entity_tree(read_rrd(res.path)))

@@ -18,17 +18,14 @@ ahead, or turned by more than ``turn_min_rad``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 
 from navviz.costmap.fusion import CostMap
 from navviz.costmap.grid import GridConfig
+from navviz.directions import DIRECTIONS, Direction
 from navviz.errors import NavvizError
 from navviz.labels.trajectory import arc_length
-
-Direction = Literal["straight", "left", "right"]
-DIRECTIONS: tuple[Direction, ...] = ("straight", "left", "right")
 
 
 def _default_curvatures() -> tuple[float, ...]:
@@ -149,7 +146,7 @@ def plan_path(cost_map: CostMap, direction: Direction | None = None, config: Pla
     if not ok_dir.any():
         raise NavvizError(f"planner: no candidate turns {direction}; widen PlannerConfig.curvatures_1pm")
     cand = np.nonzero(ok_dir)[0]
-    cells = lat.cells if lat.grid == cost_map.grid else flat_cells(cost_map.grid, lat.xy_m)
+    cells = lat.cells if lat.cells is not None and lat.grid == cost_map.grid else flat_cells(cost_map.grid, lat.xy_m)
     if len(cand) < len(cells):
         cells = cells[cand]
     # flat layers with one padding cell at the end for "off the grid"

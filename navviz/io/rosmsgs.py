@@ -8,9 +8,13 @@ importer adds the file and topic.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
+
+# A message as rosbags deserialises it: a generated dataclass per type, its fields read by name.
+RosMsg = Any
 
 # sensor_msgs/PointField datatypes -> numpy scalar types (the byte order is added per message)
 POINTFIELD_DTYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8"}
@@ -18,7 +22,7 @@ _BAYER = {"bayer_rggb8": cv2.COLOR_BayerBG2RGB, "bayer_bggr8": cv2.COLOR_BayerRG
           "bayer_gbrg8": cv2.COLOR_BayerGR2RGB, "bayer_grbg8": cv2.COLOR_BayerGB2RGB}
 
 
-def stamp_s(msg: object) -> float:
+def stamp_s(msg: RosMsg) -> float:
     """The header stamp of a message, seconds (ROS 1 and ROS 2 both as sec + nanosec here)."""
     st = msg.header.stamp
     return float(st.sec) + 1e-9 * float(st.nanosec)
@@ -53,7 +57,7 @@ def jpeg_size(data: bytes) -> tuple[int, int] | None:
     return None
 
 
-def decode_compressed(msg: object) -> DecodedImage:
+def decode_compressed(msg: RosMsg) -> DecodedImage:
     """sensor_msgs/CompressedImage: JPEG passes through, PNG (or anything cv2 reads) is decoded."""
     data = bytes(msg.data)
     hw = jpeg_size(data)
@@ -65,7 +69,7 @@ def decode_compressed(msg: object) -> DecodedImage:
     return DecodedImage(img.shape[:2], rgb=img[:, :, ::-1].copy())
 
 
-def decode_raw(msg: object) -> DecodedImage:
+def decode_raw(msg: RosMsg) -> DecodedImage:
     """sensor_msgs/Image in rgb8, bgr8, mono8, bgra8/rgba8 or bayer_*8 to RGB."""
     h, w, enc, step = int(msg.height), int(msg.width), str(msg.encoding).lower(), int(msg.step)
     ch = {"rgb8": 3, "bgr8": 3, "mono8": 1, "8uc1": 1, "8uc3": 3, "rgba8": 4, "bgra8": 4, **dict.fromkeys(_BAYER, 1)}
@@ -96,7 +100,7 @@ class CloudArrays:
     ring: np.ndarray | None
 
 
-def cloud_fields(msg: object) -> dict[str, tuple[int, np.dtype]]:
+def cloud_fields(msg: RosMsg) -> dict[str, tuple[int, np.dtype]]:
     """name -> (byte offset, numpy dtype) of the scalar fields of a PointCloud2 (any order, padding ok)."""
     order = ">" if msg.is_bigendian else "<"
     out: dict[str, tuple[int, np.dtype]] = {}
@@ -108,7 +112,7 @@ def cloud_fields(msg: object) -> dict[str, tuple[int, np.dtype]]:
     return out
 
 
-def decode_cloud(msg: object) -> CloudArrays:
+def decode_cloud(msg: RosMsg) -> CloudArrays:
     """sensor_msgs/PointCloud2 with x, y, z (float32 or float64), optional intensity and ring.
 
     Each field is read as a strided view into the message bytes (no per-point records), which
@@ -156,7 +160,7 @@ def decode_cloud(msg: object) -> CloudArrays:
     return CloudArrays(xyz[keep], inten[keep], None if ring is None else ring[keep])
 
 
-def camera_info(msg: object) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
+def camera_info(msg: RosMsg) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
     """sensor_msgs/CameraInfo -> ``K (3, 3)``, ``dist (5,)`` OpenCV k1 k2 p1 p2 k3, ``(H, W)``."""
     k = np.asarray(getattr(msg, "k", None) if hasattr(msg, "k") else msg.K, np.float64)
     d = np.asarray(getattr(msg, "d", None) if hasattr(msg, "d") else msg.D, np.float64).reshape(-1)
@@ -184,7 +188,7 @@ def quat_to_R(x: float, y: float, z: float, w: float) -> np.ndarray:
     ])
 
 
-def transform_T(tf: object) -> np.ndarray:
+def transform_T(tf: RosMsg) -> np.ndarray:
     """geometry_msgs/Transform -> (4, 4) T_parent_child."""
     r, t = tf.rotation, tf.translation
     T = np.eye(4)
@@ -193,7 +197,7 @@ def transform_T(tf: object) -> np.ndarray:
     return T
 
 
-def pose_T(pose: object) -> np.ndarray:
+def pose_T(pose: RosMsg) -> np.ndarray:
     """geometry_msgs/Pose -> (4, 4) T_frame_child."""
     o, p = pose.orientation, pose.position
     T = np.eye(4)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+import numpy.typing as npt
 
 
 def first_unsorted(stamp_s: np.ndarray) -> int | None:
@@ -17,7 +18,7 @@ def first_unsorted(stamp_s: np.ndarray) -> int | None:
     return int(bad[0]) + 1 if len(bad) else None
 
 
-def interp_xyz_yaw(pose_t: np.ndarray, xyz_yaw: np.ndarray, t: np.ndarray, unwrapped: bool = False) -> np.ndarray:
+def interp_xyz_yaw(pose_t: np.ndarray, xyz_yaw: np.ndarray, t: npt.ArrayLike, unwrapped: bool = False) -> np.ndarray:
     """Poses ``(P, 4)`` at stamps ``pose_t (P,)`` linearly interpolated at ``t (n,)``; yaw is
     unwrapped first (pass ``unwrapped=True`` when it already is, to skip that O(P) step)."""
     t = np.atleast_1d(np.asarray(t, np.float64))

@@ -10,6 +10,7 @@ reference cycles: +0.2 MB a frame until the cyclic GC runs). Memory then stays f
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import time
 from collections.abc import Callable
@@ -19,7 +20,10 @@ from pathlib import Path
 import rerun as rr
 from tqdm import tqdm
 
+from navviz.atomic import partial_file
+from navviz.drive.record import DriveStreams
 from navviz.log import streams as S
+from navviz.log.drive_streams import log_drive_frame
 from navviz.log.recording import close_recording, log_frame, log_session_static, new_recording
 from navviz.log.stages import DriveStages, ExportConfig
 from navviz.session import Session
@@ -51,8 +55,9 @@ def log_drive(
     """
     config = config or ExportConfig()
     stages = DriveStages.load(session, config)
-    rp_xy = None if stages.route_points is None else stages.route_points.xy_m
-    al_xy = None if stages.alignment is None else stages.alignment.xy_m
+    fs = stages.frame_stages
+    rp_xy = None if fs is None else fs.route_points.xy_m
+    al_xy = None if fs is None else fs.alignment.xy_m
     log_session_static(rec, session, rp_xy, al_xy, map_in_3d=config.map_in_3d)
     frames = config.frame_range(session.num_frames)
     epoch = S.time_is_epoch(float(session.frame_stamp_s[0]))
@@ -65,11 +70,14 @@ def log_drive(
                 variant=stages.variant or "none", fake=config.fake or "none",
                 offset=",".join(f"{v:g}" for v in config.offset_m_rad))
     bar = tqdm(total=len(frames), unit="frame", desc=f"export {session.name}") if progress is True else None
+    drive = DriveStreams.open(session.folder)  # a closed-loop run (navviz drive): its decisions too
     try:
         for k, i in enumerate(frames):
             products = stages.products(i, with_mesh=(k % config.mesh_every == 0))
             log_frame(rec, session, i, products, laser_stride=config.laser_stride, epoch=epoch,
                       mesh_stride=config.mesh_stride)
+            if drive is not None:
+                log_drive_frame(rec, drive, i)
             if (k + 1) % config.flush_every == 0:
                 rec.flush()  # back-pressure: logging can outrun the file writer, whose queue then grows
                 gc.collect()  # the stages' trimesh meshes hold reference cycles: free them as we go
@@ -95,10 +103,13 @@ def export_session(
     t0 = time.perf_counter()
     config = config or ExportConfig()
     session = Session.open(session_folder)
-    rec = new_recording(session.name, rrd_path=out, grpc_url=grpc_url)
-    try:
-        n, stages = log_drive(rec, session, config, progress)
-    finally:
-        close_recording(rec)
+    # the .rrd is written beside ``out`` and renamed over it once complete (a kill keeps the old one)
+    with contextlib.ExitStack() as stack:
+        partial = None if out is None else stack.enter_context(partial_file(Path(out)))
+        rec = new_recording(session.name, rrd_path=partial, grpc_url=grpc_url)
+        try:
+            n, stages = log_drive(rec, session, config, progress)
+        finally:
+            close_recording(rec)
     return ExportResult(None if out is None else Path(out), n, time.perf_counter() - t0,
                         tuple(stages.missing), stages.variant)

@@ -25,7 +25,8 @@ from pathlib import Path
 
 import torch
 
-from navviz.model import BASELINES, SHIPPED, WEIGHTS_DIR
+from navviz.errors import NavvizError
+from navviz.model import ABLATIONS, SHIPPED, WEIGHTS_DIR
 from navviz.model.cache import sessions_samples
 from navviz.model.checkpoint import load_networks, save_checkpoint
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig, TrainConfig
@@ -132,15 +133,15 @@ def row_weight(folders: list[Path]) -> tuple[float, ...]:
     return ground_row_weight(calib, GENERATOR.input_hw, ROW_WEIGHT_REF_M, ROW_WEIGHT_MAX)
 
 
-# The baselines train a variant's data without the adversarial term: name -> (variant, recon loss).
-BASELINE_OF = {"l1_only": ("rand_per", "l1"),  # L1 alone (pix2pix's L1 term without its GAN term)
+# The ablations train a recipe's data without the adversarial term: name -> (recipe, recon loss).
+ABLATION_OF = {"l1_only": ("rand_per", "l1"),  # L1 alone (pix2pix's L1 term without its GAN term)
                "bce_only": ("basic", RECON_LOSS)}  # the GAN ablation under our loss: basic minus the GAN
-assert tuple(BASELINE_OF) == BASELINES
+assert tuple(ABLATION_OF) == ABLATIONS
 # The paper's own recipe, registered explicitly (trainable, not shipped until the retrain):
 # pix2pix's objective cGAN + lambda L1 (lambda 100) at lr 2e-4, on basic's data, with a
 # uniform loss over the rows (no ground-distance weights), at basic's step budget; so the
 # deviations above are measured against the paper's objective, not only against each other.
-PAPER_RECIPES = {"paper": TrainConfig(variant="basic", gan_weight=1.0, recon_loss="l1", lambda_l1=100.0, lr=2e-4,
+PAPER_RECIPES = {"paper": TrainConfig(recipe="basic", gan_weight=1.0, recon_loss="l1", lambda_l1=100.0, lr=2e-4,
                                       flip_prob=FLIP_PROB, epochs=EPOCHS, epochs_decay=EPOCHS_DECAY)}
 TRAINABLE = (*SHIPPED, *PAPER_RECIPES)
 
@@ -156,8 +157,8 @@ def model_config(name: str, epochs: int | None = None, epochs_decay: int | None 
         paper = PAPER_RECIPES[name]
         return replace(paper, epochs=paper.epochs if epochs is None else epochs,
                        epochs_decay=paper.epochs_decay if epochs_decay is None else epochs_decay, seed=seed)
-    variant, recon = BASELINE_OF.get(name, (name, RECON_LOSS))
-    return TrainConfig(variant=variant, gan_weight=0.0 if name in BASELINE_OF else 1.0, recon_loss=recon, lr=LR,
+    recipe, recon = ABLATION_OF.get(name, (name, RECON_LOSS))
+    return TrainConfig(recipe=recipe, gan_weight=0.0 if name in ABLATION_OF else 1.0, recon_loss=recon, lr=LR,
                        flip_prob=FLIP_PROB,
                        epochs=own[0] if epochs is None else epochs,
                        epochs_decay=own[1] if epochs_decay is None else epochs_decay, row_weight=weights,
@@ -207,6 +208,8 @@ def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | No
     """Write the generator of ``<work_dir>/<name>/checkpoint.safetensors`` as float16 weights + json."""
     gen, _, info = load_networks(work_dir / name / CHECKPOINT_NAME)
     cfg = info.train
+    if cfg is None:
+        raise NavvizError(f"{work_dir / name / CHECKPOINT_NAME}: a training checkpoint without its train config")
     prov = {"model": name, "train_config": cfg.to_dict(), "generator_config": info.generator.to_dict(),
             "discriminator_config": info.discriminator.to_dict() if info.discriminator else None,
             "drives": [d.__dict__ for d in training_drives(info.extra.get("layout", "grid-v1"))
@@ -275,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _parallel(args: argparse.Namespace) -> int:
     """Run one ``--only NAME`` process per model, at most ``--jobs`` at a time."""
-    pending, running = list(args.only), []
+    pending, running = list(args.only), list[tuple[str, subprocess.Popen]]()
     while pending or running:
         while pending and len(running) < args.jobs:
             name = pending.pop(0)

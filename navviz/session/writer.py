@@ -19,6 +19,7 @@ from typing import BinaryIO
 
 import cv2
 import numpy as np
+import numpy.typing as npt
 
 from navviz.errors import SessionError
 from navviz.session import layout as L
@@ -61,7 +62,7 @@ def save_npy(path: Path, arr: np.ndarray) -> None:
 class _StreamedArray:
     """Rows appended to a .npy file whose header is rewritten with the final shape."""
 
-    def __init__(self, path: Path, dtype: np.dtype, row_shape: tuple[int, ...]) -> None:
+    def __init__(self, path: Path, dtype: npt.DTypeLike, row_shape: tuple[int, ...]) -> None:
         self.path, self.dtype, self.row_shape, self.rows = path, np.dtype(dtype), row_shape, 0
         path.parent.mkdir(parents=True, exist_ok=True)
         self._f: BinaryIO = open(path, "wb")
@@ -72,7 +73,7 @@ class _StreamedArray:
         if rows.shape[1:] != self.row_shape:
             raise ValueError(f"{self.path}: expected rows of shape {self.row_shape}, got {rows.shape[1:]}")
         if rows.size:
-            self._f.write(memoryview(rows).cast("B"))  # no copy of the rows
+            self._f.write(rows.data.cast("B"))  # no copy of the rows
         self.rows += len(rows)
 
     def close(self) -> None:
@@ -139,7 +140,7 @@ class SessionWriter:
         stream): stored as it is, no decode and re-encode."""
         if len(jpeg) < 4 or jpeg[:2] != b"\xff\xd8" or jpeg[-2:] != b"\xff\xd9":
             raise ValueError("image: not a complete JPEG")
-        self._check_frame(stamp_s, tuple(image_hw))
+        self._check_frame(stamp_s, (image_hw[0], image_hw[1]))
         self._append(stamp_s, jpeg, scan, None, None)
 
     def _check_frame(self, stamp_s: float, image_hw: tuple[int, int]) -> None:
