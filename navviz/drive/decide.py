@@ -95,6 +95,7 @@ class Decider:
             pose = np.array([*view.center_xy_m, view.yaw_rad])
             return None, self.route_band(self.renderer.route.xy_m, pose, view.route_s_m)
         inst = self.renderer.render(view.center_xy_m, view.heading_rad, view.route_s_m).image
+        assert self.predictor is not None  # every model that is not a baseline has one
         return inst, self.predictor.predict(view.image, inst)
 
     def decide(self, view: StepView) -> Decision:

@@ -149,6 +149,7 @@ class ClosedLoop:
 
     def view(self, sensed) -> StepView:
         e, tr = self.ego, self.tracker
+        assert tr.position_xy_m is not None  # localize() ran first
         return StepView(sensed.image, sensed.scan, tr.position_xy_m.copy(), tr.heading_rad, tr.s_m, e.yaw_rad,
                         np.array([*e.xy_m, e.yaw_rad]), e.s_m)
 
@@ -162,8 +163,9 @@ class ClosedLoop:
         cmd = command(decision.plan, e.v_mps, self.control)
         st = self.truth(t)
         if recorder is not None:
+            assert self.tracker.position_xy_m is not None
             recorder.add_step(i, t, (e.xy_m[0], e.xy_m[1], e.yaw_rad), sensed, self.tracker.position_xy_m,
-                              self.tracker.s_m, float(self.sim.drawing.drawn_s_of(st.s_m)), decision, cmd)
+                              self.tracker.s_m, float(self.sim.drawing.drawn_s_of(np.asarray(st.s_m))), decision, cmd)
         e.off_road_s = e.off_road_s + c.dt_s if st.off_road else 0.0
         e.slow_s = e.slow_s + c.dt_s if e.v_mps < 0.3 else 0.0
         why = self.intervention(st) if c.interventions else None

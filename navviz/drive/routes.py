@@ -32,6 +32,8 @@ def parse_nodes(route: str, graph: RoadGraph | None = None, world_seed: int = 0)
             if route in ROUTES:
                 return tuple(ROUTES[route].nodes)
         try:
+            if graph is None:  # a name that only a procedural world has
+                raise NavvizError(f"route {route!r} needs a world graph")
             return tuple(route_spec(graph, route, world_seed).nodes)
         except NavvizError as exc:
             raise DriveError(f"route {route!r} cannot be planned in world {world_seed}: {exc}") from exc

@@ -105,7 +105,8 @@ class DriveScore:
 
 def collision_onsets(steps: list[StepTruth]) -> list[tuple[int, str, int]]:
     """(step, kind, instance) of each contact that begins (not touching it the step before)."""
-    out, before = [], frozenset()
+    out: list[tuple[int, str, int]] = []
+    before: frozenset[tuple[str, int]] = frozenset()
     for i, st in enumerate(steps):
         out += [(i, kind, inst) for kind, inst in sorted(st.touching - before)]
         before = st.touching if st.reset is None else frozenset()

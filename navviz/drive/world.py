@@ -17,7 +17,7 @@ from navviz.drive.config import DriveConfig
 from navviz.geometry import T_world_vehicle
 from navviz.labels.geometric import nearest_on_polyline
 from navviz.session import Calibration, Georef, LaserScan
-from navviz.sim.agents import moving_boxes, spawn_crossers, spawn_pedestrians, spawn_vehicles
+from navviz.sim.agents import Crosser, Pedestrian, moving_boxes, spawn_crossers, spawn_pedestrians, spawn_vehicles
 from navviz.sim.appearance import Appearance, make_appearance
 from navviz.sim.boxes import Boxes
 from navviz.sim.driver import Traffic, Vehicle
@@ -61,7 +61,7 @@ class SimWorld:
         self.ego = ExternalEgo(0, path, c.start_m, c.cruise_mps, xy_m=np.asarray(start_xy, float),
                                yaw_rad=float(start_yaw))
         vehicles = spawn_vehicles(self.world.graph, self.ego, rng, c.cars, c.cyclists)
-        peds = spawn_pedestrians(self.world.graph, rng, c.pedestrians, len(vehicles))
+        peds: list[Pedestrian | Crosser] = [*spawn_pedestrians(self.world.graph, rng, c.pedestrians, len(vehicles))]
         peds += spawn_crossers(self.world.graph, rng, c.crossers, len(vehicles) + len(peds))
         graph = self.world.graph
         junction_xy = np.array([graph.nodes[n] for n in graph.nodes if graph.degree(n) >= 3])
@@ -73,8 +73,8 @@ class SimWorld:
         self.camera: CameraModel = make_camera((h, w), 330.0 * w / 648.0, 1.2, 1.45, np.radians(5.0))
         self.laser: LaserModel = make_laser(16, c.laser_azimuth_steps, 0.3, 1.9, 100.0, 0.02)
         self.calibration: Calibration = calibration(self.camera, self.laser)
-        self.map_rgb, self.georef = draw_map(self.world)
         self.georef: Georef
+        self.map_rgb, self.georef = draw_map(self.world)
         self.drawing: RouteDrawing = draw_route(path, c.start_m, path.length_m, self.georef, c.route_error_m,
                                                 (5.0, 15.0), np.random.default_rng([c.seed, 13]))
         self.noise = np.random.default_rng([c.seed, 19])
