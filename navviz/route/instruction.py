@@ -24,11 +24,12 @@ plus a short polyline, so bulk rendering runs at thousands of frames a second.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 
+from navviz.directions import DIRECTIONS
 from navviz.errors import NavvizError
 from navviz.maps.roadgraph import RoadGraph, load_road_graph
 from navviz.route.align import Alignment, AlignSettings, session_route_points
@@ -45,8 +46,6 @@ from navviz.session.manifest import Georef
 if TYPE_CHECKING:
     from navviz.session import Session
 
-Fake = Literal["straight", "left", "right"]
-FAKES: tuple[str, ...] = ("straight", "left", "right")
 # the paper's localization-error levels: offset as a fraction of the instruction image size
 LEVELS: dict[str, tuple[float, float]] = {"minor": (0.0, 0.06), "moderate": (0.06, 0.12), "hard": (0.12, 0.18)}
 STYLES = ("ahead", "whole")
@@ -216,8 +215,8 @@ class InstructionRenderer:
                fake: str | None = None) -> Instruction:
         """The instruction of a crop at ``center_xy_m`` turned to ``heading_rad``, the route
         drawn from arc length ``route_s_m`` on (or the ``fake`` route from the same point)."""
-        if fake is not None and fake not in FAKES:
-            raise NavvizError(f"unknown fake instruction {fake!r}; choose one of {', '.join(FAKES)}")
+        if fake is not None and fake not in DIRECTIONS:
+            raise NavvizError(f"unknown fake instruction {fake!r}; choose one of {', '.join(DIRECTIONS)}")
         c = self.config
         M = self.out_from_world(center_xy_m, heading_rad)
         img = self._crop(M)
