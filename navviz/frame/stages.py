@@ -61,7 +61,8 @@ class FrameCache:
 
     def peek(self, part: str, key: Hashable) -> object | None:
         with self._lock:
-            return self._parts.get(part, {}).get(key)
+            store = self._parts.get(part)
+            return None if store is None else store.get(key)
 
     def put(self, part: str, key: Hashable, value: object) -> None:
         with self._lock:
