@@ -36,6 +36,7 @@ def _aligner(ctx: DriveContext) -> Aligner:
 def _apply(state: AppState, new_pins: tuple, message: str) -> None:
     """Re-solve with ``new_pins``, record undo, report what moved."""
     ctx = state.ctx
+    assert ctx is not None  # drawn and edited only while a session is open
     aligner = _aligner(ctx)
     old = ctx.alignment
     aligner.set_pins(new_pins)
@@ -48,6 +49,7 @@ def _apply(state: AppState, new_pins: tuple, message: str) -> None:
 def _swap(state: AppState, new: Alignment, message: str, resolved: int | None = None) -> None:
     """Make ``new`` the current alignment and compute which frames moved and how far."""
     ctx, edit = state.ctx, state.edit
+    assert ctx is not None  # drawn and edited only while a session is open
     old = ctx.alignment
     shift_m = np.abs(np.asarray(new.s_m) - np.asarray(old.s_m))
     moved = np.flatnonzero((np.asarray(old.route_index) != np.asarray(new.route_index)) | (shift_m > 0.01))
@@ -99,7 +101,7 @@ def redo(state: AppState) -> None:
 
 
 def _reset_aligner(state: AppState, alignment: Alignment) -> None:
-    if state.ctx.aligner is not None:
+    if state.ctx is not None and state.ctx.aligner is not None:
         state.ctx.aligner.set_pins(tuple(alignment.pins))
 
 

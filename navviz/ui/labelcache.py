@@ -96,6 +96,7 @@ class LabelCache:
                 if self._stop:
                     return
                 frame, self._wanted = self._wanted, None
+                assert frame is not None  # the wait above ends only with a frame wanted (or stop)
                 if frame in self._labels:
                     continue
             self._store(frame, self._compute(frame))

@@ -56,7 +56,7 @@ class Handles:
     cells_xy: tuple[GridConfig, np.ndarray] | None = None  # (grid, (n, 2) float32 cell centres) of the cost-map grid, made once per grid
 
 
-def _segments(xy: np.ndarray, z: float) -> np.ndarray:
+def _segments(xy: np.ndarray | None, z: float) -> np.ndarray:
     """(n - 1, 2, 3) float32 line segments of a (n, 2) polyline at height ``z``."""
     if xy is None or len(xy) < 2:
         return np.zeros((1, 2, 3), np.float32)
@@ -96,6 +96,7 @@ def build(client: Any, state: AppState, on_ground_click: Callable[[float, float]
 
 def update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, shown: Shown) -> None:
     ctx = state.ctx
+    assert ctx is not None  # drawn and edited only while a session is open
     pose = ctx.pose_xyzyaw[res.frame]
     frame_key = (ctx.serial, res.frame)
     result_key = (ctx.serial, ctx.version, res.frame, replace(state.probe, compare=False))
@@ -129,7 +130,12 @@ def _update_costmap(client: Any, h: Handles, res: FrameResult) -> None:
         x, y = cm.grid.centres()
         xx, yy = np.meshgrid(np.asarray(x, np.float32), np.asarray(y, np.float32), indexing="ij")
         h.cells_xy = (cm.grid, np.stack([xx.ravel(), yy.ravel()], 1))
-    pts, cols = seams.cost_map_cells(cm, xy=h.cells_xy[1])
+    cells = h.cells_xy
+    assert cells is not None
+    got = seams.cost_map_cells(cm, xy=cells[1])
+    if got is None:  # (only without a cost map, ruled out above)
+        return
+    pts, cols = got
     if h.costmap is None:
         cell = float(cm.grid.cell_m)
         h.costmap = client.scene.add_point_cloud("/costmap", pts, cols, point_size=cell * 1.05, point_shape="square",

@@ -60,6 +60,7 @@ def build(client: Any, state: AppState) -> Handles:
 def dtw_links(state: AppState, frame: int, count: int = 40) -> list[tuple[np.ndarray, np.ndarray]]:
     """(frame xy, aligned route xy) for ``count`` frames around ``frame`` (world metres)."""
     ctx = state.ctx
+    assert ctx is not None  # drawn and edited only while a session is open
     n = ctx.session.num_frames
     step = max(1, int(round(10.0 * (MAP_WINDOW_M / 120.0))))
     idx = np.arange(max(0, frame - step * count // 2), min(n, frame + step * count // 2), step)
@@ -70,6 +71,7 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, sho
     """Push the views of ``res`` (computed for ``state``'s frame and probe); a view whose
     inputs are the same as last pushed is left as it is in the page (``shown``)."""
     ctx, t = state.ctx, state.toggles
+    assert ctx is not None  # drawn and edited only while a session is open
     calib = ctx.session.manifest.calibration
     h.real_mask.value, h.laser.value, h.centre.value = t.real_mask, t.laser, t.centre_line
     frame_key = (ctx.serial, ctx.version, res.frame)  # the instruction follows the alignment
