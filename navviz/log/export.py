@@ -10,6 +10,7 @@ reference cycles: +0.2 MB a frame until the cyclic GC runs). Memory then stays f
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import time
 from collections.abc import Callable
@@ -19,6 +20,7 @@ from pathlib import Path
 import rerun as rr
 from tqdm import tqdm
 
+from navviz.atomic import partial_file
 from navviz.drive.record import DriveStreams
 from navviz.log import streams as S
 from navviz.log.drive_streams import log_drive_frame
@@ -53,8 +55,9 @@ def log_drive(
     """
     config = config or ExportConfig()
     stages = DriveStages.load(session, config)
-    rp_xy = None if stages.route_points is None else stages.route_points.xy_m
-    al_xy = None if stages.alignment is None else stages.alignment.xy_m
+    fs = stages.frame_stages
+    rp_xy = None if fs is None else fs.route_points.xy_m
+    al_xy = None if fs is None else fs.alignment.xy_m
     log_session_static(rec, session, rp_xy, al_xy, map_in_3d=config.map_in_3d)
     frames = config.frame_range(session.num_frames)
     epoch = S.time_is_epoch(float(session.frame_stamp_s[0]))
@@ -100,10 +103,13 @@ def export_session(
     t0 = time.perf_counter()
     config = config or ExportConfig()
     session = Session.open(session_folder)
-    rec = new_recording(session.name, rrd_path=out, grpc_url=grpc_url)
-    try:
-        n, stages = log_drive(rec, session, config, progress)
-    finally:
-        close_recording(rec)
+    # the .rrd is written beside ``out`` and renamed over it once complete (a kill keeps the old one)
+    with contextlib.ExitStack() as stack:
+        partial = None if out is None else stack.enter_context(partial_file(Path(out)))
+        rec = new_recording(session.name, rrd_path=partial, grpc_url=grpc_url)
+        try:
+            n, stages = log_drive(rec, session, config, progress)
+        finally:
+            close_recording(rec)
     return ExportResult(None if out is None else Path(out), n, time.perf_counter() - t0,
                         tuple(stages.missing), stages.variant)

@@ -17,9 +17,11 @@ from typing import Any
 
 import rerun as rr
 
+from navviz.atomic import commit_file, partial_path
+from navviz.errors import NavvizError
 from navviz.log import streams as S
 from navviz.log.live import LiveViewer
-from navviz.log.recording import FrameProducts, close_recording, log_frame, log_session_static, new_recording
+from navviz.log.recording import LoggedFrame, close_recording, log_frame, log_session_static, new_recording
 from navviz.session import Session
 
 RECORDINGS_DIR = "recordings"
@@ -35,7 +37,7 @@ def default_recording_path(session: Session) -> Path:
     return path
 
 
-def with_cost_mesh(products: FrameProducts) -> FrameProducts:
+def with_cost_mesh(products: LoggedFrame) -> LoggedFrame:
     """``products`` with the 3D cost-map mesh filled in from its cost map (the page computes
     the cost map, not the mesh)."""
     if products.cost_map is None or products.cost_mesh is not None:
@@ -60,7 +62,10 @@ class SessionRecorder:
               route_xy_m: Any = None, alignment_xy_m: Any = None) -> SessionRecorder:
         """Start recording to ``path`` ("default": ``default_recording_path``; None: live only)."""
         rrd = default_recording_path(session) if path == "default" else (None if path is None else Path(path))
-        rec = new_recording(f"{session.name} (web tool)", rrd_path=rrd,
+        if rrd is not None and rrd.is_dir():
+            raise NavvizError(f"{rrd}: is a folder; give an .rrd file path")
+        # written to a hidden partial beside ``rrd``, renamed to it at close (navviz.atomic)
+        rec = new_recording(f"{session.name} (web tool)", rrd_path=None if rrd is None else partial_path(rrd),
                             grpc_url=None if live is None else live.grpc_url, log_time=True)
         log_session_static(rec, session, route_xy_m, alignment_xy_m)
         recorder = cls(rec, session, rrd)
@@ -70,13 +75,13 @@ class SessionRecorder:
     def _at(self, frame: int) -> None:
         S.set_frame_time(self.rec, frame, float(self.session.frame_stamp_s[frame]), self._epoch)
 
-    def frame(self, frame: int, products: FrameProducts | None = None) -> None:
+    def frame(self, frame: int, products: LoggedFrame | None = None) -> None:
         """Record frame ``frame`` as shown, with what the page computed for it."""
         with self._lock:
             if self._closed:
                 return
             self._frame = int(frame)
-            log_frame(self.rec, self.session, self._frame, with_cost_mesh(products or FrameProducts()),
+            log_frame(self.rec, self.session, self._frame, with_cost_mesh(products or LoggedFrame()),
                       epoch=self._epoch)
 
     def event(self, kind: str, frame: int | None = None, **fields: Any) -> None:
@@ -105,4 +110,6 @@ class SessionRecorder:
                 self._at(self._frame)
                 S.log_event(self.rec, "recording_stopped")
                 close_recording(self.rec)
+                if self.path is not None:
+                    commit_file(partial_path(self.path), self.path)
         return self.path

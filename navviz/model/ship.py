@@ -26,7 +26,7 @@ from pathlib import Path
 import torch
 
 from navviz.errors import NavvizError
-from navviz.model import BASELINES, SHIPPED, WEIGHTS_DIR
+from navviz.model import ABLATIONS, SHIPPED, WEIGHTS_DIR
 from navviz.model.cache import sessions_samples
 from navviz.model.checkpoint import load_networks, save_checkpoint
 from navviz.model.config import DiscriminatorConfig, GeneratorConfig, TrainConfig
@@ -133,15 +133,15 @@ def row_weight(folders: list[Path]) -> tuple[float, ...]:
     return ground_row_weight(calib, GENERATOR.input_hw, ROW_WEIGHT_REF_M, ROW_WEIGHT_MAX)
 
 
-# The baselines train a variant's data without the adversarial term: name -> (variant, recon loss).
-BASELINE_OF = {"l1_only": ("rand_per", "l1"),  # L1 alone (pix2pix's L1 term without its GAN term)
+# The ablations train a recipe's data without the adversarial term: name -> (recipe, recon loss).
+ABLATION_OF = {"l1_only": ("rand_per", "l1"),  # L1 alone (pix2pix's L1 term without its GAN term)
                "bce_only": ("basic", RECON_LOSS)}  # the GAN ablation under our loss: basic minus the GAN
-assert tuple(BASELINE_OF) == BASELINES
+assert tuple(ABLATION_OF) == ABLATIONS
 # The paper's own recipe, registered explicitly (trainable, not shipped until the retrain):
 # pix2pix's objective cGAN + lambda L1 (lambda 100) at lr 2e-4, on basic's data, with a
 # uniform loss over the rows (no ground-distance weights), at basic's step budget; so the
 # deviations above are measured against the paper's objective, not only against each other.
-PAPER_RECIPES = {"paper": TrainConfig(variant="basic", gan_weight=1.0, recon_loss="l1", lambda_l1=100.0, lr=2e-4,
+PAPER_RECIPES = {"paper": TrainConfig(recipe="basic", gan_weight=1.0, recon_loss="l1", lambda_l1=100.0, lr=2e-4,
                                       flip_prob=FLIP_PROB, epochs=EPOCHS, epochs_decay=EPOCHS_DECAY)}
 TRAINABLE = (*SHIPPED, *PAPER_RECIPES)
 
@@ -157,8 +157,8 @@ def model_config(name: str, epochs: int | None = None, epochs_decay: int | None 
         paper = PAPER_RECIPES[name]
         return replace(paper, epochs=paper.epochs if epochs is None else epochs,
                        epochs_decay=paper.epochs_decay if epochs_decay is None else epochs_decay, seed=seed)
-    variant, recon = BASELINE_OF.get(name, (name, RECON_LOSS))
-    return TrainConfig(variant=variant, gan_weight=0.0 if name in BASELINE_OF else 1.0, recon_loss=recon, lr=LR,
+    recipe, recon = ABLATION_OF.get(name, (name, RECON_LOSS))
+    return TrainConfig(recipe=recipe, gan_weight=0.0 if name in ABLATION_OF else 1.0, recon_loss=recon, lr=LR,
                        flip_prob=FLIP_PROB,
                        epochs=own[0] if epochs is None else epochs,
                        epochs_decay=own[1] if epochs_decay is None else epochs_decay, row_weight=weights,

@@ -2,21 +2,21 @@
 
 from __future__ import annotations
 
-from navviz.model import RECIPES, SHIPPED
-from navviz.model.ship import BASELINE_OF, LR, PAPER_RECIPES, TRAINABLE, model_config, training_drives
+from navviz.model import SHIPPED, TRAINABLE_ONLY
+from navviz.model.ship import ABLATION_OF, LR, PAPER_RECIPES, TRAINABLE, model_config, training_drives
 from navviz.sim.layout import TEST_WORLDS, TRAIN_WORLDS, VAL_WORLDS
 
 
 def test_the_papers_recipe_is_cgan_plus_l1_at_its_learning_rate() -> None:
-    assert tuple(PAPER_RECIPES) == RECIPES and set(TRAINABLE) == set(SHIPPED) | set(RECIPES)
+    assert tuple(PAPER_RECIPES) == TRAINABLE_ONLY and set(TRAINABLE) == set(SHIPPED) | set(TRAINABLE_ONLY)
     cfg = model_config("paper")
     assert (cfg.gan_weight, cfg.recon_loss, cfg.lambda_l1, cfg.lr) == (1.0, "l1", 100.0, 2e-4)
     assert cfg.row_weight == ()  # uniform loss over the rows, as pix2pix
     basic = model_config("basic")
-    assert (cfg.variant, cfg.epochs, cfg.epochs_decay) == (basic.variant, basic.epochs, basic.epochs_decay)  # same budget
+    assert (cfg.recipe, cfg.epochs, cfg.epochs_decay) == (basic.recipe, basic.epochs, basic.epochs_decay)  # same budget
     assert basic.lr == LR != cfg.lr
     l1 = model_config("l1_only")  # what l1_only is: L1 without the GAN term
-    assert (l1.gan_weight, l1.recon_loss, l1.variant) == (0.0, "l1", BASELINE_OF["l1_only"][0])
+    assert (l1.gan_weight, l1.recon_loss, l1.recipe) == (0.0, "l1", ABLATION_OF["l1_only"][0])
     assert model_config("paper", seed=3).seed == 3
 
 

@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from navviz.log.live import LiveViewer
 from navviz.log.recorder import SessionRecorder
-from navviz.log.recording import FrameProducts
+from navviz.log.recording import LoggedFrame
 from navviz.ui.panels.common import from_user
 from navviz.ui.pipeline import FrameResult
 from navviz.ui.state import AppState
@@ -19,10 +20,10 @@ from navviz.ui.state import AppState
 class Live:
     """The one live viewer of the app (shared by every tab; started on demand)."""
 
-    viewer: Any = None
+    viewer: LiveViewer | None = None
     lock: threading.Lock = field(default_factory=threading.Lock)
 
-    def get(self) -> Any:
+    def get(self) -> LiveViewer:
         with self.lock:
             if self.viewer is None:
                 self.viewer = LiveViewer.start()
@@ -34,8 +35,8 @@ class Handles:
     toggle: Any
     live: Any
     info: Any
-    recorder: Any = None
-    last_path: Any = None
+    recorder: SessionRecorder | None = None
+    last_path: Path | None = None
 
 
 def build(client: Any, state: AppState, live: Live) -> Handles:
@@ -74,9 +75,9 @@ def update(h: Handles, state: AppState, res: FrameResult | None, live: Live) -> 
         h.recorder.frame(res.frame, products(res))
 
 
-def products(res: FrameResult) -> Any:
+def products(res: FrameResult) -> LoggedFrame:
     """What the page computed for a frame, in navviz.log's terms."""
-    return FrameProducts(
+    return LoggedFrame(
         instruction_rgb=res.instructions[0], fake=None if res.sources[0] == "route" else res.sources[0],
         instruction_xy_m=res.instruction_center_xy_m, path_prob=res.path_probs[0], path_mask=res.real_mask,
         cost_map=res.cost_map, human_future_xy_vehicle_m=res.future_vehicle_xy_m,
