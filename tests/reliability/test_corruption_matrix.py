@@ -25,7 +25,8 @@ COMMANDS: dict[str, list[str]] = {
     "costmap": ["costmap", "{s}", "--frame", str(FRAME), "--out", "{o}/cost.png"],
     "export-rrd": ["export-rrd", "{s}", "--frames", "0:2", "--laser-stride", "4", "--out", "{o}/x.rrd"],
 }
-TIMEOUT_S = 90.0  # a hang is a run past this; the slowest clean run takes a few seconds
+TIMEOUT_S = 240.0  # a hang is a run past this; the slowest clean run (export-rrd) takes ~8 s on a quiet
+# 2-core machine and 60-90 s on one loaded 12-fold
 
 
 @pytest.fixture(scope="module")
