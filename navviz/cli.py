@@ -13,6 +13,7 @@ import sys
 from navviz import __version__
 from navviz.commands import (
     costmap_cmds,
+    drive_cmds,
     evaluate_cmds,
     import_cmds,
     log_cmds,
@@ -25,7 +26,7 @@ from navviz.commands import (
 from navviz.errors import NavvizError
 
 COMMAND_MODULES = (session_cmds, sim_cmds, import_cmds, maps_cmds, route_cmds, log_cmds, model_cmds, costmap_cmds,
-                   evaluate_cmds)
+                   evaluate_cmds, drive_cmds)
 
 
 def build_parser() -> argparse.ArgumentParser:
