@@ -16,9 +16,9 @@ from pathlib import Path
 import pytest
 
 from navviz.evaluate.run import compliance_rows
+from navviz.frame import FrameStages, Predictors
 from navviz.model import DEFAULT_VARIANT, Predictor, shipped_weights
 from navviz.model.baselines import BlankInstruction
-from navviz.route import InstructionRenderer, load_alignment
 from navviz.session import Session
 from navviz.sim import SimConfig, simulate
 
@@ -32,10 +32,9 @@ def probe_drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_the_shipped_default_follows_the_probes_and_a_blank_instruction_does_not(probe_drive: Path) -> None:
     session = Session.open(probe_drive)
-    alignment, _ = load_alignment(probe_drive)
-    renderer = InstructionRenderer.for_session(session, alignment.settings)
     default = Predictor.load(shipped_weights(DEFAULT_VARIANT))
-    rows = compliance_rows(session, alignment, {"default": default, "blank": BlankInstruction(default)}, renderer)
+    stages = FrameStages.open(session, Predictors({"default": default, "blank": BlankInstruction(default)}))
+    rows = compliance_rows(stages, ["default", "blank"])
     probes = [r for r in rows if r["model"] == "default"]
     assert len({r["frame"] for r in probes}) == 2 and len(probes) == 4
     assert {r["told"] for r in probes} == {"left", "straight"}
