@@ -108,9 +108,9 @@ def test_leaving_the_map_keeps_the_partial_run_marked(tmp_path) -> None:
 
 
 def test_the_web_tool_core_replays_the_run(oracle_run) -> None:
-    from navviz.ui import pipeline, seams
+    from navviz.ui import pipeline
 
     ctx = pipeline.DriveContext.open(Session.open(oracle_run.folder))
-    res = pipeline.compute_frame(ctx, 5, pipeline.Probe(variant="geometric"), seams.Predictors())
+    res = pipeline.compute_frame(ctx, 5, pipeline.Probe(variant="geometric"))
     assert res.image.shape == (48, 96, 3) and res.cost_map is not None
     assert np.isfinite(res.metrics["gps_error_m"])
