@@ -54,6 +54,14 @@ def _stdout_closed() -> int:
     return 141  # 128 + SIGPIPE, what a shell reports for a command killed by a closed pipe
 
 
+def _os_reason(exc: OSError) -> str:
+    """The problem of an OSError in words; mkdir's "File exists" for a file standing where an
+    output folder must go says what is really wrong."""
+    if isinstance(exc, FileExistsError) and exc.filename and not os.path.isdir(exc.filename):
+        return "Not a directory (a file stands where the output folder must be)"
+    return exc.strerror or str(exc)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one subcommand; returns the process exit code.
 
@@ -72,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         return _stdout_closed()
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
-        print(f"navviz {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        print(f"navviz {args.command}: error: {where}{_os_reason(exc)}", file=sys.stderr)
         return 1
     except MemoryError:
         print(f"navviz {args.command}: error: out of memory (is an input far larger than it should be?)",

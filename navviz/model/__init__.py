@@ -24,12 +24,14 @@ from navviz.model.config import (
 
 # Everything that needs torch is imported on first use (PEP 562), so ``import navviz.cli``
 # and the configs stay light: every ``navviz`` command would otherwise pay torch's import.
+# No name here may be a submodule's name: importing ``navviz.model.train`` sets the package
+# attribute ``train`` to the module, so the function is ``navviz.model.train.train``.
 _LAZY = {
     "CheckpointError": "checkpoint", "CheckpointInfo": "checkpoint", "load_networks": "checkpoint",
     "read_info": "checkpoint", "save_checkpoint": "checkpoint",
     "RECIPE_OFFSETS": "dataset", "PathDataset": "dataset", "Sample": "dataset", "SampleArrays": "dataset",
     "build_discriminator": "networks", "build_generator": "networks", "count_parameters": "networks",
-    "Predictor": "predictor", "InputError": "preprocess", "TrainResult": "train", "train": "train",
+    "Predictor": "predictor", "InputError": "preprocess", "TrainResult": "train",
 }
 
 
@@ -80,5 +82,5 @@ __all__ = [
     "CheckpointInfo", "DiscriminatorConfig", "GeneratorConfig", "InputError", "ModelConfigError", "PathDataset",
     "Predictor", "Sample", "SampleArrays", "TrainConfig", "TrainResult", "Recipe", "build_discriminator",
     "build_generator", "count_parameters", "load_networks", "read_info", "save_checkpoint", "shipped_weights",
-    "train", "unet_256",
+    "unet_256",
 ]

@@ -10,7 +10,8 @@ import torch
 sys.path.insert(0, str(Path(__file__).parent))
 from synthetic import synthetic_samples  # noqa: E402
 
-from navviz.model import DiscriminatorConfig, GeneratorConfig, TrainConfig, train  # noqa: E402
+from navviz.model import DiscriminatorConfig, GeneratorConfig, TrainConfig  # noqa: E402
+from navviz.model.train import train  # noqa: E402
 
 if __name__ == "__main__":
     torch.set_num_threads(1)

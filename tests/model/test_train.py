@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 import torch
 
-from navviz.model import DiscriminatorConfig, GeneratorConfig, ModelConfigError, Predictor, TrainConfig, train
+from navviz.model import DiscriminatorConfig, GeneratorConfig, ModelConfigError, Predictor, TrainConfig
 from navviz.model.checkpoint import load_networks, load_train_state, read_info
+from navviz.model.train import train
 
 GEN = GeneratorConfig((32, 64), ngf=8, depth=5, dropout_blocks=1)
 DISC = DiscriminatorConfig(ndf=8, n_layers=2)
