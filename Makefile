@@ -24,7 +24,7 @@ run: $(STAMP) sessions/demo/manifest.json
 	$(BIN)/python app.py --sessions sessions --session demo
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=20
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
