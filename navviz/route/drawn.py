@@ -11,16 +11,15 @@ pins it had to drop so the caller can list them.
 
 from __future__ import annotations
 
-import fcntl
+import contextlib
 import json
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from navviz.atomic import exclusive_lock
 from navviz.errors import MapError, NavvizError, SessionError
 from navviz.maps.routefile import straight_runs
 from navviz.route.align import Alignment, AlignSettings, Pin, align_session, session_route_points
@@ -81,14 +80,9 @@ def route_revision(folder: Path | str) -> int:
         raise SessionError(path, f"malformed route ({exc!r}); it was left as it is") from None
 
 
-@contextmanager
-def _locked(folder: Path) -> Iterator[None]:
-    with open(folder / LOCK_FILE, "a+b") as f:
-        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+def _locked(folder: Path) -> contextlib.AbstractContextManager[None]:
+    """An exclusive lock on the session's file (other processes wait)."""
+    return exclusive_lock(folder / LOCK_FILE)
 
 
 def save_route(folder: Path | str, route: DrawnRoute, expected_revision: int, source: str = "") -> int:

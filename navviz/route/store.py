@@ -17,17 +17,16 @@ process that is gone) are deleted at the next save too.
 
 from __future__ import annotations
 
-import fcntl
+import contextlib
 import json
 import os
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from navviz.atomic import exclusive_lock, fsync_path
 from navviz.errors import NavvizError, SessionError
 from navviz.route.align import Alignment, AlignSettings, Pin
 from navviz.session import Session, atomic_write_bytes
@@ -112,23 +111,12 @@ def alignment_history(folder: Path | str) -> list[int]:
     return sorted(int(p.stem[4:]) for p in h.glob("rev_*.json") if p.stem[4:].isdigit()) if h.is_dir() else []
 
 
-def _fsync_dir(folder: Path) -> None:
-    fd = os.open(folder, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+_fsync_dir = fsync_path
 
 
-@contextmanager
-def _locked(folder: Path) -> Iterator[None]:
-    """An exclusive lock on the session's alignment (other processes wait)."""
-    with open(folder / LOCK_FILE, "a+b") as f:
-        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+def _locked(folder: Path) -> contextlib.AbstractContextManager[None]:
+    """An exclusive lock on the session's file (other processes wait)."""
+    return exclusive_lock(folder / LOCK_FILE)
 
 
 def current_revision(folder: Path | str) -> int:
