@@ -56,7 +56,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="frame I matches route point J (repeatable)")
     p.add_argument("--break", dest="breaks", action="append", type=_pin("break"), default=[], metavar="I:J",
                    help="frame I starts a new piece at route point J, e.g. a revisited stretch (repeatable)")
-    p.add_argument("--keep-pins", action="store_true", help="also keep the pins of the saved alignment")
+    p.add_argument("--keep-pins", action="store_true",
+                   help="keep the saved alignment's pins (the default; kept for old scripts)")
+    p.add_argument("--drop-pins", action="store_true",
+                   help="start from no pins: the saved alignment's hand pins are dropped (says how many)")
     p.add_argument("--spacing", type=float, default=2.0, metavar="M", help="route point spacing, metres (2)")
     p.add_argument("--source", choices=("pose", "gps"), default="pose", help="trajectory: precise poses or GPS")
     p.add_argument("--fixed-start", action="store_true", help="the drive starts at the route's first point")
@@ -98,22 +101,32 @@ def run_align(args: argparse.Namespace) -> int:
                              source=args.source)
     pins = list(args.pin) + list(args.breaks)
     revision = current_revision(session.folder)
-    if args.keep_pins:
-        saved = read_alignment(session.folder)
-        given = {p.frame for p in pins}
-        pins += [p for p in (saved[0].pins if saved else ()) if p.frame not in given]
+    if args.keep_pins and args.drop_pins:
+        raise NavvizError("give either --keep-pins or --drop-pins, not both")
+    saved = read_alignment(session.folder)
+    saved_pins = tuple(saved[0].pins) if saved else ()
+    given = {p.frame for p in pins}
+    kept = [p for p in saved_pins if p.frame not in given]
+    dropped = len(kept) if args.drop_pins else 0
+    if not args.drop_pins:  # hand pins saved from the page are kept unless asked (history has them too)
+        pins += kept
     t0 = time.perf_counter()
     al = align_session(session, tuple(pins), settings)
     solve_s = time.perf_counter() - t0
     new_rev = None if args.dry_run else save_alignment(session.folder, al, expected_revision=revision)
     out = {"session": str(session.folder), "frames": al.num_frames, "pins": [p.to_dict() for p in al.pins],
            "settings": settings.to_dict(), "cost_m": al.cost_m, "solve_s": round(solve_s, 4),
-           "revision": new_rev, "quality": quality_of(session, al)}
+           "revision": new_rev, "quality": quality_of(session, al), "saved_pins_dropped": dropped}
     if args.json:
         print(json.dumps(out, indent=1))
         return 0
     print(f"{session.name}: {al.num_frames} frames aligned in {solve_s * 1000:.0f} ms, "
           f"{len(al.pins)} pins, DTW cost {al.cost_m:.1f} m")
+    if dropped:
+        print(f"  dropped {dropped} saved pin{'s' if dropped != 1 else ''} (--drop-pins; "
+              f"alignment.history/ keeps the revision that had them)")
+    elif kept:
+        print(f"  kept {len(kept)} saved pin{'s' if len(kept) != 1 else ''} (--drop-pins to start without)")
     print("  not saved (--dry-run)" if new_rev is None else f"  saved {session.folder / 'alignment.json'} "
           f"revision {new_rev}")
     q = out["quality"]

@@ -23,6 +23,22 @@ def test_align_saves_pins_and_prints_quality(tiny_session: Path, capsys) -> None
     assert "outside" in capsys.readouterr().err
 
 
+def test_align_keeps_saved_pins_unless_told_and_says_how_many_it_drops(tiny_session: Path, capsys) -> None:  # noqa: ANN001
+    """Issue 21, 6: re-aligning without --keep-pins silently dropped the pins saved from the page."""
+    assert main(["align", str(tiny_session), "--pin", "5:3", "--pin", "12:8"]) == 0  # as the page saves them
+    capsys.readouterr()
+    assert main(["align", str(tiny_session), "--spacing", "2.0"]) == 0
+    assert "kept 2 saved pins" in capsys.readouterr().out
+    saved = read_alignment(tiny_session)[0]
+    assert {(p.frame, p.route_index) for p in saved.pins} == {(5, 3), (12, 8)}
+    assert main(["align", str(tiny_session), "--pin", "12:9", "--json"]) == 0  # a given pin wins on its frame
+    assert {(p["frame"], p["route_index"]) for p in json.loads(capsys.readouterr().out)["pins"]} == {(5, 3), (12, 9)}
+    assert main(["align", str(tiny_session), "--drop-pins"]) == 0
+    assert "dropped 2 saved pins" in capsys.readouterr().out
+    assert read_alignment(tiny_session)[0].pins == ()
+    assert main(["align", str(tiny_session), "--drop-pins", "--keep-pins"]) == 1
+
+
 def test_instruction_writes_a_png_and_explains_levels(tiny_session: Path, tmp_path: Path, capsys) -> None:  # noqa: ANN001
     out = tmp_path / "inst.png"
     assert main(["instruction", str(tiny_session), "--frame", "3", "--level", "hard", "--fake", "left",
