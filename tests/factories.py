@@ -35,8 +35,11 @@ def tiny_calibration(h: int = 64, w: int = 96) -> Calibration:
     return Calibration(K, np.zeros(5), (h, w), T_cam, T_laser)
 
 
-def write_tiny_session(folder: Path, frames: int = 20, h: int = 64, w: int = 96, seed: int = 0) -> Path:
-    """A straight drive east at 5 m/s with random images and laser points, GPS at 2 Hz."""
+def write_tiny_session(folder: Path, frames: int = 20, h: int = 64, w: int = 96, seed: int = 0,
+                       map_rgb: np.ndarray | None = None, extra_points_vehicle_m: np.ndarray | None = None) -> Path:
+    """A straight drive east at 5 m/s with random images and laser points, GPS at 2 Hz.
+    ``map_rgb``: an (80, 160, 3) uint8 map instead of the plain grey one (0.5 m/px, x -20..60 m,
+    y 20..-20 m); ``extra_points_vehicle_m``: (n, 3) returns added to every scan."""
     rng = np.random.default_rng(seed)
     dt = 0.1
     stamps = 100.0 + dt * np.arange(frames)
@@ -45,6 +48,9 @@ def write_tiny_session(folder: Path, frames: int = 20, h: int = 64, w: int = 96,
             img = rng.integers(0, 255, (h, w, 3), dtype=np.uint8)
             n = int(rng.integers(50, 100))
             pts = rng.normal(0, 5, (n, 3)).astype(np.float32)
+            if extra_points_vehicle_m is not None:
+                pts = np.concatenate([pts, np.asarray(extra_points_vehicle_m, np.float32)])
+                n = len(pts)
             scan = LaserScan(pts, rng.integers(0, 255, n, dtype=np.uint8), rng.integers(0, 16, n, dtype=np.uint8))
             classes = np.full((h, w), 1, np.uint8)
             wr.add_frame(float(stamps[i]), img, scan, truth_classes=classes, truth_route_s_m=5.0 * dt * i)
@@ -54,7 +60,7 @@ def write_tiny_session(folder: Path, frames: int = 20, h: int = 64, w: int = 96,
         lat_lon = np.stack([30.0 + gps_enu[:, 1] / 111_000.0, 120.0 + gps_enu[:, 0] / 96_000.0], 1)
         res = 0.5
         A = np.array([[res, 0, -20.0], [0, -res, 20.0]])
-        map_rgb = np.full((80, 160, 3), 230, np.uint8)
+        map_rgb = np.full((80, 160, 3), 230, np.uint8) if map_rgb is None else map_rgb
         route = DrawnRoute(np.array([[40.0, 40.0], [80.0, 40.0], [120.0, 40.0]]), (HeadingLabel(0, 2, 0.0),))
         wr.finish(
             name=folder.name, provenance=Provenance("simulator", "tests.conftest", {"seed": seed}),

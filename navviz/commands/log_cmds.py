@@ -35,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "rerun-sdk (on 127.0.0.1). Runs each frame through the installed stages: instruction, model "
         "prediction, weak label, cost map and planned path, per-frame metrics.")
     p.add_argument("session", help="session folder")
-    p.add_argument("--out", help="the .rrd file to write (required unless --serve)")
+    p.add_argument("--out", help="the .rrd file to write (the same as rerun's --save)")
     p.add_argument("--frames", type=_frames, default=None, metavar="A:B", help="frame range, B exclusive (default: all)")
     p.add_argument("--variant", default=None,
                    help="model variant (basic, rand_navi, rand_per...), a .safetensors checkpoint, or 'geometric' "
@@ -54,8 +54,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--sensors-only", action="store_true", help="log the recorded streams only (no stages)")
     p.add_argument("--no-map-3d", action="store_true", help="do not lay the map image on the 3D ground")
     p.add_argument("--summary", action="store_true", help="print the entity tree of the written file")
-    p.add_argument("--serve", action="store_true",
-                   help="serve live (gRPC + web viewer on 127.0.0.1) instead of writing a file; Ctrl-C stops")
+    # rerun's standard script options (--headless --connect --serve --url --save --stdout), as
+    # every rerun example takes them; --serve here binds 127.0.0.1 only (see navviz.log.live)
+    rr_opts = p.add_argument_group("rerun options (rerun's standard script arguments)")
+    _rerun_script_args(rr_opts)
     p.add_argument("--serve-for", type=float, default=0.0, metavar="S",
                    help="with --serve: stop after S seconds (default 0: until Ctrl-C)")
     p.add_argument("--grpc-port", type=int, default=None, help="with --serve: gRPC port (default: a free one)")
@@ -74,25 +76,53 @@ def _config(args: argparse.Namespace):  # noqa: ANN202
                         products=not args.sensors_only, map_in_3d=not args.no_map_3d)
 
 
+def _rerun_script_args(group: argparse._ArgumentGroup) -> None:
+    """rerun's ``script_add_args`` (the arguments of every rerun script), on ``group``."""
+    import rerun as rr
+
+    rr.script_add_args(group)
+
+
+DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"  # a native viewer's default (``rerun``)
+
+
+def sinks_of(args: argparse.Namespace) -> tuple[str | None, str | None]:
+    """(.rrd path, gRPC URL) from rerun's script options: ``--save``/``--out`` a file, and/or
+    ``--connect`` (to ``--url``, default a native viewer on this machine) to stream into a
+    running viewer (or one behind an SSH tunnel). ``--serve`` is handled by the caller."""
+    if args.stdout:
+        raise NavvizError("export-rrd: --stdout is not supported; use --save FILE or --connect")
+    if args.out is not None and args.save is not None and args.out != args.save:
+        raise NavvizError("export-rrd: --out and --save name two files; give one")
+    path = args.out if args.out is not None else args.save
+    url = args.url if args.url is not None else (DEFAULT_CONNECT_URL if args.connect else None)
+    if url is not None and not url.startswith(("rerun://", "rerun+http://", "rerun+https://")):
+        raise NavvizError(f"export-rrd: --url {url!r}: expected rerun+http://HOST:PORT/proxy")
+    if args.serve and (path is not None or url is not None):
+        raise NavvizError("export-rrd: --serve starts its own viewer; give it without --save/--out/--connect")
+    if not args.serve and path is None and url is None:
+        raise NavvizError("export-rrd: give --save FILE (or --out FILE), --connect [--url URL], or --serve")
+    return path, url
+
+
 def run_export(args: argparse.Namespace) -> int:
     from navviz.log.export import export_session
 
-    if args.serve == (args.out is not None):
-        raise NavvizError("export-rrd: give exactly one of --out FILE or --serve")
+    path, url = sinks_of(args)
     config = _config(args)
     if args.serve:
         return _serve(args, config)
-    res = export_session(args.session, args.out, config, progress=True)
-    _report(res)
-    if args.summary:
+    res = export_session(args.session, path, config, grpc_url=url, progress=True)
+    _report(res, url)
+    if args.summary and res.path is not None:
         from navviz.log.readback import entity_tree, read_rrd
 
         print(entity_tree(read_rrd(res.path)))
     return 0
 
 
-def _report(res) -> None:  # noqa: ANN001
-    where = res.path if res.path is not None else "the live viewer"
+def _report(res, url: str | None = None) -> None:  # noqa: ANN001
+    where = " and ".join(str(w) for w in (res.path, url) if w is not None) or "the live viewer"
     print(f"wrote {res.frames} frames to {where} in {res.seconds:.1f} s (path model: {res.variant or 'none'})")
     if res.missing:
         print(f"not logged (not found): {', '.join(res.missing)}")

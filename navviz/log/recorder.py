@@ -57,13 +57,15 @@ class SessionRecorder:
 
     @classmethod
     def start(cls, session: Session, path: Path | str | None = "default", live: LiveViewer | None = None,
-              route_xy_m: Any = None, alignment_xy_m: Any = None) -> SessionRecorder:
-        """Start recording to ``path`` ("default": ``default_recording_path``; None: live only)."""
+              route_xy_m: Any = None, alignment_xy_m: Any = None, frame: int = 0) -> SessionRecorder:
+        """Start recording to ``path`` ("default": ``default_recording_path``; None: live only)
+        at ``frame``, the one the user is looking at (where "recording_started" lands)."""
         rrd = default_recording_path(session) if path == "default" else (None if path is None else Path(path))
         rec = new_recording(f"{session.name} (web tool)", rrd_path=rrd,
                             grpc_url=None if live is None else live.grpc_url, log_time=True)
         log_session_static(rec, session, route_xy_m, alignment_xy_m)
         recorder = cls(rec, session, rrd)
+        recorder._frame = int(frame)
         recorder.event("recording_started", session=session.name)
         return recorder
 

@@ -8,6 +8,7 @@ sessions root.
 from __future__ import annotations
 
 import argparse
+import signal
 import threading
 import time
 from dataclasses import dataclass, field
@@ -121,11 +122,18 @@ def main(argv: list[str] | None = None) -> int:
     if not args.sessions.is_dir():
         print(f"app.py: error: {args.sessions}: sessions root does not exist (run `make demo`)")
         return 1
+    signal.signal(signal.SIGTERM, _interrupt)  # a service manager's stop: the same clean exit as Ctrl+C
     app = build_app(args.sessions, args.session, args.host, args.port, verbose=True)
-    print(f"navviz: serving http://{args.host}:{app.server.get_port()} (sessions from {args.sessions})")
+    print(f"navviz: serving http://{args.host}:{app.server.get_port()} (sessions from {args.sessions})", flush=True)
     try:
         while True:
             time.sleep(3600)
     except KeyboardInterrupt:
+        pass
+    finally:  # the live Rerun viewer is a child process holding two ports: it stops with the app
         app.stop()
     return 0
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt

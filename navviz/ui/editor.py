@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 
-from navviz.errors import NavvizError
 from navviz.geometry import T_world_vehicle
 from navviz.ui import seams
 from navviz.ui.pipeline import DriveContext
@@ -134,8 +133,10 @@ def reload(state: AppState) -> None:
 
 
 def ground_click(state: AppState, x_m: float, y_m: float, client: Any = None) -> None:
-    """A click on the ground map at vehicle-frame (x, y): select the nearest frame, or
-    pin / break the current frame at the nearest route point (per ``state.click_mode``)."""
+    """A shift+click on the ground map at vehicle-frame (x, y): select the nearest frame, or
+    choose the nearest route point for the current frame's pin / break (per
+    ``state.click_mode``). A click never edits the alignment by itself: the chosen route
+    point shows in the editor, and "Pin" / "Break here" (or P / B) applies it."""
     with state.lock:
         ctx = state.ctx
         if ctx is None:
@@ -147,11 +148,6 @@ def ground_click(state: AppState, x_m: float, y_m: float, client: Any = None) ->
             state.set(frame=int(np.argmin(d)), playing=False)
             return
         k = int(np.argmin(np.linalg.norm(ctx.rp.xy_m - xy_world, axis=1)))
-        state.selected_route_index = k
-        try:
-            pin(state, state.frame, k, "break" if state.click_mode.startswith("break") else "pin")
-        except NavvizError as exc:
-            state.edit.message = f"cannot pin: {exc}"
-            state.set()
-            if client is not None:
-                client.add_notification("Cannot pin", str(exc), color="red", auto_close_seconds=8)
+        what = "Break here" if state.click_mode.startswith("break") else "Pin"
+        state.edit.message = f"route point {k} chosen for frame {state.frame}: press \"{what}\" to apply"
+        state.set(selected_route_index=k)

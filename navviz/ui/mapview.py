@@ -84,15 +84,17 @@ class MapCanvas:
         return out
 
     def ground_texture(self, pose_xyyaw: np.ndarray, extent_m: float, size_px: int) -> np.ndarray:
-        """The map around the vehicle in the vehicle frame: column -> +x (forward), row
-        down -> -y (right); the texture of a plane of ``extent_m`` centred on the vehicle."""
+        """The map around the vehicle in the vehicle frame, as viser lays an image on its
+        plane (``add_image``: a three.js plane turned by pi about x, so column -> +x and row
+        down -> +y): column -> +x (forward), row down -> +y (left). The texture of a plane of
+        ``extent_m`` centred on the vehicle."""
         x, y, yaw = (float(v) for v in pose_xyyaw)
         mpp = extent_m / size_px
         h = size_px / 2
         c, s = np.cos(yaw), np.sin(yaw)
 
         def world(a: float, b: float) -> np.ndarray:
-            vx, vy = (a - h) * mpp, (h - b) * mpp
+            vx, vy = (a - h) * mpp, (b - h) * mpp
             return np.array([x + c * vx - s * vy, y + s * vx + c * vy])
 
         px = _affine_world_to_px(self.georef, np.stack([world(0, 0), world(1, 0), world(0, 1)]))

@@ -18,6 +18,7 @@ Speed (issue 6: <= 50 ms from a control change to the views, >= 20 frames/s play
 from __future__ import annotations
 
 import copy
+import logging
 import threading
 import time
 from collections import OrderedDict, deque
@@ -48,6 +49,8 @@ from navviz.ui.pipeline import (
 from navviz.ui.seams import Predictors
 from navviz.ui.sessions import resolve_session
 from navviz.ui.state import AppState, Player, Refresher
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -85,6 +88,8 @@ class Page:
         self.compute_cpu_ms: deque[dict[str, float]] = deque(maxlen=2000)  # stage CPU times per computed result
         self.prefetch_hits = 0
         self._closed = False
+        self._drive_shown = False  # the views show a drive (cleared when a broken one is chosen)
+        self.problem: str | None = None  # the last redraw's error, shown in the page (None: drew fine)
         self._draw_lock = threading.Lock()
         if session_name:
             self.open_session(self.state, session_name, notify=False)
@@ -98,9 +103,7 @@ class Page:
             editor_panel.build(client, self.state),
             record.build(client, self.state, self.live),
         )
-        client.camera.up_direction = (0.0, 0.0, 1.0)
-        client.camera.position = (-14.0, 0.0, 11.0)
-        client.camera.look_at = (10.0, 0.0, 0.0)
+        scene.chase_view(client)
         self.refresher = Refresher(self.state, self.draw)
         self.player = Player(self.state, self.refresher, self.camera_rate_hz)
         self.state.set()  # first draw
@@ -194,7 +197,7 @@ class Page:
             return None
         real = None
         if self.labels is not None:
-            real = self.labels.peek(state.frame) if state.playing else self.labels.get(state.frame)
+            real = self._label(state, state.frame)
         key = self.result_key(ctx, state.frame, state.probe, real is not None)
         with self._cache_lock:
             hit = self._results.get(key)
@@ -207,16 +210,31 @@ class Page:
                 res = pending.result()
                 self.prefetch_hits += 1
                 return res
-            except NavvizError:
-                pass  # computed again below, where the error reaches the page
+            except Exception:  # noqa: BLE001 - computed again below, where the error reaches the page
+                pass
         return self._compute(ctx, state.frame, state.probe, real, key)
+
+    def _label(self, state: AppState, frame: int) -> np.ndarray | None:
+        """The weak label of ``frame`` if the page has it: while recording, always (computed
+        now: a recording carries every frame's metrics); while playing, only if already
+        computed (the labels would compete with the redraws for the CPU); else queued."""
+        try:
+            if state.recording:
+                return self.labels.compute_now(frame)
+        except Exception:  # noqa: BLE001 - a frame without a label is recorded without the label metrics
+            return None
+        return self.labels.peek(frame) if state.playing else self.labels.get(frame)
 
     def _prefetch(self, state: AppState) -> None:
         """While playing: compute the next frame on the worker while this one is pushed."""
         ctx, nxt = state.ctx, state.frame + 1
         if ctx is None or nxt >= ctx.session.num_frames:
             return
-        real = self.labels.peek(nxt) if self.labels is not None else None
+        real = None
+        if self.labels is not None:
+            real = self.labels.peek(nxt)
+            if real is None and state.recording and not self.labels.has(nxt):
+                return  # computed with its label on the refresher when it is shown
         key = self.result_key(ctx, nxt, state.probe, real is not None)
         with self._cache_lock:
             if key in self._results or key in self._pending:
@@ -234,50 +252,79 @@ class Page:
             self._pending[key] = self._prefetcher.submit(job)
 
     def draw(self, state: AppState) -> None:
-        """Recompute through the core and push the views that changed (runs on the refresher thread)."""
+        """Recompute through the core and push the views that changed (runs on the refresher
+        thread). Any exception is shown in the page and the tab keeps working: the next
+        change (a step, a probe) draws again."""
         with state.lock:
             state = copy.copy(state)  # a snapshot: callbacks may change the live state meanwhile
             state.edit = copy.copy(state.edit)
         with self._draw_lock:
             if self._closed:  # the tab went away (a label or playback may still ask for a redraw)
                 return
+            problem = None
             try:
                 res = self.result(state)
-            except NavvizError as exc:
-                state.error, res = str(exc), None
-            if res is not None and state.playing:
-                self._prefetch(state)
-            t_push = time.perf_counter()
-            cpu: dict[str, float] = {}
-            c = time.thread_time()
-
-            def lap(part: str) -> None:
-                nonlocal c
-                now = time.thread_time()
-                cpu[part] = 1000.0 * (now - c)
-                c = now
-
+            except Exception as exc:  # noqa: BLE001 - shown in the page; the tab goes on
+                problem, res = self._problem(state, "compute", exc), None
             try:
-                with self.client.atomic():
-                    sessions.update(self.h.sessions, state)
-                    timeline.update(self.h.timeline, state)
-                    probing.update(self.h.probing, state)
-                    editor_panel.update(self.h.editor, state)
-                    lap("panels")
-                    if res is not None and self.canvas is not None:
-                        views.update(self.h.views, state, res, self.canvas, self.shown)
-                        lap("views")
-                        scene.update(self.client, self.h.scene, state, res, self.canvas, self.shown)
-                        lap("scene")
-                    record.update(self.h.record, state, res, self.live)
-                    lap("record")
-            except BaseException:
+                self._push(state, res, problem)
+            except Exception as exc:  # noqa: BLE001 - shown in the page; the tab goes on
                 self.shown.forget()  # a view may not have been sent: push them all next time
-                raise
-            lap("send")  # leaving atomic(): the messages are handed to the websocket thread
-            self.last_result = res
-            self.push_ms.append(1000.0 * (time.perf_counter() - t_push))
-            self.push_cpu_ms.append(cpu)
+                self._show_problem(self._problem(state, "draw", exc))
+
+    def _problem(self, state: AppState, stage: str, exc: BaseException) -> str:
+        """The one-line message of a failed redraw (the traceback goes to the server log)."""
+        if not isinstance(exc, NavvizError):
+            log.error("navviz: %s of frame %d failed", stage, state.frame, exc_info=exc)
+        return f"frame {state.frame} could not be drawn ({stage}): {type(exc).__name__}: {exc}"
+
+    def _show_problem(self, problem: str | None) -> None:
+        """Show (or clear, with None) a redraw's problem in the page, and notify it once."""
+        if problem != self.problem and problem is not None:
+            self.client.add_notification("Could not draw this frame", problem, color="red", auto_close_seconds=10)
+        self.problem = problem
+        self.h.sessions.status.content = "" if problem is None else f"**⚠ {problem}**"
+
+    def _push(self, state: AppState, res: FrameResult | None, problem: str | None) -> None:
+        if res is not None and state.playing:
+            self._prefetch(state)
+        t_push = time.perf_counter()
+        cpu: dict[str, float] = {}
+        c = time.thread_time()
+
+        def lap(part: str) -> None:
+            nonlocal c
+            now = time.thread_time()
+            cpu[part] = 1000.0 * (now - c)
+            c = now
+
+        with self.client.atomic():
+            sessions.update(self.h.sessions, state)
+            timeline.update(self.h.timeline, state)
+            probing.update(self.h.probing, state)
+            editor_panel.update(self.h.editor, state)
+            self._show_problem(problem)
+            lap("panels")
+            if res is not None and self.canvas is not None:
+                views.update(self.h.views, state, res, self.canvas, self.shown)
+                lap("views")
+                scene.update(self.client, self.h.scene, state, res, self.canvas, self.shown)
+                self._drive_shown = True
+                lap("scene")
+            elif state.ctx is None and self._drive_shown:  # a broken session: clear the old drive
+                views.clear(self.h.views, self.shown)
+                scene.clear(self.h.scene, self.shown)
+                self._drive_shown = False
+            elif problem is not None:
+                self.h.views.metrics.content = f"**⚠ {problem}**"
+            record.update(self.h.record, state, res, self.live)
+            if state.ctx is None and not state.recording and self.state.recording:
+                self.state.set(recording=False)
+            lap("record")
+        lap("send")  # leaving atomic(): the messages are handed to the websocket thread
+        self.last_result = res
+        self.push_ms.append(1000.0 * (time.perf_counter() - t_push))
+        self.push_cpu_ms.append(cpu)
 
     def close(self) -> None:
         self._closed = True  # (no lock: close may run on the server's event loop, which a draw may wait on)

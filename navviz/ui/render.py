@@ -88,9 +88,13 @@ def _draw_laser(out: np.ndarray, scan: LaserScan, calibration: Calibration) -> N
     pc = transform_points(invert_T(calibration.T_vehicle_camera), scan.points_vehicle_m.astype(np.float64))
     uv, front = project_points(calibration.K, pc)
     h, w = out.shape[:2]
-    ok = front & (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
-    uv, depth = np.round(uv[ok]).astype(np.int64), pc[ok, 2]
-    out[uv[:, 1], uv[:, 0]] = turbo(depth, 0.0, 40.0)
+    # the pixel a point falls in is its rounded coordinate: decide inside/outside on that
+    # integer (a point at u = 647.6 rounds to column 648 of a 648-wide image: outside)
+    ok = front & np.isfinite(uv).all(axis=1)
+    px = np.floor(uv[ok] + 0.5).astype(np.int64)
+    inside = (px[:, 0] >= 0) & (px[:, 0] < w) & (px[:, 1] >= 0) & (px[:, 1] < h)
+    px, depth = px[inside], pc[ok, 2][inside]
+    out[px[:, 1], px[:, 0]] = turbo(depth, 0.0, 40.0)
 
 
 def label(image: np.ndarray, text: str) -> np.ndarray:

@@ -8,6 +8,7 @@ Widgets are never the source of truth.
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from collections import deque
@@ -19,6 +20,7 @@ from typing import Any, Literal
 from navviz.ui.pipeline import DriveContext, Probe
 from navviz.ui.render import Toggles
 
+log = logging.getLogger(__name__)
 ClickMode = Literal["select frame", "pin route point", "break at route point"]
 CLICK_MODES: tuple[str, ...] = ("select frame", "pin route point", "break at route point")
 
@@ -62,9 +64,16 @@ class AppState:
     def set(self, **changes: Any) -> None:
         """Change fields under the lock and ask for a redraw."""
         with self.lock:
-            for k, v in changes.items():
+            for k in changes:
                 if not hasattr(self, k):
                     raise AttributeError(f"AppState has no field {k!r}")
+            ctx = changes.get("ctx", self.ctx)
+            if "frame" in changes:  # every frame, from wherever it came, is one of the session's
+                last = ctx.session.num_frames - 1 if ctx is not None else 2**31 - 1
+                changes["frame"] = clamp_int(changes["frame"], 0, last)
+                if changes["frame"] != self.frame and "selected_route_index" not in changes:
+                    changes["selected_route_index"] = None  # a typed route point belongs to its frame
+            for k, v in changes.items():
                 setattr(self, k, v)
             if not self.changed_at:
                 self.changed_at = time.perf_counter()
@@ -87,6 +96,17 @@ class AppState:
                 self.set(frame=min(max(self.frame + delta, 0), self.ctx.session.num_frames - 1))
 
 
+def clamp_int(value: Any, lo: int, hi: int) -> int:
+    """``value`` as an int within [lo, hi] (a browser may send anything: -1, 999999, NaN -> lo)."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return lo
+    if v != v:
+        return lo
+    return int(min(max(round(v) if abs(v) < 1e15 else v, lo), hi))
+
+
 class Refresher:
     """One thread per page: waits for a change, then calls ``draw(state)`` once for the
     newest state (changes that arrive while drawing coalesce into one more draw).
@@ -98,6 +118,7 @@ class Refresher:
         self.latency_ms: deque[float] = deque(maxlen=2000)  # from the state change to the views pushed
         self.cpu_ms: deque[float] = deque(maxlen=2000)  # CPU time of this thread per draw (shared machines)
         self.drawn_revision = -1
+        self.failures = 0  # draws that raised past the page's own handling (logged, the thread goes on)
         self.done = threading.Condition()
         self._stop = False
         self.thread = threading.Thread(target=self._run, name="navviz-refresh", daemon=True)
@@ -117,6 +138,9 @@ class Refresher:
             t0, c0 = time.perf_counter(), time.thread_time()
             try:
                 self.draw(self.state)
+            except Exception:  # noqa: BLE001 - the last guard: this thread must outlive any redraw
+                self.failures += 1  # (the page shows its own errors; this only keeps the tab alive)
+                log.exception("navviz: a redraw failed")
             finally:
                 t1 = time.perf_counter()
                 self.cpu_ms.append(1000.0 * (time.thread_time() - c0))

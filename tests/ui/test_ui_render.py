@@ -54,9 +54,10 @@ def test_map_view_centres_the_current_pose_and_ground_texture_faces_forward() ->
     # vehicle at x = 10 m heading east: the blue block (x > 25 m) is 15+ m ahead = right side of the texture
     tex = canvas.ground_texture(np.array([10.0, 0.0, 0.0]), 40.0, 80)
     assert tex[40, 75, 2] == 255 and tex[40, 75, 0] == 0 and tex[40, 5, 2] != 255
-    # heading north: "ahead" is north, the blue block is now to the right (-y in the vehicle frame, lower rows)
+    # heading north: "ahead" is north, the blue block is now to the right (-y in the vehicle
+    # frame): the upper rows, as viser lays rows down along +y (the browser test checks the page)
     tex_n = canvas.ground_texture(np.array([24.0, 0.0, np.pi / 2]), 40.0, 80)
-    assert tex_n[75, 40, 2] == 255 and tex_n[5, 40, 2] != 255
+    assert tex_n[5, 40, 2] == 255 and tex_n[75, 40, 2] != 255
 
 
 def test_laser_thinning_keeps_one_return_per_voxel_and_all_sparse_ones() -> None:

@@ -1,5 +1,6 @@
 """The alignment editor panel: pin / break / remove at the current frame, undo / redo,
-save (with conflict detection) and reload; what the last re-solve moved."""
+save (with conflict detection) and reload; what the last re-solve moved. Shortcuts: P pin,
+B break, Ctrl+Z undo, Ctrl+Shift+Z redo."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import numpy as np
 from navviz.errors import NavvizError
 from navviz.ui import editor
 from navviz.ui.panels.common import echo, from_user
-from navviz.ui.state import CLICK_MODES, AppState
+from navviz.ui.state import CLICK_MODES, AppState, clamp_int
 
 
 @dataclass
@@ -31,7 +32,8 @@ class Handles:
 def build(client: Any, state: AppState) -> Handles:
     gui = client.gui
     with gui.add_folder("Alignment editor", order=3, expand_by_default=True):
-        mode = gui.add_dropdown("Click on 3D map", CLICK_MODES, initial_value=state.click_mode)
+        mode = gui.add_dropdown("Shift+click on 3D map", CLICK_MODES, initial_value=state.click_mode,
+                                hint="a plain click only orbits the view; a chosen route point waits for Pin")
         ridx = gui.add_number("Route point", 0, step=1, min=0, hint="index of the route point to pin to")
         pin = gui.add_button("Pin frame → route point")
         brk = gui.add_button("Break here (revisit)")
@@ -55,20 +57,34 @@ def build(client: Any, state: AppState) -> Handles:
                     event.client.add_notification("Alignment editor", str(exc), color="red", auto_close_seconds=8)
         return cb
 
-    mode.on_update(from_user(lambda _: state.set(click_mode=str(mode.value))))
+    mode.on_update(from_user(lambda _: state.set(**({"click_mode": mode.value} if mode.value in CLICK_MODES else {}))))
 
     @ridx.on_update
     @from_user
     def _(_: Any) -> None:
-        state.set(selected_route_index=int(ridx.value))
-        echo(ridx)  # a redraw's push may have crossed this edit in the browser
+        with state.lock:  # within the route (a browser may send any number)
+            last = len(state.ctx.rp.xy_m) - 1 if state.ctx is not None else 0
+            chosen = clamp_int(ridx.value, 0, last)
+            state.set(selected_route_index=chosen)
+        if chosen == ridx.value:  # (else the redraw pushes the clamped one)
+            echo(ridx)  # a redraw's push may have crossed this edit in the browser
 
-    pin.on_click(guarded(lambda: editor.pin(state, state.frame, target_route_index(state), "pin")))
-    brk.on_click(guarded(lambda: editor.pin(state, state.frame, target_route_index(state), "break")))
+    actions = {
+        "pin": guarded(lambda: editor.pin(state, state.frame, target_route_index(state), "pin")),
+        "break": guarded(lambda: editor.pin(state, state.frame, target_route_index(state), "break")),
+        "undo": guarded(lambda: editor.undo(state)),
+        "redo": guarded(lambda: editor.redo(state)),
+    }
+    pin.on_click(actions["pin"])
+    brk.on_click(actions["break"])
     remove.on_click(guarded(lambda: editor.remove_pin(state, state.frame)))
-    undo.on_click(guarded(lambda: editor.undo(state)))
-    redo.on_click(guarded(lambda: editor.redo(state)))
+    undo.on_click(actions["undo"])
+    redo.on_click(actions["redo"])
     reload.on_click(guarded(lambda: editor.reload(state)))
+    # the editor's shortcuts, as in any editor (viser's command palette lists them)
+    for name, key, modifier, action in (("pin the frame", "P", None, "pin"), ("break here", "B", None, "break"),
+                                        ("undo", "Z", "cmd/ctrl", "undo"), ("redo", "Z", "cmd/ctrl+shift", "redo")):
+        gui.add_command(f"alignment editor: {name}", hotkey=key, modifier=modifier).on_trigger(actions[action])
 
     @save.on_click
     def _(event: Any) -> None:

@@ -57,20 +57,40 @@ def build(client: Any, state: AppState, variants: list[str], rng: np.random.Gene
         compare = gui.add_checkbox("Compare straight / left / right", False)
     h = Handles(source, lat, lon, hdg, presets, variant, compare)
     by_label = {v: k for k, v in SOURCE_LABELS.items()}
-    source.on_update(from_user(lambda _: state.set_probe(source=by_label[source.value])))
-    lat.on_update(from_user(lambda _: state.set_probe(lateral_m=float(lat.value))))
-    lon.on_update(from_user(lambda _: state.set_probe(longitudinal_m=float(lon.value))))
-    hdg.on_update(from_user(lambda _: state.set_probe(heading_deg=float(hdg.value))))
-    variant.on_update(from_user(lambda _: state.set_probe(variant=str(variant.value))))
+    # every value is checked here: a browser (or a hand-made websocket message) may send any;
+    # one outside the widget's options or range redraws what the state holds
+    source.on_update(from_user(lambda _: state.set_probe(**_known("source", by_label.get(source.value)))))
+    lat.on_update(from_user(lambda _: state.set_probe(**_finite("lateral_m", lat.value, 20.0))))
+    lon.on_update(from_user(lambda _: state.set_probe(**_finite("longitudinal_m", lon.value, 20.0))))
+    hdg.on_update(from_user(lambda _: state.set_probe(**_finite("heading_deg", hdg.value, 90.0))))
+    variant.on_update(from_user(lambda _: state.set_probe(
+        **_known("variant", variant.value if variant.value in variants else None))))
     compare.on_update(from_user(lambda _: state.set_probe(compare=bool(compare.value))))
 
     @presets.on_click
     def _(_: Any) -> None:
         level = presets.value
+        if level not in PRESET_M and level not in ("none", "random"):
+            state.set()
+            return
         a, b, c = (0.0, 0.0, 0.0) if level == "none" else preset_offset(level, rng)
         state.set_probe(lateral_m=round(a, 2), longitudinal_m=round(b, 2), heading_deg=round(c, 1))
 
     return h
+
+
+def _known(field: str, value: Any) -> dict[str, Any]:
+    """``{field: value}``, or no change when the value is not one the widget offers."""
+    return {} if value is None else {field: value}
+
+
+def _finite(field: str, value: Any, limit: float) -> dict[str, float]:
+    """``{field: value}`` clipped to +-``limit``, or no change when it is not a finite number."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return {}
+    return {field: float(np.clip(v, -limit, limit))} if np.isfinite(v) else {}
 
 
 def update(h: Handles, state: AppState) -> None:

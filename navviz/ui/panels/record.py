@@ -36,6 +36,7 @@ class Handles:
     info: Any
     recorder: Any = None
     last_path: Any = None
+    logged: dict = field(default_factory=dict)  # the probe and pins last logged as events
 
 
 def build(client: Any, state: AppState, live: Live) -> Handles:
@@ -61,17 +62,45 @@ def build(client: Any, state: AppState, live: Live) -> Handles:
 
 def update(h: Handles, state: AppState, res: FrameResult | None, live: Live) -> None:
     """Start / stop the recorder to match the toggle and log the shown frame."""
+    if state.recording and state.ctx is None:  # nothing to record: say so instead of doing nothing
+        state.recording = False  # (the draw's snapshot; the live state is turned off by the page)
+        h.info.content = "**Nothing to record:** no session is open (choose a drive that opens)."
     h.toggle.value = state.recording
     if state.recording and h.recorder is None and state.ctx is not None:
-        h.recorder = SessionRecorder.start(state.ctx.session, live=live.viewer,
-                                           route_xy_m=state.ctx.rp.xy_m, alignment_xy_m=state.ctx.alignment.xy_m)
+        h.recorder = SessionRecorder.start(state.ctx.session, live=live.viewer, route_xy_m=state.ctx.rp.xy_m,
+                                           alignment_xy_m=state.ctx.alignment.xy_m, frame=state.frame)
+        h.logged = {"probe": state.probe, "pins": tuple(state.edit.pins)}  # the state it starts from
+        h.recorder.event("probe", **probe_fields(state.probe))
         h.info.content = f"recording to `{h.recorder.path}`"
     elif not state.recording and h.recorder is not None:
         h.last_path = h.recorder.close()
         h.recorder = None
         h.info.content = f"saved `{h.last_path}`"
+    if h.recorder is not None:
+        log_changes(h, state)
     if h.recorder is not None and res is not None:
         h.recorder.frame(res.frame, products(res))
+
+
+def probe_fields(probe: Any) -> dict[str, Any]:
+    return {"instruction": probe.source, "lateral_m": probe.lateral_m, "longitudinal_m": probe.longitudinal_m,
+            "heading_deg": probe.heading_deg, "variant": probe.variant, "compare": probe.compare}
+
+
+def log_changes(h: Handles, state: AppState) -> None:
+    """Log a probe change or a pin edit as an event at the frame where the user made it."""
+    if state.probe != h.logged.get("probe"):
+        h.recorder.event("probe_changed", frame=state.frame, **probe_fields(state.probe))
+        h.logged["probe"] = state.probe
+    pins = tuple(state.edit.pins)
+    old = h.logged.get("pins", ())
+    if pins != old:
+        added = [p for p in pins if p not in old]
+        removed = [p for p in old if p not in pins]
+        fmt_pins = lambda ps: ";".join(f"{p.frame}:{p.route_index}:{p.kind}" for p in ps) or "-"  # noqa: E731
+        h.recorder.event("pins_changed", frame=state.frame, added=fmt_pins(added), removed=fmt_pins(removed),
+                         pins=len(pins), note=state.edit.message or "-")
+        h.logged["pins"] = pins
 
 
 def products(res: FrameResult) -> Any:

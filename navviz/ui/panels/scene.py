@@ -1,6 +1,6 @@
 """The 3D scene in the vehicle frame: the cost map as a coloured height field (one square point per cell), the laser
 points, the vehicle, the human's future trajectory, the planned path, the route nearby,
-and the map under it all as a clickable ground plane (select a frame / pin a route point).
+and the map under it all as a ground plane: shift+click selects a frame or chooses a route point.
 
 Nodes are added once and then updated through their handles, and only when what they
 show changed (``Shown``): the laser points, the ground map and the human's future follow
@@ -28,6 +28,7 @@ GROUND_Z = -0.05
 EMPTY3 = np.zeros((1, 3), np.float32)
 LASER_VOXEL_M = 0.15  # the 3D view keeps one laser return per cube of this side
 LASER_POINT_M = 0.08
+FUTURE_RGB, PLANNED_RGB, ROUTE_RGB = (40, 200, 40), (255, 140, 0), (220, 40, 40)
 
 
 def thin_laser(points_vehicle_m: np.ndarray, voxel_m: float = LASER_VOXEL_M) -> np.ndarray:
@@ -55,34 +56,62 @@ class Handles:
     cells_xy: Any = None  # (grid, (n, 2) float32 cell centres) of the cost-map grid, made once per grid
 
 
-def _segments(xy: np.ndarray, z: float) -> np.ndarray:
-    """(n - 1, 2, 3) float32 line segments of a (n, 2) polyline at height ``z``."""
+MAX_SEGMENTS = 160  # every polyline is sent as this many segments (its colours fixed at creation)
+
+
+def _segments(xy: np.ndarray | None, z: float, n: int = MAX_SEGMENTS) -> np.ndarray:
+    """(n, 2, 3) float32 line segments of a (m, 2) polyline at height ``z``: always ``n``
+    of them (a long line is thinned, a short one ends in zero-length segments), so a
+    line's per-point colours, sent once when the node is made, always match its points.
+    (Colours set after creation could be lost on a page's first load: the lines drew
+    white-grey.)"""
     if xy is None or len(xy) < 2:
-        return np.zeros((1, 2, 3), np.float32)
+        return np.zeros((n, 2, 3), np.float32)
+    xy = np.asarray(xy, np.float64)
+    if len(xy) > n + 1:
+        xy = xy[np.round(np.linspace(0, len(xy) - 1, n + 1)).astype(np.intp)]
     p = np.c_[xy, np.full(len(xy), z)].astype(np.float32)
-    return np.stack([p[:-1], p[1:]], axis=1)
+    seg = np.repeat(p[-1:][None], n, axis=0).reshape(n, 1, 3).repeat(2, axis=1)
+    seg[: len(p) - 1, 0], seg[: len(p) - 1, 1] = p[:-1], p[1:]
+    return seg
 
 
-def _set_segments(handle: Any, seg: np.ndarray, rgb: tuple[int, int, int]) -> None:
-    """Replace a line-segments node's segments; colours are per point, so resize them too."""
-    handle.colors = np.broadcast_to(np.array(rgb, np.uint8), seg.shape).copy()
-    handle.points = seg
+def _line(sc: Any, name: str, rgb: tuple[int, int, int], thickness: float) -> Any:
+    """A polyline node of ``MAX_SEGMENTS`` segments in one colour (only its points change later)."""
+    seg = _segments(None, 0.0)
+    return sc.add_line_segments(name, seg, np.broadcast_to(np.array(rgb, np.uint8), seg.shape).copy(),
+                                thickness=thickness)
+
+
+CHASE_POSITION_M, CHASE_LOOK_AT_M = (-14.0, 0.0, 11.0), (10.0, 0.0, 0.0)  # behind and above the car
+
+
+def chase_view(client: Any) -> None:
+    """Put the tab's 3D camera behind and above the vehicle, looking ahead (navviz's view;
+    viser's own "Reset View" knows nothing of it)."""
+    client.camera.up_direction = (0.0, 0.0, 1.0)
+    client.camera.position = CHASE_POSITION_M
+    client.camera.look_at = CHASE_LOOK_AT_M
 
 
 def build(client: Any, state: AppState, on_ground_click: Callable[[float, float], None]) -> Handles:
-    """Add the nodes; a click on the ground map calls ``on_ground_click(x, y)`` (vehicle m)."""
+    """Add the nodes; a shift+click on the ground map calls ``on_ground_click(x, y)`` (vehicle m)."""
+    with client.gui.add_folder("3D view", order=5, expand_by_default=False):
+        reset = client.gui.add_button("Reset 3D view (chase)", hint="R: behind and above the car, looking ahead")
+    reset.on_click(lambda _: chase_view(client))
+    client.gui.add_command("3D view: reset to the chase view", hotkey="R").on_trigger(lambda _: chase_view(client))
     sc = client.scene
     sc.set_up_direction("+z")
     ground = sc.add_image("/ground_map", np.full((8, 8, 3), 240, np.uint8), GROUND_EXTENT_M, GROUND_EXTENT_M,
                           position=(0.0, 0.0, GROUND_Z), receive_shadow=False, cast_shadow=False)
     laser = sc.add_point_cloud("/laser", EMPTY3, (200, 200, 200), point_size=LASER_POINT_M)
-    future = sc.add_line_segments("/future", _segments(None, 0), (40, 200, 40), thickness=0.25)
-    planned = sc.add_line_segments("/planned", _segments(None, 0), (255, 140, 0), thickness=0.25)
-    route = sc.add_line_segments("/route", _segments(None, 0), (220, 40, 40), thickness=0.2)
+    future = _line(sc, "/future", FUTURE_RGB, 0.25)
+    planned = _line(sc, "/planned", PLANNED_RGB, 0.25)
+    route = _line(sc, "/route", ROUTE_RGB, 0.2)
     vehicle = sc.add_box("/vehicle", color=(60, 60, 70), dimensions=(4.5, 1.8, 1.5), position=(1.4, 0.0, 0.75))
     h = Handles(laser, ground, future, planned, route, vehicle)
 
-    @ground.on_click
+    @ground.on_click(modifier="shift")  # a plain click belongs to orbiting the view, not the data
     def _(event: Any) -> None:
         o, d = np.asarray(event.ray_origin), np.asarray(event.ray_direction)
         if abs(d[2]) < 1e-9:
@@ -109,11 +138,11 @@ def update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: M
                 else render.height_colours(pts))
         h.laser.points, h.laser.colors = pts.astype(np.float32), cols
     if shown.changed("future", frame_key):
-        _set_segments(h.future, _segments(res.future_vehicle_xy_m, 0.05), (40, 200, 40))
+        h.future.points = _segments(res.future_vehicle_xy_m, 0.05)
     if shown.changed("route", (frame_key, ctx.version)):
-        _set_segments(h.route, _segments(res.route_vehicle_xy_m, 0.03), (220, 40, 40))
+        h.route.points = _segments(res.route_vehicle_xy_m, 0.03)
     if shown.changed("planned", result_key):
-        _set_segments(h.planned, _segments(res.planned_vehicle_xy_m, 0.1), (255, 140, 0))
+        h.planned.points = _segments(res.planned_vehicle_xy_m, 0.1)
     if shown.changed("costmap", result_key):
         _update_costmap(client, h, res)
 
@@ -135,3 +164,16 @@ def _update_costmap(client: Any, h: Handles, res: FrameResult) -> None:
                                                  point_shading="flat")
     else:
         h.costmap.points, h.costmap.colors = pts, cols
+
+
+def clear(h: Handles, shown: Shown) -> None:
+    """No session open (or a broken one): the 3D scene empty, not the previous drive's."""
+    h.ground.image = np.full((8, 8, 3), 240, np.uint8)
+    h.laser.points, h.laser.colors = EMPTY3, np.full((1, 3), 200, np.uint8)
+    for line in (h.future, h.planned, h.route):
+        line.points = _segments(None, 0.0)
+    if h.costmap is not None:
+        h.costmap.remove()
+        h.costmap, h.cells_xy = None, None
+    for name in ("ground", "laser", "future", "route", "planned", "costmap"):
+        shown.forget(name)

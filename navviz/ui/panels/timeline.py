@@ -1,4 +1,6 @@
-"""The timeline: frame slider, play / pause, speed, step; hotkeys space, arrows."""
+"""The timeline: frame slider, play / pause, speed, step; hotkeys space (play / pause),
+J / L (step back / forward, as in video editors; the arrow keys belong to viser's 3D camera,
+which turns with them whatever else listens)."""
 
 from __future__ import annotations
 
@@ -28,8 +30,8 @@ def build(client: Any, state: AppState) -> Handles:
         slider = gui.add_slider("Frame", 0, max(n - 1, 1), 1, 0)
         play = gui.add_button("Play", hint="space")
         with gui.add_folder("Step and speed", expand_by_default=True):
-            prev = gui.add_button("◀ step", hint="left arrow")
-            nxt = gui.add_button("step ▶", hint="right arrow")
+            prev = gui.add_button("◀ step", hint="J")
+            nxt = gui.add_button("step ▶", hint="L")
             speed = gui.add_dropdown("Speed", SPEEDS, initial_value="1x")
         readout = gui.add_markdown("")
     h = Handles(slider, play, speed, prev, nxt, readout)
@@ -39,29 +41,35 @@ def build(client: Any, state: AppState) -> Handles:
     def _(_: Any) -> None:
         with state.lock:
             was_playing = state.playing
-            state.set(frame=int(slider.value), playing=False)
+            state.set(frame=slider.value, playing=False)  # clamped to the session's frames by set()
         if was_playing:  # playback's pushes may have crossed this edit (a frame typed in the box)
             echo(slider)  # (not while paused: nothing else pushes, and echoes would tug at a drag)
 
     play.on_click(lambda _: state.set(playing=not state.playing))
     prev.on_click(lambda _: state.step(-1))
     nxt.on_click(lambda _: state.step(+1))
-    speed.on_update(from_user(lambda _: state.set(speed=float(speed.value.rstrip("x")))))
-    for key, fn in (("space", lambda _: state.set(playing=not state.playing)),
-                    ("arrowleft", lambda _: state.step(-1)), ("arrowright", lambda _: state.step(+1))):
-        gui.add_command(f"timeline: {key}", hotkey=key).on_trigger(fn)
+    # a value outside the options (a hand-made websocket message) redraws the chosen one
+    speed.on_update(from_user(lambda _: state.set(**({"speed": float(speed.value.rstrip("x"))}
+                                                      if speed.value in SPEEDS else {}))))
+    for name, key, fn in (("play / pause", "space", lambda _: state.set(playing=not state.playing)),
+                          ("step back", "J", lambda _: state.step(-1)), ("step forward", "L", lambda _: state.step(+1))):
+        gui.add_command(f"timeline: {name}", hotkey=key).on_trigger(fn)
     return h
 
 
 def update(h: Handles, state: AppState) -> None:
-    if state.ctx is None:
+    if state.ctx is None:  # nothing to step through: no range left from a previous drive
         h.readout.content = ""
+        h.slider.value, h.slider.max, h.slider.disabled = 0, 1, True
+        h.play.label = "Play"
         return
+    h.slider.disabled = False
     s = state.ctx.session
     n = s.num_frames
     if h.slider.max != max(n - 1, 1):
         h.slider.max = max(n - 1, 1)
     h.slider.value = state.frame
     h.play.label = "Pause" if state.playing else "Play"
+    h.speed.value = f"{state.speed:g}x" if f"{state.speed:g}x" in SPEEDS else h.speed.value
     t = float(s.frame_stamp_s[state.frame] - s.frame_stamp_s[0])
     h.readout.content = f"frame **{state.frame}** / {n - 1} · t = **{t:.2f} s** (stamp {s.frame_stamp_s[state.frame]:.2f})"

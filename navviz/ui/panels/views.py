@@ -17,6 +17,7 @@ from navviz.ui.state import AppState
 
 MAP_WINDOW_M = 120.0
 MAP_PX = 400
+VIEWS_WIDTH_PX, CONTROLS_WIDTH_PX = 520, 360
 BLANK = np.full((8, 8, 3), 255, np.uint8)
 
 
@@ -49,7 +50,11 @@ def build(client: Any, state: AppState) -> Handles:
         mapimg = gui.add_image(BLANK, label="Map: route (red), trajectory (blue), GPS (orange), DTW links (grey)")
         metrics = gui.add_markdown("")
     panel.dock_left()
-    panel.set_width(560)
+    panel.set_width(VIEWS_WIDTH_PX)
+    # the controls docked right: the 3D view is the space between, with the car in its middle
+    # (floating, they covered the middle of the canvas, and the car, at 1280 x 800)
+    gui.main_panel.dock_right()
+    gui.main_panel.set_width(CONTROLS_WIDTH_PX)
     real.on_update(from_user(lambda _: state.set_toggles(real_mask=bool(real.value))))
     laser.on_update(from_user(lambda _: state.set_toggles(laser=bool(laser.value))))
     centre.on_update(from_user(lambda _: state.set_toggles(centre_line=bool(centre.value))))
@@ -98,6 +103,16 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, sho
                                   (pose[:2], float(pose[3])), res.instruction_center_xy_m,
                                   np.asarray(ctx.alignment.xy_m[res.frame]))
     h.metrics.content = metrics_markdown(res)
+
+
+def clear(h: Handles, shown: Shown) -> None:
+    """No session open (or a broken one): blank views, not the previous drive's."""
+    for view in (h.camera, h.instruction, h.map):
+        view.image = BLANK
+    h.compare.visible = False
+    h.metrics.content = ""
+    for name in ("camera", "compare", "instruction", "map"):
+        shown.forget(name)
 
 
 def metrics_markdown(res: FrameResult) -> str:
