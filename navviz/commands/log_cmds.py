@@ -7,6 +7,7 @@ import math
 import time
 
 from navviz.errors import NavvizError
+from navviz.log.live import DEFAULT_CONNECT_URL
 
 
 def _frames(text: str) -> tuple[int, int]:
@@ -83,7 +84,6 @@ def _rerun_script_args(group: argparse._ArgumentGroup) -> None:
     rr.script_add_args(group)
 
 
-DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"  # a native viewer's default (``rerun``)
 
 
 def sinks_of(args: argparse.Namespace) -> tuple[str | None, str | None]:

@@ -25,6 +25,7 @@ from navviz.errors import NavvizError
 
 HOST = "127.0.0.1"
 DEFAULT_SERVER_MEMORY_LIMIT = "512MiB"
+DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"  # a native viewer's default (``rerun`` with no arguments)
 
 
 def rerun_binary() -> Path:

@@ -81,6 +81,25 @@ class SessionRecorder:
             log_frame(self.rec, self.session, self._frame, with_cost_mesh(products or FrameProducts()),
                       epoch=self._epoch)
 
+    def variant(self, frame: int, name: str, path_prob: Any, instruction_rgb: Any = None,
+                metrics: dict[str, float] | None = None) -> None:
+        """One variant's (model x instruction) prediction of frame ``frame`` under
+        ``variants/<name>/``: switches of model and compare mode then sit on one timeline in
+        one recording (Rerun does not sync timelines across recordings)."""
+        import numpy as np
+
+        base = f"variants/{name}"
+        with self._lock:
+            if self._closed:
+                return
+            self._at(int(frame))
+            p = np.clip(np.asarray(path_prob, np.float32), 0.0, 1.0)
+            self.rec.log(f"{base}/path_prob", rr.Image(np.round(p * 255).astype(np.uint8)))
+            if instruction_rgb is not None:
+                self.rec.log(f"{base}/instruction", rr.Image(np.asarray(instruction_rgb, np.uint8)))
+            if metrics:
+                S.log_metrics(self.rec, metrics, prefix=f"{base}/metrics")
+
     def event(self, kind: str, frame: int | None = None, **fields: Any) -> None:
         """Record a user action (see ``streams.log_event``) at ``frame`` (default: the last shown)."""
         with self._lock:

@@ -84,12 +84,13 @@ def _one_inference_thread() -> None:
 
 
 def build_app(sessions_root: Path, session_name: str | None = None, host: str = "127.0.0.1",
-              port: int = 8080, verbose: bool = False) -> App:
+              port: int = 8080, verbose: bool = False, live: Live | None = None) -> App:
     """Start the server; pages are built as tabs connect."""
     _one_inference_thread()
     server = viser.ViserServer(host=host, port=port, label="navviz", verbose=verbose)
     server.gui.configure_theme(control_width="large", show_share_button=False, dark_mode=False)
-    app = App(server, Path(sessions_root), default_session(Path(sessions_root), session_name), Predictors())
+    app = App(server, Path(sessions_root), default_session(Path(sessions_root), session_name), Predictors(),
+              live or Live())
 
     @server.on_client_connect
     def _(client: Any) -> None:
@@ -113,7 +114,31 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--session", default=None, help="session to open first (default: demo, else the first)")
     p.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1: this machine only)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    # rerun's standard script options: --connect [--url URL] streams every recording the
+    # pages start into a viewer the user runs (native, or behind an SSH tunnel); --serve
+    # starts navviz's own live viewer (127.0.0.1) at once; recordings are always also saved
+    # under <session>/recordings/ (so --save is refused: one file per recording)
+    import rerun as rr
+
+    rr.script_add_args(p.add_argument_group("rerun options (rerun's standard script arguments)"))
     return p.parse_args(argv)
+
+
+def live_of(args: argparse.Namespace) -> Live:
+    """The app's live viewer from rerun's script options."""
+    from navviz.errors import NavvizError
+    from navviz.log.live import DEFAULT_CONNECT_URL
+
+    if args.save is not None or args.stdout:
+        raise NavvizError("app.py: --save / --stdout: the page's recordings go to <session>/recordings/ "
+                          "(add --connect [--url URL] to stream them to a viewer too)")
+    url = args.url if args.url is not None else (DEFAULT_CONNECT_URL if args.connect else None)
+    if url is not None and args.serve:
+        raise NavvizError("app.py: give --connect/--url or --serve, not both")
+    live = Live(connect_url=url)
+    if args.serve:
+        live.get()
+    return live
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -123,7 +148,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"app.py: error: {args.sessions}: sessions root does not exist (run `make demo`)")
         return 1
     signal.signal(signal.SIGTERM, _interrupt)  # a service manager's stop: the same clean exit as Ctrl+C
-    app = build_app(args.sessions, args.session, args.host, args.port, verbose=True)
+    try:
+        live = live_of(args)
+    except Exception as exc:  # noqa: BLE001 - one line, exit 1 (NavvizError, or the viewer did not start)
+        print(f"app.py: error: {exc}")
+        return 1
+    app = build_app(args.sessions, args.session, args.host, args.port, verbose=True, live=live)
+    if live.viewer is not None:
+        print(f"navviz: recordings stream to {live.viewer.grpc_url}", flush=True)
     print(f"navviz: serving http://{args.host}:{app.server.get_port()} (sessions from {args.sessions})", flush=True)
     try:
         while True:

@@ -21,7 +21,8 @@ from navviz.ui.state import AppState, EditState
 
 def fresh_edit(ctx: DriveContext) -> EditState:
     """A clean edit state for a freshly opened (or reloaded) alignment."""
-    return EditState(pins=tuple(getattr(ctx.alignment, "pins", ())))
+    pins = tuple(getattr(ctx.alignment, "pins", ()))
+    return EditState(pins=pins, saved_pins=pins)
 
 
 def _aligner(ctx: DriveContext) -> Any:
@@ -52,7 +53,7 @@ def _swap(state: AppState, new: Any, message: str, resolved: int | None = None) 
     edit.moved_frames = moved
     edit.moved_m = shift_m[moved]
     edit.pins = tuple(new.pins)
-    edit.dirty = True
+    edit.dirty = edit.pins != tuple(edit.saved_pins)  # undone back to the saved pins: nothing unsaved
     extra = f", re-solved {resolved} frames" if resolved is not None else ""
     edit.message = f"{message}: {len(moved)} frames moved{extra}"
     state.set(ctx=ctx.with_alignment(new, ctx.revision))
@@ -114,6 +115,7 @@ def save(state: AppState) -> tuple[bool, str]:
             state.set()
             return False, str(exc)
         state.edit.dirty = False
+        state.edit.saved_pins = tuple(ctx.alignment.pins)
         state.edit.message = f"saved revision {rev}"
         state.set(ctx=ctx.with_alignment(ctx.alignment, rev))
         return True, state.edit.message

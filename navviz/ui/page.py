@@ -32,10 +32,11 @@ import numpy as np
 from navviz.errors import NavvizError
 from navviz.session import Session
 from navviz.ui import editor
+from navviz.ui import study as study_core
 from navviz.ui.labelcache import LabelCache
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels import editor as editor_panel
-from navviz.ui.panels import probing, record, scene, sessions, timeline, views
+from navviz.ui.panels import probing, record, scene, sessions, study, timeline, views
 from navviz.ui.panels.common import Shown
 from navviz.ui.pipeline import (
     DriveContext,
@@ -62,6 +63,7 @@ class PanelHandles:
     scene: scene.Handles
     editor: editor_panel.Handles
     record: record.Handles
+    study: study.Handles
 
 
 class Page:
@@ -94,14 +96,17 @@ class Page:
         if session_name:
             self.open_session(self.state, session_name, notify=False)
         rng = np.random.default_rng()
+        self._junctions: tuple = (None, [])  # (ctx serial, version) and its junctions
+        view_handles = views.build(client, self.state)
         self.h = PanelHandles(
             sessions.build(client, self.state, self.open_session),
             timeline.build(client, self.state),
             probing.build(client, self.state, predictors.variants(), rng),
-            views.build(client, self.state),
+            view_handles,
             scene.build(client, self.state, self.on_ground_click),
             editor_panel.build(client, self.state),
             record.build(client, self.state, self.live),
+            study.build(client, view_handles.panel, self.state, self.start_scan, self.download),
         )
         scene.chase_view(client)
         self.refresher = Refresher(self.state, self.draw)
@@ -123,6 +128,9 @@ class Page:
         canvas = MapCanvas(ctx.session.map_image, ctx.session.manifest.georef, ctx.rp.xy_m, ctx.pose_xyzyaw[:, :2],
                            ctx.session.gps_enu_m)
         with state.lock:
+            if hasattr(self, "h"):
+                study.stop(self.h.study)
+                self.h.study.scanner = None
             if self.labels is not None:
                 self.labels.stop()
             self.canvas, self.labels = canvas, labels
@@ -131,6 +139,36 @@ class Page:
                 self._results.clear()
                 self._pending.clear()
             state.set(session_name=name, ctx=ctx, error=None, frame=0, playing=False, edit=editor.fresh_edit(ctx))
+
+    def start_scan(self) -> None:
+        """Scan the drive with the current probe (the Study tab's lists and plot)."""
+        with self.state.lock:
+            ctx, probe = self.state.ctx, self.state.probe
+        if ctx is None:
+            return
+        study.stop(self.h.study)
+        frames = study_core.scan_frames(ctx.session.num_frames)
+        step = max(1, len(frames) // 20)
+        self.h.study.scanner = study_core.DriveScan(
+            ctx, probe, self.predictors, frames, self._compute_lock,
+            lambda done, total: self.state.set() if done % step == 0 or done == total else None)
+
+    def download(self, key: str) -> None:
+        """Send the session's alignment, route or newest recording to this tab as a download."""
+        ctx = self.state.ctx
+        got = study.file_bytes(ctx.session.folder, key) if ctx is not None else None
+        if got is None:
+            self.client.add_notification("Nothing to download", f"this session has no {key} file yet", color="yellow",
+                                         auto_close_seconds=6)
+            return
+        self.client.send_file_download(*got)
+
+    def junctions(self, ctx: DriveContext) -> list:
+        """The drive's junctions (made once per opened session and alignment)."""
+        key = (ctx.serial, ctx.version)
+        if self._junctions[0] != key:
+            self._junctions = (key, study_core.junctions(ctx))
+        return self._junctions[1]
 
     def _label_ready(self, frame: int) -> None:
         """The weak label of ``frame`` was computed: redraw if the page still shows it."""
@@ -317,6 +355,8 @@ class Page:
                 self._drive_shown = False
             elif problem is not None:
                 self.h.views.metrics.content = f"**⚠ {problem}**"
+            if state.ctx is not None:
+                study.update(self.h.study, state, self.junctions(state.ctx))
             record.update(self.h.record, state, res, self.live)
             if state.ctx is None and not state.recording and self.state.recording:
                 self.state.set(recording=False)
@@ -331,6 +371,7 @@ class Page:
         self.player.stop()
         self.refresher.stop()
         self._prefetcher.shutdown(wait=False, cancel_futures=True)
+        study.stop(self.h.study)
         if self.labels is not None:
             self.labels.stop()
         if self.h.record.recorder is not None:

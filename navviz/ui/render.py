@@ -157,3 +157,29 @@ def upscale(image: np.ndarray, min_side_px: int) -> np.ndarray:
     """Nearest-neighbour upscale by an integer factor so the shorter side is >= ``min_side_px``."""
     k = max(1, -(-min_side_px // min(image.shape[:2])))
     return image if k == 1 else cv2.resize(image, None, fx=k, fy=k, interpolation=cv2.INTER_NEAREST)
+
+
+def scale_and_north(image: np.ndarray, metres_per_px: float, north_ccw_from_up_rad: float,
+                    bar_m: float = 5.0) -> np.ndarray:
+    """A copy of a heading-up picture with a ``bar_m`` scale bar (bottom left) and a north
+    arrow (top right) turned ``north_ccw_from_up_rad`` counter-clockwise from the picture's up."""
+    out = image.copy()
+    h, w = out.shape[:2]
+    m = max(6, h // 40)
+    bar_px = int(round(bar_m / metres_per_px))
+    y = h - m - 2
+    cv2.rectangle(out, (m - 2, y - 16), (m + bar_px + 2, y + 5), (255, 255, 255), -1)
+    cv2.line(out, (m, y), (m + bar_px, y), (0, 0, 0), 3)
+    for x in (m, m + bar_px):
+        cv2.line(out, (x, y - 5), (x, y + 3), (0, 0, 0), 2)
+    cv2.putText(out, f"{bar_m:g} m", (m + 2, y - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+    r = max(10, h // 14)
+    c = np.array([w - m - r, m + r], np.float64)
+    d = np.array([-np.sin(north_ccw_from_up_rad), -np.cos(north_ccw_from_up_rad)])
+    cv2.circle(out, (int(c[0]), int(c[1])), r + 3, (255, 255, 255), -1, cv2.LINE_AA)
+    tip, tail = c + d * r, c - d * r * 0.6
+    cv2.arrowedLine(out, (int(tail[0]), int(tail[1])), (int(tip[0]), int(tip[1])), (0, 0, 0), 2, cv2.LINE_AA,
+                    tipLength=0.45)
+    n = c - d * r * 0.75 + np.array([-4.0, 4.0])  # "N" at the arrow's tail side, inside the disc
+    cv2.putText(out, "N", (int(n[0]), int(n[1])), cv2.FONT_HERSHEY_SIMPLEX, 0.35, (200, 0, 0), 1, cv2.LINE_AA)
+    return out

@@ -192,3 +192,14 @@ def cost_map_cells(cm: Any, height_m_per_cost: float = 0.15,
     pts[:, :2] = xy
     pts[:, 2] = (np.minimum(cm.cost, 8.0) * height_m_per_cost).ravel()
     return pts, cell_colours(cm).reshape(-1, 3)
+
+
+def cost_map_top_view(cm: Any, future_xy_m: np.ndarray | None, planned_xy_m: np.ndarray | None,
+                      scale: int = 3) -> np.ndarray | None:
+    """The cost map as a flat picture (forward up, left on the left; the cost-map stage's
+    ``render_cost_map``), or None without a cost map."""
+    if cm is None:
+        return None
+    from navviz.costmap.export import render_cost_map
+
+    return render_cost_map(cm, scale, future_xy_m, planned_xy_m)

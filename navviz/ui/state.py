@@ -35,7 +35,8 @@ class EditState:
     redo: list = field(default_factory=list)
     moved_frames: Any = None  # (n,) int64 frames whose aligned route point changed
     moved_m: Any = None  # (n,) float64 how far each moved along the route, metres
-    dirty: bool = False  # unsaved edits
+    dirty: bool = False  # unsaved edits (pins other than the saved revision's)
+    saved_pins: tuple = ()  # the pins of the revision on disk (undoing back to them is clean again)
     message: str = ""
 
 

@@ -285,3 +285,46 @@ def test_a_broken_session_clears_the_previous_drive_and_record_says_why(tab) -> 
     assert page.h.record.recorder is None
     wait_for(lambda: not pg.get_by_label("Record to .rrd", exact=True).is_checked())
     pg.screenshot(path=str(ARTIFACTS / "ui_broken_session.png"))
+
+
+def test_study_tab_junctions_scan_plot_and_downloads(tab, root) -> None:  # noqa: ANN001
+    """Issue 21, what a researcher misses: the junctions and the model's worst / missed
+    frames a click away, the metrics over the drive with the current frame marked, and
+    downloads of the alignment and the route."""
+    import json
+
+    pg, page = tab
+    (root / "drive" / "truth").mkdir(exist_ok=True)
+    (root / "drive" / "truth" / "junctions.json").write_text(json.dumps(
+        [{"frame": 12, "options": ["straight", "left"], "taken": "left"}]))
+    page._junctions = (None, [])  # (the drive was opened before the file existed)
+    pg.get_by_role("tab", name="Study").click()
+    page.state.set()
+    wait_idle(page)
+    choose(pg, "Junction", "frame 12 · left 90° · truth")
+    wait_for(lambda: page.state.frame == 12)
+    wait_idle(page)
+    pg.get_by_role("button", name="Scan the drive (current probe)").click()
+    wait_for(lambda: page.h.study.scanner is not None and page.h.study.scanner.done == len(page.h.study.scanner.frames),
+             timeout_s=300)
+    page.state.set()
+    wait_idle(page)
+    scan = page.h.study.scanner.result()
+    assert len(scan.frames) == 40 and np.isfinite(scan.metrics["iou"]).sum() > 20
+    worst_frame, worst_iou = scan.worst(1)[0]
+    assert worst_iou == np.nanmin(scan.metrics["iou"])
+    label = next(lab for lab, f in page.h.study.by_label["worst"].items() if f == worst_frame)
+    choose(pg, "Worst IOU", label)
+    wait_for(lambda: page.state.frame == worst_frame)
+    wait_idle(page)
+    x, iou, cover, mark = page.h.study.plot.data
+    at = np.flatnonzero(np.isfinite(mark))
+    assert set(x[at]) == {float(worst_frame)} and sorted(mark[at]) == [0.0, 100.0], "the plot marks this frame"
+    assert np.nanmax(iou) <= 100.0 and np.isfinite(iou).sum() > 20
+    pg.locator(".uplot").first.wait_for()
+    pg.screenshot(path=str(ARTIFACTS / "ui_study.png"))
+    with pg.expect_download() as dl:
+        pg.get_by_role("button", name="alignment.json").click()
+    got = json.loads(Path(dl.value.path()).read_text())
+    assert got == json.loads((root / "drive" / "alignment.json").read_text())
+    pg.get_by_role("tab", name="Views").click()

@@ -58,3 +58,21 @@ def test_save_writes_the_store_and_a_stale_tab_gets_a_conflict(tmp_path: Path) -
     assert rev2 == rev and tuple(saved2.pins) == tuple(saved.pins), "the first save was not overwritten"
     editor.reload(b)
     assert tuple(b.ctx.alignment.pins) == tuple(saved.pins) and b.ctx.revision == rev
+
+
+def test_undoing_back_to_the_saved_pins_leaves_nothing_unsaved(tmp_path: Path) -> None:
+    """Issue 21 (low): "unsaved edits" stayed after undoing back to the saved revision."""
+    write_tiny_session(tmp_path / "drive", frames=40)
+    st = open_state(tmp_path)
+    editor.pin(st, 10, int(st.ctx.alignment.route_index[10]) + 2)
+    assert st.edit.dirty
+    editor.undo(st)
+    assert not st.edit.dirty
+    editor.redo(st)
+    assert st.edit.dirty
+    assert editor.save(st)[0] and not st.edit.dirty
+    editor.pin(st, 20, int(st.ctx.alignment.route_index[20]) + 1)
+    editor.undo(st)
+    assert not st.edit.dirty, "back at the pins just saved"
+    editor.undo(st)
+    assert st.edit.dirty, "before the save: not what is on disk"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 import viser
 from factories import write_tiny_session
 from uihelpers import free_port
@@ -47,3 +48,74 @@ def test_recording_starts_at_the_shown_frame_and_logs_probe_and_pin_changes(tmp_
     assert "instruction=left" in text["probe_changed"] and "lateral_m=2.500" in text["probe_changed"]
     pin = next(p for p in st.edit.pins if p.frame == 22)
     assert isinstance(pin, Pin) and f"added=22:{pin.route_index}:pin" in text["pins_changed"]
+
+
+@pytest.mark.filterwarnings("ignore::Warning")
+def test_app_connect_url_streams_page_recordings_into_a_running_viewer(tmp_path: Path) -> None:
+    """rerun's --connect / --url on the app: a page's recording goes to the user's viewer
+    too (read back from it as a late client, as tests/log/test_live.py does)."""
+    import sys
+
+    from factories import require_tool
+
+    from navviz.log.live import LiveViewer, rerun_binary
+    from navviz.ui.app import live_of, parse_args
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "log"))
+    from test_live import _late_client_rows
+
+    require_tool(str(rerun_binary()))
+    write_tiny_session(tmp_path / "drive", frames=10)
+    ctx = DriveContext.open(Session.open(tmp_path / "drive"))
+    st = AppState(tmp_path, session_name="drive", ctx=ctx, frame=3)
+    st.edit = editor.fresh_edit(ctx)
+    with LiveViewer.start() as viewer:
+        live = live_of(parse_args(["--sessions", str(tmp_path), "--connect", "--url", viewer.grpc_url]))
+        assert live.viewer.grpc_url == viewer.grpc_url
+        server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+        try:
+            h = record.build(server, st, live)
+            st.set(recording=True)
+            record.update(h, st, None, live)
+            st.set(recording=False)
+            record.update(h, st, None, live)
+        finally:
+            server.stop()
+        rows = _late_client_rows(viewer, tmp_path, S.EVENTS)
+    assert rows[S.EVENTS].get("frame", 0) >= 2, rows.get(S.EVENTS)
+    assert h.last_path.is_file(), "the recording is saved in the session as well"
+    with pytest.raises(Exception, match="--save"):
+        live_of(parse_args(["--sessions", str(tmp_path), "--save", "x.rrd"]))
+
+
+def test_compare_and_model_switches_land_in_one_recording_under_variants(tmp_path: Path) -> None:
+    """Rerun cannot sync timelines across recordings: what the page showed for each model
+    and instruction goes to ``variants/<model>/<instruction>/`` of the one recording."""
+    from navviz.log.readback import read_rrd
+    from navviz.ui.pipeline import Probe, compute_frame, frame_inputs
+    from navviz.ui.seams import Predictors
+
+    write_tiny_session(tmp_path / "drive", frames=10)
+    ctx = DriveContext.open(Session.open(tmp_path / "drive"))
+    predictors = Predictors()
+    models = predictors.variants()  # the shipped ones whose weights are here, and "geometric"
+    st = AppState(tmp_path, session_name="drive", ctx=ctx, frame=2, probe=Probe(variant="geometric", compare=True))
+    st.edit = editor.fresh_edit(ctx)
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        h = record.build(server, st, record.Live())
+        st.set(recording=True)
+        for frame, variant in ((2, "geometric"), (3, models[0])):
+            st.set(frame=frame)
+            st.set_probe(variant=variant, compare=variant == "geometric")
+            res = compute_frame(ctx, frame, st.probe, predictors, None, frame_inputs(ctx, frame))
+            record.update(h, st, res, record.Live())
+        st.set(recording=False)
+        record.update(h, st, None, record.Live())
+    finally:
+        server.stop()
+    rows = read_rrd(h.last_path).rows
+    for source in ("route", "straight", "left", "right"):
+        assert rows[f"variants/geometric/{source}/path_prob"]["frame"] == 1
+    assert rows[f"variants/{models[0]}/route/path_prob"]["frame"] >= 1
+    assert f"variants/{models[0]}/left/path_prob" not in rows or models[0] == "geometric"

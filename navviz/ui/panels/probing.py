@@ -27,6 +27,8 @@ class Handles:
     presets: Any
     variant: Any
     compare: Any
+    preset_info: Any = None
+    preset: tuple = ("none", (0.0, 0.0, 0.0))  # the last preset applied and its offset
 
 
 def preset_offset(level: str, rng: np.random.Generator) -> tuple[float, float, float]:
@@ -48,14 +50,18 @@ def build(client: Any, state: AppState, variants: list[str], rng: np.random.Gene
     with gui.add_folder("Probe the model", order=2):
         source = gui.add_dropdown("Instruction", [SOURCE_LABELS[s] for s in SOURCES],
                                   initial_value=SOURCE_LABELS[state.probe.source])
-        lat = gui.add_number("GPS lateral (m)", 0.0, step=0.1, min=-20.0, max=20.0)
-        lon = gui.add_number("GPS longitudinal (m)", 0.0, step=0.1, min=-20.0, max=20.0)
-        hdg = gui.add_number("GPS heading (deg)", 0.0, step=0.5, min=-90.0, max=90.0)
+        lat = gui.add_number("GPS lateral (m)", 0.0, step=0.1, min=-20.0, max=20.0,
+                             hint="+ moves the GPS fix to the LEFT of the route heading, - to the right")
+        lon = gui.add_number("GPS longitudinal (m)", 0.0, step=0.1, min=-20.0, max=20.0,
+                             hint="+ moves the GPS fix AHEAD along the route heading, - behind")
+        hdg = gui.add_number("GPS heading (deg)", 0.0, step=0.5, min=-90.0, max=90.0,
+                             hint="+ turns the instruction counter-clockwise (to the left)")
         presets = gui.add_button_group("Offset preset", ("none", "minor", "moderate", "hard", "random"))
+        preset_info = gui.add_markdown("")
         variant = gui.add_dropdown("Model variant", variants, initial_value=state.probe.variant
                                    if state.probe.variant in variants else variants[0])
         compare = gui.add_checkbox("Compare straight / left / right", False)
-    h = Handles(source, lat, lon, hdg, presets, variant, compare)
+    h = Handles(source, lat, lon, hdg, presets, variant, compare, preset_info)
     by_label = {v: k for k, v in SOURCE_LABELS.items()}
     # every value is checked here: a browser (or a hand-made websocket message) may send any;
     # one outside the widget's options or range redraws what the state holds
@@ -74,9 +80,25 @@ def build(client: Any, state: AppState, variants: list[str], rng: np.random.Gene
             state.set()
             return
         a, b, c = (0.0, 0.0, 0.0) if level == "none" else preset_offset(level, rng)
-        state.set_probe(lateral_m=round(a, 2), longitudinal_m=round(b, 2), heading_deg=round(c, 1))
+        off = (round(a, 2), round(b, 2), round(c, 1))
+        h.preset = (level, off)
+        state.set_probe(lateral_m=off[0], longitudinal_m=off[1], heading_deg=off[2])
 
     return h
+
+
+def preset_text(preset: tuple, offset: tuple[float, float, float]) -> str:
+    """Which offset is active: the preset last applied (if the fields still hold it), else
+    "custom", with the distance on the ground."""
+    level, applied = preset
+    dist = float(np.hypot(offset[0], offset[1]))
+    if not any(offset):
+        name = "none (the GPS fix as recorded)"
+    elif tuple(offset) == tuple(applied):
+        name = f"**{level}** ({PRESET_M.get(level, dist):g} m level)" if level != "random" else "**random**"
+    else:
+        name = "**custom**"
+    return f"<small>active offset: {name} · {dist:.2f} m, {offset[2]:+.1f}°</small>"
 
 
 def _known(field: str, value: Any) -> dict[str, Any]:
@@ -100,5 +122,6 @@ def update(h: Handles, state: AppState) -> None:
     h.longitudinal.value = p.longitudinal_m
     h.heading.value = p.heading_deg
     h.compare.value = p.compare
+    h.preset_info.content = preset_text(h.preset, (p.lateral_m, p.longitudinal_m, p.heading_deg))
     if p.variant in h.variant.options:
         h.variant.value = p.variant

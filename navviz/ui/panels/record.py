@@ -15,12 +15,33 @@ from navviz.ui.pipeline import FrameResult
 from navviz.ui.state import AppState
 
 
+@dataclass(frozen=True)
+class ExternalViewer:
+    """A viewer the user already runs (rerun's ``--connect`` / ``--url``: a native viewer, or
+    one behind an SSH tunnel): recordings stream to ``grpc_url``; navviz does not own it."""
+
+    grpc_url: str
+
+    @property
+    def web_url(self) -> str:
+        return self.grpc_url
+
+    def close(self) -> None:
+        pass  # not ours to stop
+
+
 @dataclass
 class Live:
-    """The one live viewer of the app (shared by every tab; started on demand)."""
+    """The one live viewer of the app (shared by every tab): the user's own (``connect_url``),
+    or one navviz starts on demand on 127.0.0.1."""
 
     viewer: Any = None
     lock: threading.Lock = field(default_factory=threading.Lock)
+    connect_url: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.connect_url is not None and self.viewer is None:
+            self.viewer = ExternalViewer(self.connect_url)
 
     def get(self) -> Any:
         with self.lock:
@@ -80,6 +101,16 @@ def update(h: Handles, state: AppState, res: FrameResult | None, live: Live) -> 
         log_changes(h, state)
     if h.recorder is not None and res is not None:
         h.recorder.frame(res.frame, products(res))
+        log_variants(h, state, res)
+
+
+def log_variants(h: Handles, state: AppState, res: FrameResult) -> None:
+    """Each prediction shown (the probed one, and the three fakes in compare mode) under
+    ``variants/<model>/<instruction>/``: a model switch or compare lands in the same recording."""
+    for k, source in enumerate(res.sources):
+        name = f"{state.probe.variant}/{source}"
+        h.recorder.variant(res.frame, name, res.path_probs[k], res.instructions[k],
+                           dict(res.metrics) if k == 0 else None)
 
 
 def probe_fields(probe: Any) -> dict[str, Any]:

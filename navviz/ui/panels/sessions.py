@@ -29,9 +29,11 @@ def build(client: Any, state: AppState, open_session: Any) -> Handles:
     gui = client.gui
     with gui.add_folder("Session", order=0):
         dd = gui.add_dropdown("Drive", labels, initial_value=initial, hint="sessions inside the sessions root")
+        rescan = gui.add_button("↻ Rescan sessions", hint="list the drives added to the sessions root since")
         info = gui.add_markdown("")
         status = gui.add_markdown("")
     h = Handles(dd, info, status, by_label)
+    rescan.on_click(lambda _: rescan_sessions(h, state))
 
     @dd.on_update
     @from_user
@@ -41,6 +43,18 @@ def build(client: Any, state: AppState, open_session: Any) -> Handles:
             open_session(state, name)
 
     return h
+
+
+def rescan_sessions(h: Handles, state: AppState) -> None:
+    """Read the sessions root again: new drives appear in the list, the open one stays chosen."""
+    infos = list_sessions(state.sessions_root)
+    by_label = {i.label: i.name for i in infos}
+    current = next((lab for lab, n in by_label.items() if n == state.session_name), None)
+    h.by_label.clear()
+    h.by_label.update(by_label)
+    h.dropdown.options = list(by_label) or [NONE]
+    if current is not None:
+        h.dropdown.value = current
 
 
 def update(h: Handles, state: AppState, infos: list[SessionInfo] | None = None) -> None:

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from navviz.ui import render
+from navviz.ui import render, seams
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels.common import Shown, fmt, from_user
 from navviz.ui.pipeline import FrameResult
@@ -32,6 +32,7 @@ class Handles:
     compare: Any
     map: Any
     metrics: Any
+    topview: Any
 
 
 def build(client: Any, state: AppState) -> Handles:
@@ -49,6 +50,9 @@ def build(client: Any, state: AppState) -> Handles:
         instruction = gui.add_image(BLANK, label="Instruction (as the model sees it)", format="jpeg", jpeg_quality=95)
         mapimg = gui.add_image(BLANK, label="Map: route (red), trajectory (blue), GPS (orange), DTW links (grey)")
         metrics = gui.add_markdown("")
+        topview = gui.add_image(BLANK, label="Cost map, top view: forward up; yellow = path (low cost), dark = costly, "
+                                "grey = unseen, red = obstacle; white = planned, green dots = human, red dot = car")
+        gui.add_markdown(LEGEND)
     panel.dock_left()
     panel.set_width(VIEWS_WIDTH_PX)
     # the controls docked right: the 3D view is the space between, with the car in its middle
@@ -58,7 +62,18 @@ def build(client: Any, state: AppState) -> Handles:
     real.on_update(from_user(lambda _: state.set_toggles(real_mask=bool(real.value))))
     laser.on_update(from_user(lambda _: state.set_toggles(laser=bool(laser.value))))
     centre.on_update(from_user(lambda _: state.set_toggles(centre_line=bool(centre.value))))
-    return Handles(panel, camera, real, laser, centre, instruction, compare, mapimg, metrics)
+    return Handles(panel, camera, real, laser, centre, instruction, compare, mapimg, metrics, topview)
+
+
+LEGEND = (
+    "**Legend** · *3D view:* the cost map is a height field, one square per 0.5 m cell: colour = potential "
+    "(yellow = the predicted path, dark violet = costly), faded grey-teal = unseen cells, red = laser obstacles; "
+    "height = cost. Lines: red = route nearby, green = the human's next 15 m, orange = the planned path; grey box = "
+    "the car; the ground is the map (north is wherever the map's north lies, the car faces +x). "
+    "*Map panel:* red = route, blue = driven trajectory, orange dots / ring = GPS fixes / this frame's GPS, grey = "
+    "DTW links frame → route point, magenta ring = the aligned route point, green / purple = pins / breaks, yellow "
+    "dot + arrow = the car and its heading. *Instruction:* heading-up, with a scale bar and a north arrow."
+)
 
 
 def dtw_links(state: AppState, frame: int, count: int = 40) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -94,7 +109,7 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, sho
         shown.forget("compare")
         h.compare.visible = False
     if shown.changed("instruction", (frame_key, replace(probe, variant=""))):
-        h.instruction.image = render.label(render.upscale(res.instructions[0], 192), res.sources[0])
+        h.instruction.image = instruction_view(ctx, res, state.probe.heading_deg)
     pose = ctx.pose_xyzyaw[res.frame]
     pins = [(ctx.pose_xyzyaw[p.frame, :2], ctx.rp.xy_m[p.route_index], p.kind) for p in state.edit.pins]
     centre = tuple(float(v) for v in res.instruction_center_xy_m)
@@ -103,16 +118,35 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, sho
                                   (pose[:2], float(pose[3])), res.instruction_center_xy_m,
                                   np.asarray(ctx.alignment.xy_m[res.frame]))
     h.metrics.content = metrics_markdown(res)
+    if shown.changed("topview", (frame_key, probe)):
+        top = seams.cost_map_top_view(res.cost_map, res.future_vehicle_xy_m, res.planned_vehicle_xy_m)
+        h.topview.image = BLANK if top is None else top
 
 
 def clear(h: Handles, shown: Shown) -> None:
     """No session open (or a broken one): blank views, not the previous drive's."""
-    for view in (h.camera, h.instruction, h.map):
+    for view in (h.camera, h.instruction, h.map, h.topview):
         view.image = BLANK
     h.compare.visible = False
     h.metrics.content = ""
-    for name in ("camera", "compare", "instruction", "map"):
+    for name in ("camera", "compare", "instruction", "map", "topview"):
         shown.forget(name)
+
+
+def pct(v: float) -> str:
+    """A share as the README writes it: percent, one decimal ('–' for NaN)."""
+    return fmt(100.0 * v if v == v and v is not None else float("nan"), " %", 1)
+
+
+def instruction_view(ctx: Any, res: FrameResult, heading_offset_deg: float) -> np.ndarray:
+    """The instruction as shown: upscaled, labelled, with a scale bar and a north arrow (the
+    crop is heading-up: up is the aligned route heading plus the probe's heading offset)."""
+    inst = res.instructions[0]
+    big = render.upscale(inst, 192)
+    extent_m = float(getattr(getattr(ctx.renderer, "config", None), "extent_m", 22.0))
+    heading = float(np.asarray(ctx.alignment.heading_rad)[res.frame]) + np.radians(heading_offset_deg)
+    marked = render.scale_and_north(big, extent_m / big.shape[0], np.pi / 2 - heading)
+    return render.label(marked, res.sources[0])
 
 
 def metrics_markdown(res: FrameResult) -> str:
@@ -123,7 +157,7 @@ def metrics_markdown(res: FrameResult) -> str:
     return (
         "| IOU | cover_rate | dyaw | NLL 5 m (p) | NLL 10 m (p) | GPS error | instr. error |\n"
         "|---|---|---|---|---|---|---|\n"
-        f"| {fmt(m['iou'])} | {fmt(m['cover_rate'])} | {fmt(m['dyaw_deg'], '°', 1)} | "
+        f"| {pct(m['iou'])} | {pct(m['cover_rate'])} | {fmt(m['dyaw_deg'], '°', 1)} | "
         f"{fmt(m['nll_5m'])} ({fmt(p5, '', 2)}) | {fmt(m['nll_10m'])} ({fmt(p10, '', 2)}) | "
         f"{fmt(m['gps_error_m'], ' m', 2)} | {fmt(m['instruction_error_m'], ' m', 2)} |\n\n"
         f"<small>compute CPU ms: {timing}</small>"
