@@ -17,7 +17,10 @@ Prints, server side:
   process's whole CPU time per redraw (websocket thread, label worker and all);
 - the predictor's forward, fused (BatchNorm folded, channels-last) against the plain eval
   generator in the same run;
-- playback: frames drawn per second at 8x speed (the player waits for each redraw).
+- playback: frames drawn per second at 8x speed (the player waits for each redraw);
+- in the page (``painted.py``, every view on): click "step" -> new camera image painted
+  (p50 / p90 ms) and camera images painted per second during playback at 1x / 2x / 4x,
+  beside the frames the server drew (targets: p50 <= 150 ms, >= 10 painted/s at 1x).
 
 Targets (issue 6): p50 <= 50 ms per change, playback >= 20 frames/s.
 Without --session, a camera-sized synthetic drive is written to a temporary folder.
@@ -35,8 +38,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "ui")]
+sys.path[:0] = [str(ROOT / "tests"), str(ROOT / "tests" / "ui"), str(ROOT / "bench")]
 
+import painted  # noqa: E402
 from uihelpers import CHROMIUM, CHROMIUM_ARGS, choose, free_port, open_page  # noqa: E402
 
 from navviz.ui.app import build_app  # noqa: E402
@@ -201,6 +205,12 @@ def main() -> int:
               f"load average {os.getloadavg()[0]:.1f}")
         print(f"playback stage split, CPU ms p50 -- compute: {stage_split(list(page.compute_cpu_ms)[comp0:])}")
         print(f"playback stage split, CPU ms p50 -- drawing + sending: {stage_split(list(page.push_cpu_ms)[push0:])}")
+        # what the user sees: measured in the page (bench/painted.py), every view on
+        pg.get_by_text("Overlays", exact=True).click()
+        pg.get_by_label("Laser points projected", exact=True).check()
+        assert page.refresher.wait_drawn(page.state.revision, 60)
+        for line in painted.report(pg, page, steps=args.changes, seconds=args.play_s):
+            print(line, f"(load average {os.getloadavg()[0]:.1f})")
         browser.close()
     app.stop()
     return 0

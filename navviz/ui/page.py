@@ -161,7 +161,7 @@ class Page:
             self.client.add_notification("Nothing to download", f"this session has no {key} file yet", color="yellow",
                                          auto_close_seconds=6)
             return
-        self.client.send_file_download(*got)
+        self.client.send_file_download(*got, save_immediately=True)
 
     def junctions(self, ctx: DriveContext) -> list:
         """The drive's junctions (made once per opened session and alignment)."""

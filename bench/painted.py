@@ -1,0 +1,89 @@
+"""What the user sees, measured inside the page (imported by bench_ui.py): when a new camera
+image is *painted*, not when the server pushed it.
+
+A script in the tab stamps (``performance.now()``) every pointer press and, for every camera
+image (the page's image of the camera's size) that finishes loading, the next animation
+frame after it: the frame in which the browser paints it. From these:
+
+- click -> new image painted: a press on "step ▶" to the first camera image painted after it;
+- painted images per second during playback, beside the frames the server drew.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+_HOOK = """([w, h]) => {
+  if (window.__nv) return;
+  window.__nv = {presses: [], painted: []};
+  document.addEventListener('pointerdown', () => window.__nv.presses.push(performance.now()), true);
+  document.addEventListener('load', (e) => {
+    const t = e.target;
+    if (t.tagName === 'IMG' && t.naturalWidth === w && t.naturalHeight === h)
+      requestAnimationFrame(() => window.__nv.painted.push(performance.now()));
+  }, true);
+}"""
+
+
+def install(pg, image_hw: tuple[int, int]) -> None:  # noqa: ANN001
+    """Start stamping presses and painted camera images in the tab."""
+    pg.evaluate(_HOOK, [int(image_hw[1]), int(image_hw[0])])
+
+
+def _painted(pg) -> list[float]:  # noqa: ANN001
+    return list(pg.evaluate("() => window.__nv.painted"))
+
+
+def click_to_paint(pg, page, n: int, timeout_s: float = 30.0) -> list[float]:  # noqa: ANN001
+    """Press "step ▶" ``n`` times; ms from each press to the first camera image painted after it."""
+    out = []
+    button = pg.get_by_role("button", name="step ▶")
+    for _ in range(n):
+        pressed = len(pg.evaluate("() => window.__nv.presses"))
+        button.click()
+        t0 = time.time()
+        while time.time() - t0 < timeout_s:
+            presses = pg.evaluate("() => window.__nv.presses")
+            if len(presses) > pressed:
+                after = [t for t in _painted(pg) if t > presses[pressed]]
+                if after:
+                    out.append(after[0] - presses[pressed])
+                    break
+            time.sleep(0.01)
+        assert page.refresher.wait_drawn(page.state.revision, 60)
+        time.sleep(0.15)  # let the page settle between presses
+    return out
+
+
+def playback_rates(pg, page, speed: str, seconds: float) -> tuple[float, float]:  # noqa: ANN001
+    """(camera images painted per second, frames the server drew per second) while playing at ``speed``."""
+    from uihelpers import choose
+
+    choose(pg, "Speed", speed)
+    n0, k0 = page.player.frames_drawn, len(_painted(pg))
+    t0 = time.time()
+    pg.get_by_role("button", name="Play").click()
+    time.sleep(seconds)
+    pg.get_by_role("button", name="Pause").click()
+    dt = time.time() - t0
+    painted = len(_painted(pg)) - k0
+    server = page.player.frames_drawn - n0
+    assert page.refresher.wait_drawn(page.state.revision, 60)
+    return painted / dt, server / dt
+
+
+def report(pg, page, steps: int = 20, seconds: float = 8.0) -> list[str]:  # noqa: ANN001
+    """The in-page figures as printable lines (camera hook installed here)."""
+    install(pg, page.state.ctx.session.manifest.calibration.image_hw)
+    lat = click_to_paint(pg, page, steps)
+    lines = [f"in the page: click 'step' -> new camera image painted p50 {np.percentile(lat, 50):.0f} ms, "
+             f"p90 {np.percentile(lat, 90):.0f} ms ({len(lat)} presses; target p50 <= 150 ms)"]
+    for speed in ("1x", "2x", "4x"):
+        painted, server = playback_rates(pg, page, speed, seconds)
+        lines.append(f"in the page: playback {speed}: {painted:.1f} images painted/s, server drew {server:.1f} "
+                     f"frames/s (target >= 10 painted/s at 1x)")
+        page.state.set(frame=max(0, page.state.frame - int(server * seconds) - 1))
+        assert page.refresher.wait_drawn(page.state.revision, 60)
+    return lines
