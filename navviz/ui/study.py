@@ -64,7 +64,9 @@ def route_junctions(ctx: DriveContext, window_m: float = 12.0, min_turn_deg: flo
         end = k
         while end + 1 < n and abs(turn[end + 1]) >= min_turn_deg and np.sign(turn[end + 1]) == np.sign(turn[k]):
             end += 1
-        best = k + int(np.argmax(np.abs(turn[k:end + 1])))
+        run = np.abs(turn[k:end + 1])
+        sharp = np.flatnonzero(run >= 0.95 * run.max())  # the middle of the sharpest stretch: the corner
+        best = k + int(sharp[len(sharp) // 2]) + 1  # (segment i ends at route point i + 1)
         frames = np.flatnonzero(route_index >= best)
         if len(frames):
             out.append(Junction(int(frames[0]), best, float(turn[best]), "route"))

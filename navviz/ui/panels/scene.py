@@ -10,6 +10,7 @@ thinned to one return per 15 cm cube (``thin_laser``) and drawn with slightly la
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
@@ -54,6 +55,7 @@ class Handles:
     vehicle: Any
     costmap: Any | None = None
     cells_xy: Any = None  # (grid, (n, 2) float32 cell centres) of the cost-map grid, made once per grid
+    last_push_s: float = 0.0  # monotonic time of the last 3D update (playback throttle)
 
 
 MAX_SEGMENTS = 160  # every polyline is sent as this many segments (its colours fixed at creation)
@@ -122,7 +124,22 @@ def build(client: Any, state: AppState, on_ground_click: Callable[[float, float]
     return h
 
 
+PLAYBACK_3D_PERIOD_S = 0.2  # during playback the 3D scene follows at most 5 times a second
+PLAYBACK_LASER_MAX = 6000  # and draws at most this many laser returns
+
+
 def update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, shown: Shown) -> None:
+    """Push what changed; during playback at most every ``PLAYBACK_3D_PERIOD_S`` (the browser
+    rebuilds the scene in software WebGL: skipping to the newest frame keeps it from falling
+    behind, while the camera view follows every frame), with the laser capped."""
+    now = time.monotonic()
+    if state.playing and now - h.last_push_s < PLAYBACK_3D_PERIOD_S:
+        return
+    h.last_push_s = now
+    _update(client, h, state, res, canvas, shown)
+
+
+def _update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, shown: Shown) -> None:
     ctx = state.ctx
     pose = ctx.pose_xyzyaw[res.frame]
     frame_key = (ctx.serial, res.frame)
@@ -131,8 +148,10 @@ def update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: M
         side = int(np.clip(round(GROUND_EXTENT_M / canvas.mpp), *GROUND_PX))
         h.ground.image = canvas.ground_texture(pose[[0, 1, 3]], GROUND_EXTENT_M, side)
     pts = res.scan.points_vehicle_m
-    if len(pts) and shown.changed("laser", (frame_key, state.toggles.laser_colour)):
+    if len(pts) and shown.changed("laser", (frame_key, state.toggles.laser_colour, state.playing)):
         keep = thin_laser(pts)
+        if state.playing and len(keep) > PLAYBACK_LASER_MAX:
+            keep = keep[:: -(-len(keep) // PLAYBACK_LASER_MAX)]
         pts = pts[keep]
         cols = (render.intensity_colours(res.scan.intensity[keep]) if state.toggles.laser_colour == "intensity"
                 else render.height_colours(pts))

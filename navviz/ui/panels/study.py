@@ -107,7 +107,7 @@ def update(h: Handles, state: AppState, junctions: list[study.Junction]) -> None
     _options(h, "junctions", [(j.label, j.frame) for j in junctions], h.junctions)
     scan = h.scanner.result() if h.scanner is not None else None
     key = (ctx.serial, state.frame, None if scan is None else (id(h.scanner), len(scan.frames)))
-    if key == h.shown:
+    if key == h.shown or state.playing:  # (the plot follows when paused: playback stays light)
         return
     h.shown = key
     if scan is not None:

@@ -118,7 +118,7 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, sho
                                   (pose[:2], float(pose[3])), res.instruction_center_xy_m,
                                   np.asarray(ctx.alignment.xy_m[res.frame]))
     h.metrics.content = metrics_markdown(res)
-    if shown.changed("topview", (frame_key, probe)):
+    if not state.playing and shown.changed("topview", (frame_key, probe)):  # (paused: playback stays light)
         top = seams.cost_map_top_view(res.cost_map, res.future_vehicle_xy_m, res.planned_vehicle_xy_m)
         h.topview.image = BLANK if top is None else top
 
