@@ -45,7 +45,9 @@ def build(client: Any, state: AppState) -> Handles:
             real = gui.add_checkbox("Real path mask", state.toggles.real_mask)
             laser = gui.add_checkbox("Laser points projected", state.toggles.laser)
             centre = gui.add_checkbox("Path centre line", state.toggles.centre_line)
-        compare = gui.add_image(BLANK, label="Compare: go straight | turn left | turn right (instruction top right)", visible=False)
+        # the three tiles above each other: each as wide as the panel (side by side they were a strip)
+        compare = gui.add_image(BLANK, label="Compare, top to bottom: go straight, turn left, turn right "
+                                "(instruction top right)", visible=False)
         # JPEG at a high quality: 8x cheaper to encode than PNG (0.25 vs 2 ms), a quarter the bytes
         instruction = gui.add_image(BLANK, label="Instruction (as the model sees it)", format="jpeg", jpeg_quality=95)
         mapimg = gui.add_image(BLANK, label="Map: route (red), trajectory (blue), GPS (orange), DTW links (grey)")
@@ -103,7 +105,7 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, sho
             tiles = [render.label(render.inset(render.camera_overlay(res.image, res.path_probs[k], calib, t,
                                                                      path=res.path_masks[k]),
                                                res.instructions[k]), res.sources[k]) for k in order]
-            h.compare.image = render.side_by_side(tiles)
+            h.compare.image = render.stacked(tiles)
         h.compare.visible = True
     else:
         shown.forget("compare")
