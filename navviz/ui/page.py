@@ -31,12 +31,13 @@ import numpy as np
 
 from navviz.errors import NavvizError
 from navviz.session import Session
-from navviz.ui import editor
+from navviz.ui import editor, route_edit
 from navviz.ui import study as study_core
 from navviz.ui.labelcache import LabelCache
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels import editor as editor_panel
 from navviz.ui.panels import probing, record, scene, sessions, study, timeline, views
+from navviz.ui.panels import route_editor as route_panel
 from navviz.ui.panels.common import Shown
 from navviz.ui.pipeline import (
     DriveContext,
@@ -64,6 +65,7 @@ class PanelHandles:
     editor: editor_panel.Handles
     record: record.Handles
     study: study.Handles
+    route_editor: route_panel.Handles | None = None
 
 
 class Page:
@@ -93,6 +95,7 @@ class Page:
         self._drive_shown = False  # the views show a drive (cleared when a broken one is chosen)
         self.problem: str | None = None  # the last redraw's error, shown in the page (None: drew fine)
         self._draw_lock = threading.Lock()
+        self.route_draft: route_edit.RouteDraft | None = None  # the route editor's draft of the open session
         if session_name:
             self.open_session(self.state, session_name, notify=False)
         rng = np.random.default_rng()
@@ -108,6 +111,8 @@ class Page:
             record.build(client, self.state, self.live),
             study.build(client, view_handles.panel, self.state, self.start_scan, self.download),
         )
+        self.h.route_editor = route_panel.build(client, self.state, route_panel.Hooks(lambda: self.route_draft,
+                                                self.reopen_after_route_save), self.on_ground_click)
         scene.chase_view(client)
         self.refresher = Refresher(self.state, self.draw)
         self.player = Player(self.state, self.refresher, self.camera_rate_hz)
@@ -134,6 +139,7 @@ class Page:
             if self.labels is not None:
                 self.labels.stop()
             self.canvas, self.labels = canvas, labels
+            self.route_draft = _carry_draft_settings(self.route_draft, route_edit.RouteDraft.of_session(ctx.session))
             with self._cache_lock:
                 self._inputs.clear()
                 self._results.clear()
@@ -175,9 +181,29 @@ class Page:
         if self.state.frame == frame:
             self.state.set()
 
-    def on_ground_click(self, x_m: float, y_m: float) -> None:
-        """A click on the ground map (vehicle frame metres): select a frame or pin."""
-        editor.ground_click(self.state, x_m, y_m, self.client)
+    def on_ground_click(self, x_m: float, y_m: float, shift: bool = True) -> None:
+        """A click on the ground map (vehicle frame metres): edit the route while the route
+        editor is on (the user opted into click editing), else, on a shift+click only, select
+        a frame or choose a route point (a plain click is the user orbiting the view)."""
+        draft = self.route_draft
+        if draft is not None and draft.enabled:
+            route_panel.ground_click(self.state, draft, x_m, y_m)
+            return
+        if shift:
+            editor.ground_click(self.state, x_m, y_m, self.client)
+
+    def reopen_after_route_save(self) -> None:
+        """A new route was saved and aligned: open the session again (new route points,
+        map layers, alignment), on the same frame."""
+        with self.state.lock:
+            frame, name = self.state.frame, self.state.session_name
+            message = self.route_draft.message if self.route_draft is not None else ""
+        self.open_session(self.state, name)
+        with self.state.lock:
+            if self.route_draft is not None:
+                self.route_draft.message = message
+            n = self.state.ctx.session.num_frames if self.state.ctx is not None else 1
+            self.state.set(frame=min(frame, n - 1))
 
     def camera_rate_hz(self) -> float:
         ctx = self.state.ctx
@@ -341,6 +367,8 @@ class Page:
             timeline.update(self.h.timeline, state)
             probing.update(self.h.probing, state)
             editor_panel.update(self.h.editor, state)
+            if self.h.route_editor is not None:
+                route_panel.update(self.client, self.h.route_editor, state, self.route_draft)
             self._show_problem(problem)
             lap("panels")
             if res is not None and self.canvas is not None:
@@ -376,3 +404,10 @@ class Page:
             self.labels.stop()
         if self.h.record.recorder is not None:
             self.h.record.recorder.close()
+
+
+def _carry_draft_settings(old: route_edit.RouteDraft | None, new: route_edit.RouteDraft) -> route_edit.RouteDraft:
+    """A fresh draft keeps the editor's switches (editing on, mode, snapping) across a reopen."""
+    if old is not None:
+        new.enabled, new.mode, new.snap = old.enabled, old.mode, old.snap
+    return new

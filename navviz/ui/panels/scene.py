@@ -96,8 +96,8 @@ def chase_view(client: Any) -> None:
     client.camera.look_at = CHASE_LOOK_AT_M
 
 
-def build(client: Any, state: AppState, on_ground_click: Callable[[float, float], None]) -> Handles:
-    """Add the nodes; a shift+click on the ground map calls ``on_ground_click(x, y)`` (vehicle m)."""
+def build(client: Any, state: AppState, on_ground_click: Callable[[float, float, bool], None]) -> Handles:
+    """Add the nodes; a click on the ground map calls ``on_ground_click(x, y, shift)`` (vehicle m)."""
     with client.gui.add_folder("3D view", order=5, expand_by_default=False):
         reset = client.gui.add_button("Reset 3D view (chase)", hint="R: behind and above the car, looking ahead")
     reset.on_click(lambda _: chase_view(client))
@@ -113,13 +113,17 @@ def build(client: Any, state: AppState, on_ground_click: Callable[[float, float]
     vehicle = sc.add_box("/vehicle", color=(60, 60, 70), dimensions=(4.5, 1.8, 1.5), position=(1.4, 0.0, 0.75))
     h = Handles(laser, ground, future, planned, route, vehicle)
 
-    @ground.on_click(modifier="shift")  # a plain click belongs to orbiting the view, not the data
-    def _(event: Any) -> None:
+    def clicked(event: Any, shift: bool) -> None:
         o, d = np.asarray(event.ray_origin), np.asarray(event.ray_direction)
         if abs(d[2]) < 1e-9:
             return
         t = (GROUND_Z - o[2]) / d[2]
-        on_ground_click(float(o[0] + t * d[0]), float(o[1] + t * d[1]))
+        on_ground_click(float(o[0] + t * d[0]), float(o[1] + t * d[1]), shift)
+
+    # a plain click belongs to orbiting the view (it acts only where the user opted into click
+    # editing, the route editor); a shift+click selects a frame or chooses a route point
+    ground.on_click(lambda event: clicked(event, False))
+    ground.on_click(modifier="shift")(lambda event: clicked(event, True))
 
     return h
 
