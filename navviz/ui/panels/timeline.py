@@ -8,9 +8,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from navviz.ui.panels.common import echo, from_user
-from navviz.ui.state import AppState
+from navviz.ui.state import AppState, clamp_int
 
 SPEEDS = ("0.25x", "0.5x", "1x", "2x", "4x", "8x")
+FINE_FRAMES = 30  # the fine scrubber's reach either side
 
 
 @dataclass
@@ -21,6 +22,9 @@ class Handles:
     prev: Any
     next: Any
     readout: Any
+    fine: Any = None
+    fine_anchor: int = 0  # the frame the fine slider's 0 stands for
+    fine_frame: int | None = None  # the frame it last set (moved elsewhere: it re-centres)
 
 
 def build(client: Any, state: AppState) -> Handles:
@@ -28,13 +32,23 @@ def build(client: Any, state: AppState) -> Handles:
     n = state.ctx.session.num_frames if state.ctx else 1
     with gui.add_folder("Timeline", order=1):
         slider = gui.add_slider("Frame", 0, max(n - 1, 1), 1, 0)
+        fine = gui.add_slider("Fine (± frames)", -FINE_FRAMES, FINE_FRAMES, 1, 0,
+                              hint=f"scrub frame by frame within {FINE_FRAMES} frames of where you started")
         play = gui.add_button("Play", hint="space")
         with gui.add_folder("Step and speed", expand_by_default=True):
             prev = gui.add_button("◀ step", hint="J")
             nxt = gui.add_button("step ▶", hint="L")
             speed = gui.add_dropdown("Speed", SPEEDS, initial_value="1x")
         readout = gui.add_markdown("")
-    h = Handles(slider, play, speed, prev, nxt, readout)
+    h = Handles(slider, play, speed, prev, nxt, readout, fine)
+
+    @fine.on_update
+    @from_user
+    def _(_: Any) -> None:
+        with state.lock:
+            h.fine_frame = clamp_int(h.fine_anchor + clamp_int(fine.value, -FINE_FRAMES, FINE_FRAMES), 0,
+                                     state.ctx.session.num_frames - 1 if state.ctx else 0)
+            state.set(frame=h.fine_frame, playing=False)
 
     @slider.on_update
     @from_user
@@ -69,6 +83,9 @@ def update(h: Handles, state: AppState) -> None:
     if h.slider.max != max(n - 1, 1):
         h.slider.max = max(n - 1, 1)
     h.slider.value = state.frame
+    if state.frame != h.fine_frame:  # the frame moved by other means: the fine slider re-centres on it
+        h.fine_anchor, h.fine_frame = state.frame, state.frame
+        h.fine.value = 0
     h.play.label = "Pause" if state.playing else "Play"
     h.speed.value = f"{state.speed:g}x" if f"{state.speed:g}x" in SPEEDS else h.speed.value
     t = float(s.frame_stamp_s[state.frame] - s.frame_stamp_s[0])
