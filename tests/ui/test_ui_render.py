@@ -84,3 +84,25 @@ def test_centre_line_follows_the_vehicle_region_not_an_island() -> None:
     drawn = (render.camera_overlay(img, prob, calib, line_only) != render.camera_overlay(img, prob, calib, no_line)).any(axis=2)
     rows = np.nonzero(drawn.any(axis=1))[0]
     assert rows.min() >= 28 and drawn[45, 43:47].any()  # the stroke stays on the path (2 px wide)
+
+
+def test_laser_overlay_keeps_returns_that_round_off_the_image() -> None:
+    """Issue 21, High 1: a return at u = 647.6 of a 648-wide image rounded to column 648
+    and raised IndexError in the redraw (the tab froze)."""
+    from factories import tiny_calibration
+
+    from navviz.session import LaserScan
+    from navviz.ui.render import Toggles, camera_overlay
+
+    cal = tiny_calibration(314, 648)
+    z = 10.0
+    pts_cam = np.array([[(647.6 - cal.K[0, 2]) * z / cal.K[0, 0], (313.7 - cal.K[1, 2]) * z / cal.K[1, 1], z, 1.0],
+                        [(-0.6 - cal.K[0, 2]) * z / cal.K[0, 0], 0.0, z, 1.0],
+                        [0.0, 0.0, z, 1.0]])
+    pts = (cal.T_vehicle_camera @ pts_cam.T).T[:, :3].astype(np.float32)
+    scan = LaserScan(pts, np.zeros(3, np.uint8), np.zeros(3, np.uint8))
+    img = np.zeros((314, 648, 3), np.uint8)
+    out = camera_overlay(img, np.zeros((314, 648), np.float32), cal, Toggles(laser=True, centre_line=False),
+                         scan=scan)
+    assert out[157, 324].any(), "the return in the middle is drawn"
+    assert not out[313, 647].any() and not out[157, 0].any(), "the ones rounding off the image are not"
