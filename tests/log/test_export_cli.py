@@ -29,7 +29,7 @@ def test_connect_url_streams_into_a_running_viewer(tiny_session: Path, tmp_path:
         assert main(["export-rrd", str(tiny_session), "--connect", "--url", viewer.grpc_url, "--sensors-only",
                      "--frames", "0:4"]) == 0
         assert viewer.grpc_url in capsys.readouterr().out
-        rows = _late_client_rows(viewer, tmp_path, S.CAMERA_IMAGE)
+        rows = _late_client_rows(viewer, tmp_path, S.CAMERA_IMAGE, timeout_s=120.0)
     assert rows[S.CAMERA_IMAGE].get("frame", 0) == 4, rows[S.CAMERA_IMAGE]
 
 

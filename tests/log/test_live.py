@@ -35,12 +35,12 @@ def _late_client_rows(viewer: LiveViewer, tmp_path: Path, want_static: str, time
             time.sleep(0.5)
             if out.is_file() and out.stat().st_size > 0:
                 try:
-                    rows = read_rrd(out).rows
+                    rows = read_rrd(out, salvage=True).rows  # still being written: no footer yet
                 except Exception:  # noqa: BLE001 - the file is still being written
                     continue
                 if want_static in rows:
                     time.sleep(1.5)
-                    again = read_rrd(out).rows
+                    again = read_rrd(out, salvage=True).rows
                     if again == rows:
                         return rows
         return rows
