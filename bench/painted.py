@@ -62,14 +62,14 @@ def playback_rates(pg, page, speed: str, seconds: float) -> tuple[float, float]:
     from uihelpers import choose
 
     choose(pg, "Speed", speed)
-    n0, k0 = page.player.frames_drawn, len(_painted(pg))
+    n0, k0 = page.meter.frames_played, len(_painted(pg))
     t0 = time.time()
     pg.get_by_role("button", name="Play").click()
     time.sleep(seconds)
     pg.get_by_role("button", name="Pause").click()
     dt = time.time() - t0
     painted = len(_painted(pg)) - k0
-    server = page.player.frames_drawn - n0
+    server = page.meter.frames_played - n0
     assert page.refresher.wait_drawn(page.state.revision, 60)
     return painted / dt, server / dt
 

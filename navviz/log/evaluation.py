@@ -24,12 +24,10 @@ import rerun as rr
 
 from navviz.errors import NavvizError
 from navviz.log import streams as S
-from navviz.log.recording import FrameProducts, log_frame, log_session_static
+from navviz.log.recording import LoggedFrame, log_frame, log_session_static
 from navviz.session import Session
 
-EVALUATION = "evaluation"
-WORST_DOC = "evaluation/worst"
-WORST_LOG = "evaluation/worst_frames"
+EVALUATION, WORST_DOC, WORST_LOG, COMPLIANCE_LOG = S.EVALUATION, S.WORST_DOC, S.WORST_LOG, S.COMPLIANCE_LOG  # (streams.py names them)
 
 
 def _time_columns(frames: np.ndarray, stamps_s: np.ndarray | None) -> list[rr.TimeColumn]:
@@ -80,7 +78,7 @@ def log_evaluation(
     worst: Sequence[int] = (),
     *,
     session: Session | None = None,
-    worst_products: Mapping[int, FrameProducts] | None = None,
+    worst_products: Mapping[int, LoggedFrame] | None = None,
     title: str = "worst frames",
     log_static: bool = True,
 ) -> None:
@@ -98,7 +96,7 @@ def log_evaluation(
     epoch = None if session is None else S.time_is_epoch(float(session.frame_stamp_s[0]))
     for rank, f in enumerate(worst):
         if session is not None:
-            log_frame(rec, session, int(f), (worst_products or {}).get(int(f), FrameProducts()), epoch=epoch)
+            log_frame(rec, session, int(f), (worst_products or {}).get(int(f), LoggedFrame()), epoch=epoch)
         else:
             rec.set_time(S.FRAME_TIMELINE, sequence=int(f))
         rec.log(WORST_LOG, rr.TextLog(f"worst #{rank + 1}: frame {int(f)}", level=rr.TextLogLevel.WARN))
@@ -129,7 +127,6 @@ def worst_frames(frames: np.ndarray, values: np.ndarray, n: int = 10, higher_is_
 
 
 EVAL_METRICS = ("iou", "cover_rate", "dyaw_deg", "nll_5m", "nll_10m")
-COMPLIANCE_LOG = "evaluation/compliance"
 
 
 def _worst_by_mean(frames: np.ndarray, series: Mapping[str, np.ndarray], condition: str, metric: str,

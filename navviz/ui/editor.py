@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from navviz.geometry import T_world_vehicle
+from navviz.route import Aligner, Alignment
 from navviz.ui import seams
 from navviz.ui.pipeline import DriveContext
 from navviz.ui.state import AppState, EditState
@@ -21,11 +22,11 @@ from navviz.ui.state import AppState, EditState
 
 def fresh_edit(ctx: DriveContext) -> EditState:
     """A clean edit state for a freshly opened (or reloaded) alignment."""
-    pins = tuple(getattr(ctx.alignment, "pins", ()))
+    pins = tuple(ctx.alignment.pins)
     return EditState(pins=pins, saved_pins=pins)
 
 
-def _aligner(ctx: DriveContext) -> Any:
+def _aligner(ctx: DriveContext) -> Aligner:
     """The page's incremental aligner (made on the first edit, kept in the context)."""
     if ctx.aligner is None:
         ctx.aligner = seams.make_aligner(ctx.session, ctx.alignment)
@@ -35,6 +36,7 @@ def _aligner(ctx: DriveContext) -> Any:
 def _apply(state: AppState, new_pins: tuple, message: str) -> None:
     """Re-solve with ``new_pins``, record undo, report what moved."""
     ctx = state.ctx
+    assert ctx is not None  # drawn and edited only while a session is open
     aligner = _aligner(ctx)
     old = ctx.alignment
     aligner.set_pins(new_pins)
@@ -44,9 +46,10 @@ def _apply(state: AppState, new_pins: tuple, message: str) -> None:
     state.edit.redo.clear()
 
 
-def _swap(state: AppState, new: Any, message: str, resolved: int | None = None) -> None:
+def _swap(state: AppState, new: Alignment, message: str, resolved: int | None = None) -> None:
     """Make ``new`` the current alignment and compute which frames moved and how far."""
     ctx, edit = state.ctx, state.edit
+    assert ctx is not None  # drawn and edited only while a session is open
     old = ctx.alignment
     shift_m = np.abs(np.asarray(new.s_m) - np.asarray(old.s_m))
     moved = np.flatnonzero((np.asarray(old.route_index) != np.asarray(new.route_index)) | (shift_m > 0.01))
@@ -97,8 +100,8 @@ def redo(state: AppState) -> None:
         _swap(state, nxt, "redo")
 
 
-def _reset_aligner(state: AppState, alignment: Any) -> None:
-    if state.ctx.aligner is not None:
+def _reset_aligner(state: AppState, alignment: Alignment) -> None:
+    if state.ctx is not None and state.ctx.aligner is not None:
         state.ctx.aligner.set_pins(tuple(alignment.pins))
 
 

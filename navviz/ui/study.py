@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from navviz.ui import seams
-from navviz.ui.pipeline import DriveContext, Probe, compute_frame, frame_inputs
+from navviz.labels import weak_label
+from navviz.ui.pipeline import DriveContext, Probe, compute_frame
 
 METRICS = ("iou", "cover_rate", "dyaw_deg", "nll_5m")
 MISSED_COVER_RATE = 0.5  # a frame is "missed" when less than half the predicted centre line is on the real path
@@ -135,9 +135,9 @@ class DriveScan:
     CPU priority; ``lock`` is the page's compute lock (the stages keep state), taken per
     frame so redraws interleave. ``on_progress(done, total)`` after each frame."""
 
-    def __init__(self, ctx: DriveContext, probe: Probe, predictors: seams.Predictors, frames: np.ndarray,
+    def __init__(self, ctx: DriveContext, probe: Probe, frames: np.ndarray,
                  lock: threading.Lock, on_progress: Callable[[int, int], None]) -> None:
-        self.ctx, self.probe, self.predictors, self.frames = ctx, probe, predictors, np.asarray(frames)
+        self.ctx, self.probe, self.frames = ctx, probe, np.asarray(frames)
         self.lock, self.on_progress = lock, on_progress
         self.values = {m: np.full(len(self.frames), np.nan) for m in METRICS}
         self.done = 0
@@ -155,10 +155,9 @@ class DriveScan:
             if self._stop:
                 return
             try:
-                real = seams.weak_path_mask(self.ctx.session, int(f))
+                label = weak_label(self.ctx.session, int(f))
                 with self.lock:
-                    res = compute_frame(self.ctx, int(f), self.probe, self.predictors, real,
-                                        frame_inputs(self.ctx, int(f)))
+                    res = compute_frame(self.ctx, int(f), self.probe, label)
                 for m in METRICS:
                     self.values[m][i] = float(res.metrics.get(m, np.nan))
             except Exception as exc:  # noqa: BLE001 - a frame that cannot be computed stays NaN

@@ -88,3 +88,19 @@ def test_cli_writes_report(tiny_drive: Path, tmp_path: Path, capsys: pytest.Capt
     assert t["table_I"]["basic"]["paper"] == [60.57, 98.85, 8.91]
     assert out.is_file() and out.with_suffix(".csv").is_file()
     assert main(["evaluate", "--sessions", str(tiny_drive), "--weights", str(tmp_path / "w"), "--models", "nope"]) == 1
+
+
+def test_honest_evaluation_runs_every_predictor_through_run_frame(tiny_drive: Path) -> None:
+    """The honest additions: the gps_only condition for models and baselines alike, the
+    trivial baselines as predictors among others, and the normalised likelihood."""
+    cfg = EvalConfig(stride=25, gps_errors_m=(0.0,), curve_errors_m=(0.0,), honest=True, compliance=False)
+    rec = evaluate_sessions([tiny_drive], {"tiny": _tiny_model()}, cfg)
+    models = {r["model"] for r in rec.rows}
+    assert {"tiny", GEOMETRIC} < models and len(models) >= 4  # + the trivial baselines
+    gps_only = [r for r in rec.rows if r["condition"] == "gps_only"]
+    assert {r["model"] for r in gps_only} == models
+    assert all("nll_norm_5m" in r and "nll_norm_10m" in r for r in rec.rows)
+    assert any(math.isfinite(r["nll_norm_5m"]) for r in rec.rows)
+    precise = {r["model"]: r for r in rec.rows if r["condition"] == "precise" and r["frame"] == gps_only[0]["frame"]}
+    geo_gps = next(r for r in gps_only if r["model"] == GEOMETRIC and r["frame"] == gps_only[0]["frame"])
+    assert geo_gps["iou"] != precise[GEOMETRIC]["iou"]  # placed with the GPS fix, not the precise pose

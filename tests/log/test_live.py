@@ -77,7 +77,7 @@ def test_live_replay_buffer_is_capped(tmp_path: Path, tiny_session: Path) -> Non
         close_recording(rec)
         rows = _late_client_rows(viewer, tmp_path, S.TRAJECTORY)
     assert S.TRAJECTORY in rows  # static: never dropped
-    kept = [t for t, _ in component_values(tmp_path / "replayed.rrd", S.CAMERA_IMAGE, "EncodedImage:blob")]
+    kept = [t for t, _ in component_values(tmp_path / "replayed.rrd", S.CAMERA_IMAGE, "EncodedImage:blob", salvage=True)]
     assert 0 < len(kept) < 20
     assert kept[-1] == 19 and kept[0] > 0  # the oldest frames went, the newest stayed
 

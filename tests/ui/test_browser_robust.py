@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from factories import tiny_calibration, write_tiny_session
 from PIL import Image
-from uihelpers import ARTIFACTS, browser, choose, free_port, open_page  # noqa: F401
+from uihelpers import ARTIFACTS, browser, choose, free_port, open_page, wait_for_new_page  # noqa: F401
 
 from navviz.ui.app import App, build_app
 
@@ -155,7 +155,7 @@ def test_values_sent_by_the_browser_are_clamped(tab, app) -> None:  # noqa: ANN0
                                  "position": (0.0, 0.0, 10.0), "fov": 1.0, "near": 0.1, "far": 1000.0,
                                  "image_height": 600, "image_width": 800, "look_at": (0.0, 0.0, 0.0),
                                  "up_direction": (0.0, 0.0, 1.0)}))
-    page = app.wait_for_new_page(before)
+    page = wait_for_new_page(app, before)
     assert page.refresher.wait_drawn(1, timeout_s=60)
 
     n, h = page.state.ctx.session.num_frames, page.h
@@ -178,7 +178,7 @@ def test_values_sent_by_the_browser_are_clamped(tab, app) -> None:  # noqa: ANN0
     wait_for(lambda: page.state.probe.heading_deg == 90.0)
     wait_idle(page)
     st = page.state
-    assert st.speed == 1.0 and st.probe.source == "route" and st.probe.variant in app.predictors.variants()
+    assert st.speed == 1.0 and st.probe.source == "route" and st.probe.variant in app.predictors.names()
     assert st.click_mode == "select frame" and st.probe.lateral_m == 0.0
     assert h.timeline.speed.value == "1x" and h.probing.source.value == "aligned route"
     assert page.problem is None and page.refresher.failures == 0
@@ -252,7 +252,7 @@ def test_a_typed_route_point_belongs_to_its_frame(tab) -> None:  # noqa: ANN001
     wait_for(lambda: page.state.selected_route_index == typed)
     pg.get_by_role("button", name="Pin frame → route point").click()
     wait_for(lambda: any(p.frame == 3 and p.route_index == typed for p in page.state.edit.pins))
-    pg.get_by_role("button", name="Undo").click()
+    pg.get_by_role("button", name="Undo", exact=True).click()
     wait_for(lambda: not page.state.edit.pins)
     step(pg, page, 6)
     aligned6 = int(page.state.ctx.alignment.route_index[6])
@@ -262,7 +262,7 @@ def test_a_typed_route_point_belongs_to_its_frame(tab) -> None:  # noqa: ANN001
     wait_for(lambda: any(p.frame == 6 for p in page.state.edit.pins))
     brk = next(p for p in page.state.edit.pins if p.frame == 6)
     assert brk.route_index == aligned6 and brk.kind == "break", (brk, aligned6, typed)
-    pg.get_by_role("button", name="Undo").click()
+    pg.get_by_role("button", name="Undo", exact=True).click()
     wait_for(lambda: not page.state.edit.pins)
 
 
@@ -310,7 +310,12 @@ def test_study_tab_junctions_scan_plot_and_downloads(tab, root) -> None:  # noqa
     page.state.set()
     wait_idle(page)
     scan = page.h.study.scanner.result()
-    assert len(scan.frames) == 40 and np.isfinite(scan.metrics["iou"]).sum() > 20
+    # IOU is NaN exactly where the weak label is empty (docs/evaluation.md), as in the page
+    from navviz.labels import weak_label
+
+    labelled = np.array([weak_label(page.state.ctx.session, int(f)).path_mask.any() for f in scan.frames])
+    assert len(scan.frames) == 40 and labelled.sum() > 5
+    assert np.array_equal(np.isfinite(scan.metrics["iou"]), labelled)
     worst_frame, worst_iou = scan.worst(1)[0]
     assert worst_iou == np.nanmin(scan.metrics["iou"])
     label = next(lab for lab, f in page.h.study.by_label["worst"].items() if f == worst_frame)
@@ -320,7 +325,7 @@ def test_study_tab_junctions_scan_plot_and_downloads(tab, root) -> None:  # noqa
     x, iou, cover, mark = page.h.study.plot.data
     at = np.flatnonzero(np.isfinite(mark))
     assert set(x[at]) == {float(worst_frame)} and sorted(mark[at]) == [0.0, 100.0], "the plot marks this frame"
-    assert np.nanmax(iou) <= 100.0 and np.isfinite(iou).sum() > 20
+    assert np.nanmax(iou) <= 100.0 and np.isfinite(iou).sum() == labelled.sum()
     pg.locator(".uplot").first.wait_for()
     pg.screenshot(path=str(ARTIFACTS / "ui_study.png"))
     with pg.expect_download() as dl:

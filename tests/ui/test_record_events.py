@@ -91,14 +91,14 @@ def test_app_connect_url_streams_page_recordings_into_a_running_viewer(tmp_path:
 def test_compare_and_model_switches_land_in_one_recording_under_variants(tmp_path: Path) -> None:
     """Rerun cannot sync timelines across recordings: what the page showed for each model
     and instruction goes to ``variants/<model>/<instruction>/`` of the one recording."""
+    from navviz.frame import Predictors
     from navviz.log.readback import read_rrd
-    from navviz.ui.pipeline import Probe, compute_frame, frame_inputs
-    from navviz.ui.seams import Predictors
+    from navviz.ui.pipeline import Probe, compute_frame
 
     write_tiny_session(tmp_path / "drive", frames=10)
-    ctx = DriveContext.open(Session.open(tmp_path / "drive"))
     predictors = Predictors()
-    models = predictors.variants()  # the shipped ones whose weights are here, and "geometric"
+    ctx = DriveContext.open(Session.open(tmp_path / "drive"), predictors)
+    models = predictors.names()  # the shipped ones whose weights are here, and "geometric"
     st = AppState(tmp_path, session_name="drive", ctx=ctx, frame=2, probe=Probe(variant="geometric", compare=True))
     st.edit = editor.fresh_edit(ctx)
     server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
@@ -108,7 +108,7 @@ def test_compare_and_model_switches_land_in_one_recording_under_variants(tmp_pat
         for frame, variant in ((2, "geometric"), (3, models[0])):
             st.set(frame=frame)
             st.set_probe(variant=variant, compare=variant == "geometric")
-            res = compute_frame(ctx, frame, st.probe, predictors, None, frame_inputs(ctx, frame))
+            res = compute_frame(ctx, frame, st.probe)
             record.update(h, st, res, record.Live())
         st.set(recording=False)
         record.update(h, st, None, record.Live())

@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from navviz.log.live import LiveViewer
 from navviz.log.recorder import SessionRecorder
-from navviz.log.recording import FrameProducts
+from navviz.log.recording import LoggedFrame
 from navviz.ui.panels.common import from_user
 from navviz.ui.pipeline import FrameResult
 from navviz.ui.state import AppState
@@ -35,7 +36,7 @@ class Live:
     """The one live viewer of the app (shared by every tab): the user's own (``connect_url``),
     or one navviz starts on demand on 127.0.0.1."""
 
-    viewer: Any = None
+    viewer: LiveViewer | ExternalViewer | None = None
     lock: threading.Lock = field(default_factory=threading.Lock)
     connect_url: str | None = None
 
@@ -43,7 +44,7 @@ class Live:
         if self.connect_url is not None and self.viewer is None:
             self.viewer = ExternalViewer(self.connect_url)
 
-    def get(self) -> Any:
+    def get(self) -> LiveViewer | ExternalViewer:
         with self.lock:
             if self.viewer is None:
                 self.viewer = LiveViewer.start()
@@ -55,9 +56,9 @@ class Handles:
     toggle: Any
     live: Any
     info: Any
-    recorder: Any = None
-    last_path: Any = None
-    logged: dict = field(default_factory=dict)  # the probe and pins last logged as events
+    recorder: SessionRecorder | None = None
+    last_path: Path | None = None
+    logged: dict[str, Any] = field(default_factory=dict)  # the probe and pins last logged as events
 
 
 def build(client: Any, state: AppState, live: Live) -> Handles:
@@ -88,7 +89,8 @@ def update(h: Handles, state: AppState, res: FrameResult | None, live: Live) -> 
         h.info.content = "**Nothing to record:** no session is open (choose a drive that opens)."
     h.toggle.value = state.recording
     if state.recording and h.recorder is None and state.ctx is not None:
-        h.recorder = SessionRecorder.start(state.ctx.session, live=live.viewer, route_xy_m=state.ctx.rp.xy_m,
+        h.recorder = SessionRecorder.start(state.ctx.session, live=live.viewer,  # type: ignore[arg-type]  # (only its grpc_url)
+                                           route_xy_m=state.ctx.rp.xy_m,
                                            alignment_xy_m=state.ctx.alignment.xy_m, frame=state.frame)
         h.logged = {"probe": state.probe, "pins": tuple(state.edit.pins)}  # the state it starts from
         h.recorder.event("probe", **probe_fields(state.probe))
@@ -98,18 +100,18 @@ def update(h: Handles, state: AppState, res: FrameResult | None, live: Live) -> 
         h.recorder = None
         h.info.content = f"saved `{h.last_path}`"
     if h.recorder is not None:
-        log_changes(h, state)
+        log_changes(h, h.recorder, state)
     if h.recorder is not None and res is not None:
         h.recorder.frame(res.frame, products(res))
-        log_variants(h, state, res)
+        log_variants(h.recorder, state, res)
 
 
-def log_variants(h: Handles, state: AppState, res: FrameResult) -> None:
+def log_variants(rec: SessionRecorder, state: AppState, res: FrameResult) -> None:
     """Each prediction shown (the probed one, and the three fakes in compare mode) under
     ``variants/<model>/<instruction>/``: a model switch or compare lands in the same recording."""
     for k, source in enumerate(res.sources):
         name = f"{state.probe.variant}/{source}"
-        h.recorder.variant(res.frame, name, res.path_probs[k], res.instructions[k],
+        rec.variant(res.frame, name, res.path_probs[k], res.instructions[k],
                            dict(res.metrics) if k == 0 else None)
 
 
@@ -118,10 +120,10 @@ def probe_fields(probe: Any) -> dict[str, Any]:
             "heading_deg": probe.heading_deg, "variant": probe.variant, "compare": probe.compare}
 
 
-def log_changes(h: Handles, state: AppState) -> None:
+def log_changes(h: Handles, rec: SessionRecorder, state: AppState) -> None:
     """Log a probe change or a pin edit as an event at the frame where the user made it."""
     if state.probe != h.logged.get("probe"):
-        h.recorder.event("probe_changed", frame=state.frame, **probe_fields(state.probe))
+        rec.event("probe_changed", frame=state.frame, **probe_fields(state.probe))
         h.logged["probe"] = state.probe
     pins = tuple(state.edit.pins)
     old = h.logged.get("pins", ())
@@ -129,14 +131,14 @@ def log_changes(h: Handles, state: AppState) -> None:
         added = [p for p in pins if p not in old]
         removed = [p for p in old if p not in pins]
         fmt_pins = lambda ps: ";".join(f"{p.frame}:{p.route_index}:{p.kind}" for p in ps) or "-"  # noqa: E731
-        h.recorder.event("pins_changed", frame=state.frame, added=fmt_pins(added), removed=fmt_pins(removed),
+        rec.event("pins_changed", frame=state.frame, added=fmt_pins(added), removed=fmt_pins(removed),
                          pins=len(pins), note=state.edit.message or "-")
         h.logged["pins"] = pins
 
 
-def products(res: FrameResult) -> Any:
+def products(res: FrameResult) -> LoggedFrame:
     """What the page computed for a frame, in navviz.log's terms."""
-    return FrameProducts(
+    return LoggedFrame(
         instruction_rgb=res.instructions[0], fake=None if res.sources[0] == "route" else res.sources[0],
         instruction_xy_m=res.instruction_center_xy_m, path_prob=res.path_probs[0], path_mask=res.real_mask,
         cost_map=res.cost_map, human_future_xy_vehicle_m=res.future_vehicle_xy_m,

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from navviz.costmap import GridConfig
 from navviz.ui import render, seams
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels.common import Shown
@@ -54,7 +55,7 @@ class Handles:
     route: Any
     vehicle: Any
     costmap: Any | None = None
-    cells_xy: Any = None  # (grid, (n, 2) float32 cell centres) of the cost-map grid, made once per grid
+    cells_xy: tuple[GridConfig, np.ndarray] | None = None  # (grid, (n, 2) float32 cell centres) of the cost-map grid, made once per grid
     last_push_s: float = 0.0  # monotonic time of the last 3D update (playback throttle)
 
 
@@ -145,6 +146,7 @@ def update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: M
 
 def _update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, shown: Shown) -> None:
     ctx = state.ctx
+    assert ctx is not None  # drawn and edited only while a session is open
     pose = ctx.pose_xyzyaw[res.frame]
     frame_key = (ctx.serial, res.frame)
     result_key = (ctx.serial, ctx.version, res.frame, replace(state.probe, compare=False))
@@ -180,7 +182,12 @@ def _update_costmap(client: Any, h: Handles, res: FrameResult) -> None:
         x, y = cm.grid.centres()
         xx, yy = np.meshgrid(np.asarray(x, np.float32), np.asarray(y, np.float32), indexing="ij")
         h.cells_xy = (cm.grid, np.stack([xx.ravel(), yy.ravel()], 1))
-    pts, cols = seams.cost_map_cells(cm, xy=h.cells_xy[1])
+    cells = h.cells_xy
+    assert cells is not None
+    got = seams.cost_map_cells(cm, xy=cells[1])
+    if got is None:  # (only without a cost map, ruled out above)
+        return
+    pts, cols = got
     if h.costmap is None:
         cell = float(cm.grid.cell_m)
         h.costmap = client.scene.add_point_cloud("/costmap", pts, cols, point_size=cell * 1.05, point_shape="square",

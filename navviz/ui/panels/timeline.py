@@ -63,8 +63,8 @@ def build(client: Any, state: AppState) -> Handles:
     prev.on_click(lambda _: state.step(-1))
     nxt.on_click(lambda _: state.step(+1))
     # a value outside the options (a hand-made websocket message) redraws the chosen one
-    speed.on_update(from_user(lambda _: state.set(**({"speed": float(speed.value.rstrip("x"))}
-                                                      if speed.value in SPEEDS else {}))))
+    speed.on_update(from_user(lambda _: state.set(speed=float(speed.value.rstrip("x")))
+                              if speed.value in SPEEDS else state.set()))
     for name, key, fn in (("play / pause", "space", lambda _: state.set(playing=not state.playing)),
                           ("step back", "J", lambda _: state.step(-1)), ("step forward", "L", lambda _: state.step(+1))):
         gui.add_command(f"timeline: {name}", hotkey=key).on_trigger(fn)

@@ -9,10 +9,11 @@ from typing import Any
 
 import numpy as np
 
+from navviz.directions import DIRECTIONS
 from navviz.ui import render, seams
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels.common import Shown, fmt, from_user
-from navviz.ui.pipeline import FrameResult
+from navviz.ui.pipeline import DriveContext, FrameResult
 from navviz.ui.state import AppState
 
 MAP_WINDOW_M = 120.0
@@ -81,6 +82,7 @@ LEGEND = (
 def dtw_links(state: AppState, frame: int, count: int = 40) -> list[tuple[np.ndarray, np.ndarray]]:
     """(frame xy, aligned route xy) for ``count`` frames around ``frame`` (world metres)."""
     ctx = state.ctx
+    assert ctx is not None  # drawn and edited only while a session is open
     n = ctx.session.num_frames
     step = max(1, int(round(10.0 * (MAP_WINDOW_M / 120.0))))
     idx = np.arange(max(0, frame - step * count // 2), min(n, frame + step * count // 2), step)
@@ -91,6 +93,7 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, sho
     """Push the views of ``res`` (computed for ``state``'s frame and probe); a view whose
     inputs are the same as last pushed is left as it is in the page (``shown``)."""
     ctx, t = state.ctx, state.toggles
+    assert ctx is not None  # drawn and edited only while a session is open
     calib = ctx.session.manifest.calibration
     h.real_mask.value, h.laser.value, h.centre.value = t.real_mask, t.laser, t.centre_line
     frame_key = (ctx.serial, ctx.version, res.frame)  # the instruction follows the alignment
@@ -101,7 +104,7 @@ def update(h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, sho
                                                 res.path_masks[0])
     if len(res.sources) > 1:
         if shown.changed("compare", (frame_key, replace(probe, source="route"), overlays)):
-            order = [res.sources.index(s) for s in ("straight", "left", "right")]
+            order = [res.sources.index(s) for s in DIRECTIONS]
             tiles = [render.label(render.inset(render.camera_overlay(res.image, res.path_probs[k], calib, t,
                                                                      path=res.path_masks[k]),
                                                res.instructions[k]), res.sources[k]) for k in order]
@@ -140,12 +143,12 @@ def pct(v: float) -> str:
     return fmt(100.0 * v if v == v and v is not None else float("nan"), " %", 1)
 
 
-def instruction_view(ctx: Any, res: FrameResult, heading_offset_deg: float) -> np.ndarray:
+def instruction_view(ctx: DriveContext, res: FrameResult, heading_offset_deg: float) -> np.ndarray:
     """The instruction as shown: upscaled, labelled, with a scale bar and a north arrow (the
     crop is heading-up: up is the aligned route heading plus the probe's heading offset)."""
     inst = res.instructions[0]
     big = render.upscale(inst, 192)
-    extent_m = float(getattr(getattr(ctx.renderer, "config", None), "extent_m", 22.0))
+    extent_m = float(ctx.stages.renderer.config.extent_m)
     heading = float(np.asarray(ctx.alignment.heading_rad)[res.frame]) + np.radians(heading_offset_deg)
     marked = render.scale_and_north(big, extent_m / big.shape[0], np.pi / 2 - heading)
     return render.label(marked, res.sources[0])
@@ -155,12 +158,13 @@ def metrics_markdown(res: FrameResult) -> str:
     m = res.metrics
     p5 = float(np.exp(-m["nll_5m"])) if m["nll_5m"] == m["nll_5m"] else float("nan")
     p10 = float(np.exp(-m["nll_10m"])) if m["nll_10m"] == m["nll_10m"] else float("nan")
-    timing = " · ".join(f"{k} {v:.1f}" for k, v in (res.cpu_ms or res.timings_ms).items())
+    timing = " · ".join(f"{k} {v:.1f}" for k, v in res.cpu_ms.items())
+    failed = f"\n\n**No label metrics:** {res.label_error}" if res.label_error else ""
     return (
         "| IOU | cover_rate | dyaw | NLL 5 m (p) | NLL 10 m (p) | GPS error | instr. error |\n"
         "|---|---|---|---|---|---|---|\n"
         f"| {pct(m['iou'])} | {pct(m['cover_rate'])} | {fmt(m['dyaw_deg'], '°', 1)} | "
         f"{fmt(m['nll_5m'])} ({fmt(p5, '', 2)}) | {fmt(m['nll_10m'])} ({fmt(p10, '', 2)}) | "
         f"{fmt(m['gps_error_m'], ' m', 2)} | {fmt(m['instruction_error_m'], ' m', 2)} |\n\n"
-        f"<small>compute CPU ms: {timing}</small>"
+        f"<small>compute CPU ms: {timing}</small>{failed}"
     )
