@@ -59,8 +59,9 @@ class SessionRecorder:
 
     @classmethod
     def start(cls, session: Session, path: Path | str | None = "default", live: LiveViewer | None = None,
-              route_xy_m: Any = None, alignment_xy_m: Any = None) -> SessionRecorder:
-        """Start recording to ``path`` ("default": ``default_recording_path``; None: live only)."""
+              route_xy_m: Any = None, alignment_xy_m: Any = None, frame: int = 0) -> SessionRecorder:
+        """Start recording to ``path`` ("default": ``default_recording_path``; None: live only)
+        at ``frame``, the one the user is looking at (where "recording_started" lands)."""
         rrd = default_recording_path(session) if path == "default" else (None if path is None else Path(path))
         if rrd is not None and rrd.is_dir():
             raise NavvizError(f"{rrd}: is a folder; give an .rrd file path")
@@ -69,6 +70,7 @@ class SessionRecorder:
                             grpc_url=None if live is None else live.grpc_url, log_time=True)
         log_session_static(rec, session, route_xy_m, alignment_xy_m)
         recorder = cls(rec, session, rrd)
+        recorder._frame = int(frame)
         recorder.event("recording_started", session=session.name)
         return recorder
 
@@ -83,6 +85,25 @@ class SessionRecorder:
             self._frame = int(frame)
             log_frame(self.rec, self.session, self._frame, with_cost_mesh(products or LoggedFrame()),
                       epoch=self._epoch)
+
+    def variant(self, frame: int, name: str, path_prob: Any, instruction_rgb: Any = None,
+                metrics: dict[str, float] | None = None) -> None:
+        """One variant's (model x instruction) prediction of frame ``frame`` under
+        ``variants/<name>/``: switches of model and compare mode then sit on one timeline in
+        one recording (Rerun does not sync timelines across recordings)."""
+        import numpy as np
+
+        base = f"variants/{name}"
+        with self._lock:
+            if self._closed:
+                return
+            self._at(int(frame))
+            p = np.clip(np.asarray(path_prob, np.float32), 0.0, 1.0)
+            self.rec.log(f"{base}/path_prob", rr.Image(np.round(p * 255).astype(np.uint8)))
+            if instruction_rgb is not None:
+                self.rec.log(f"{base}/instruction", rr.Image(np.asarray(instruction_rgb, np.uint8)))
+            if metrics:
+                S.log_metrics(self.rec, metrics, prefix=f"{base}/metrics")
 
     def event(self, kind: str, frame: int | None = None, **fields: Any) -> None:
         """Record a user action (see ``streams.log_event``) at ``frame`` (default: the last shown)."""

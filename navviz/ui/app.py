@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import signal
 import sys
 import threading
 import time
@@ -65,14 +66,16 @@ def _one_inference_thread() -> None:
 
 
 def build_app(sessions_root: Path, session_name: str | None = None, host: str = "127.0.0.1",
-              port: int = 8080, verbose: bool = False, allow_origins: tuple[str, ...] = ()) -> App:
+              port: int = 8080, verbose: bool = False, allow_origins: tuple[str, ...] = (),
+              live: Live | None = None) -> App:
     """Start the server; pages are built as tabs connect. Websocket handshakes from another
     site's page are refused unless their origin is in ``allow_origins`` (navviz.ui.security)."""
     _one_inference_thread()
     server = start_viser(OriginPolicy.from_list(allow_origins), host=host, port=port, label="navviz",
                          verbose=verbose)
     server.gui.configure_theme(control_width="large", show_share_button=False, dark_mode=False)
-    app = App(server, Path(sessions_root), default_session(Path(sessions_root), session_name), Predictors())
+    app = App(server, Path(sessions_root), default_session(Path(sessions_root), session_name), Predictors(),
+              live or Live())
 
     @server.on_client_connect
     def _(client: Any) -> None:
@@ -103,7 +106,31 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--allow-origin", action="append", default=[], metavar="SCHEME://HOST[:PORT]",
                    help="also accept websocket connections from pages of this origin, e.g. the public "
                    "address of a reverse proxy (repeatable; default: only the page's own origin)")
+    # rerun's standard script options: --connect [--url URL] streams every recording the
+    # pages start into a viewer the user runs (native, or behind an SSH tunnel); --serve
+    # starts navviz's own live viewer (127.0.0.1) at once; recordings are always also saved
+    # under <session>/recordings/ (so --save is refused: one file per recording)
+    import rerun as rr
+
+    rr.script_add_args(p.add_argument_group("rerun options (rerun's standard script arguments)"))  # type: ignore[arg-type]
     return p.parse_args(argv)
+
+
+def live_of(args: argparse.Namespace) -> Live:
+    """The app's live viewer from rerun's script options."""
+    from navviz.errors import NavvizError
+    from navviz.log.live import DEFAULT_CONNECT_URL
+
+    if args.save is not None or args.stdout:
+        raise NavvizError("app.py: --save / --stdout: the page's recordings go to <session>/recordings/ "
+                          "(add --connect [--url URL] to stream them to a viewer too)")
+    url = args.url if args.url is not None else (DEFAULT_CONNECT_URL if args.connect else None)
+    if url is not None and args.serve:
+        raise NavvizError("app.py: give --connect/--url or --serve, not both")
+    live = Live(connect_url=url)
+    if args.serve:
+        live.get()
+    return live
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -120,11 +147,26 @@ def main(argv: list[str] | None = None) -> int:
     warning = host_warning(args.host, args.port)
     if warning:
         print(warning, file=sys.stderr, flush=True)
-    app = build_app(args.sessions, args.session, args.host, args.port, verbose=True, allow_origins=policy_origins)
-    print(f"navviz: serving http://{args.host}:{app.server.get_port()} (sessions from {args.sessions})")
+    signal.signal(signal.SIGTERM, _interrupt)  # a service manager's stop: the same clean exit as Ctrl+C
+    try:
+        live = live_of(args)
+    except Exception as exc:  # noqa: BLE001 - one line, exit 1 (NavvizError, or the viewer did not start)
+        print(f"app.py: error: {exc}", file=sys.stderr)
+        return 1
+    app = build_app(args.sessions, args.session, args.host, args.port, verbose=True, allow_origins=policy_origins,
+                    live=live)
+    if live.viewer is not None:
+        print(f"navviz: recordings stream to {live.viewer.grpc_url}", flush=True)
+    print(f"navviz: serving http://{args.host}:{app.server.get_port()} (sessions from {args.sessions})", flush=True)
     try:
         while True:
             time.sleep(3600)
     except KeyboardInterrupt:
+        pass
+    finally:  # the live Rerun viewer is a child process holding two ports: it stops with the app
         app.stop()
     return 0
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt

@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 
-from navviz.errors import NavvizError
 from navviz.geometry import T_world_vehicle
 from navviz.route import Aligner, Alignment
 from navviz.ui import seams
@@ -23,7 +22,8 @@ from navviz.ui.state import AppState, EditState
 
 def fresh_edit(ctx: DriveContext) -> EditState:
     """A clean edit state for a freshly opened (or reloaded) alignment."""
-    return EditState(pins=tuple(ctx.alignment.pins))
+    pins = tuple(ctx.alignment.pins)
+    return EditState(pins=pins, saved_pins=pins)
 
 
 def _aligner(ctx: DriveContext) -> Aligner:
@@ -56,7 +56,7 @@ def _swap(state: AppState, new: Alignment, message: str, resolved: int | None = 
     edit.moved_frames = moved
     edit.moved_m = shift_m[moved]
     edit.pins = tuple(new.pins)
-    edit.dirty = True
+    edit.dirty = edit.pins != tuple(edit.saved_pins)  # undone back to the saved pins: nothing unsaved
     extra = f", re-solved {resolved} frames" if resolved is not None else ""
     edit.message = f"{message}: {len(moved)} frames moved{extra}"
     state.set(ctx=ctx.with_alignment(new, ctx.revision))
@@ -118,6 +118,7 @@ def save(state: AppState) -> tuple[bool, str]:
             state.set()
             return False, str(exc)
         state.edit.dirty = False
+        state.edit.saved_pins = tuple(ctx.alignment.pins)
         state.edit.message = f"saved revision {rev}"
         state.set(ctx=ctx.with_alignment(ctx.alignment, rev))
         return True, state.edit.message
@@ -137,8 +138,10 @@ def reload(state: AppState) -> None:
 
 
 def ground_click(state: AppState, x_m: float, y_m: float, client: Any = None) -> None:
-    """A click on the ground map at vehicle-frame (x, y): select the nearest frame, or
-    pin / break the current frame at the nearest route point (per ``state.click_mode``)."""
+    """A shift+click on the ground map at vehicle-frame (x, y): select the nearest frame, or
+    choose the nearest route point for the current frame's pin / break (per
+    ``state.click_mode``). A click never edits the alignment by itself: the chosen route
+    point shows in the editor, and "Pin" / "Break here" (or P / B) applies it."""
     with state.lock:
         ctx = state.ctx
         if ctx is None:
@@ -150,11 +153,6 @@ def ground_click(state: AppState, x_m: float, y_m: float, client: Any = None) ->
             state.set(frame=int(np.argmin(d)), playing=False)
             return
         k = int(np.argmin(np.linalg.norm(ctx.rp.xy_m - xy_world, axis=1)))
-        state.selected_route_index = k
-        try:
-            pin(state, state.frame, k, "break" if state.click_mode.startswith("break") else "pin")
-        except NavvizError as exc:
-            state.edit.message = f"cannot pin: {exc}"
-            state.set()
-            if client is not None:
-                client.add_notification("Cannot pin", str(exc), color="red", auto_close_seconds=8)
+        what = "Break here" if state.click_mode.startswith("break") else "Pin"
+        state.edit.message = f"route point {k} chosen for frame {state.frame}: press \"{what}\" to apply"
+        state.set(selected_route_index=k)

@@ -19,6 +19,7 @@ Speed (issue 6: <= 50 ms from a control change to the views, >= 20 frames/s play
 from __future__ import annotations
 
 import copy
+import logging
 import threading
 import time
 from collections import OrderedDict
@@ -34,16 +35,19 @@ from navviz.frame import Predictors
 from navviz.labels import PathLabel
 from navviz.session import Session
 from navviz.ui import editor, route_edit
+from navviz.ui import study as study_core
 from navviz.ui.labelcache import LabelCache
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.meter import Meter
 from navviz.ui.panels import editor as editor_panel
-from navviz.ui.panels import probing, record, scene, sessions, timeline, views
+from navviz.ui.panels import probing, record, scene, sessions, study, timeline, views
 from navviz.ui.panels import route_editor as route_panel
 from navviz.ui.panels.common import Shown
 from navviz.ui.pipeline import DriveContext, FrameResult, Probe, compute_frame
 from navviz.ui.sessions import resolve_session
 from navviz.ui.state import AppState, Player, Refresher
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -55,6 +59,7 @@ class PanelHandles:
     scene: scene.Handles
     editor: editor_panel.Handles
     record: record.Handles
+    study: study.Handles
     route_editor: route_panel.Handles | None = None
 
 
@@ -78,25 +83,28 @@ class Page:
         self.last_result: FrameResult | None = None
         self.meter = meter or Meter()  # timings, for the bench (the page only reports to it)
         self._closed = False
+        self._drive_shown = False  # the views show a drive (cleared when a broken one is chosen)
+        self.problem: str | None = None  # the last redraw's error, shown in the page (None: drew fine)
         self._draw_lock = threading.Lock()
         self.route_draft: route_edit.RouteDraft | None = None  # the route editor's draft of the open session
         if session_name:
             self.open_session(self.state, session_name, notify=False)
         rng = np.random.default_rng()
+        self._junctions: tuple = (None, [])  # (ctx serial, version) and its junctions
+        view_handles = views.build(client, self.state)
         self.h = PanelHandles(
             sessions.build(client, self.state, self.open_session),
             timeline.build(client, self.state),
             probing.build(client, self.state, predictors.names(), rng),
-            views.build(client, self.state),
+            view_handles,
             scene.build(client, self.state, self.on_ground_click),
             editor_panel.build(client, self.state),
             record.build(client, self.state, self.live),
+            study.build(client, view_handles.panel, self.state, self.start_scan, self.download),
         )
         self.h.route_editor = route_panel.build(client, self.state, route_panel.Hooks(lambda: self.route_draft,
                                                 self.reopen_after_route_save), self.on_ground_click)
-        client.camera.up_direction = (0.0, 0.0, 1.0)
-        client.camera.position = (-14.0, 0.0, 11.0)
-        client.camera.look_at = (10.0, 0.0, 0.0)
+        scene.chase_view(client)
         self.refresher = Refresher(self.state, self.draw, self.meter)
         self.player = Player(self.state, self.refresher, self.camera_rate_hz)
         self.state.set()  # first draw
@@ -106,7 +114,7 @@ class Page:
         """Open ``name`` inside the sessions root; a broken one leaves an error in the page."""
         try:
             folder = resolve_session(state.sessions_root, name)
-            ctx = DriveContext.open(Session.open(folder), self.predictors)
+            ctx = DriveContext.open(Session.open(folder), self.predictors, save=True)
         except (NavvizError, OSError, ValueError) as exc:
             state.set(session_name=name, ctx=None, error=str(exc), playing=False)
             if notify:
@@ -116,6 +124,9 @@ class Page:
         canvas = MapCanvas(ctx.session.map_image, ctx.session.manifest.georef, ctx.rp.xy_m, ctx.pose_xyzyaw[:, :2],
                            ctx.session.gps_enu_m)
         with state.lock:
+            if hasattr(self, "h"):
+                study.stop(self.h.study)
+                self.h.study.scanner = None
             if self.labels is not None:
                 self.labels.stop()
             self.canvas, self.labels = canvas, labels
@@ -125,19 +136,51 @@ class Page:
                 self._pending.clear()
             state.set(session_name=name, ctx=ctx, error=None, frame=0, playing=False, edit=editor.fresh_edit(ctx))
 
+    def start_scan(self) -> None:
+        """Scan the drive with the current probe (the Study tab's lists and plot)."""
+        with self.state.lock:
+            ctx, probe = self.state.ctx, self.state.probe
+        if ctx is None:
+            return
+        study.stop(self.h.study)
+        frames = study_core.scan_frames(ctx.session.num_frames)
+        step = max(1, len(frames) // 20)
+        self.h.study.scanner = study_core.DriveScan(
+            ctx, probe, frames, self._compute_lock,
+            lambda done, total: self.state.set() if done % step == 0 or done == total else None)
+
+    def download(self, key: str) -> None:
+        """Send the session's alignment, route or newest recording to this tab as a download."""
+        ctx = self.state.ctx
+        got = study.file_bytes(ctx.session.folder, key) if ctx is not None else None
+        if got is None:
+            self.client.add_notification("Nothing to download", f"this session has no {key} file yet", color="yellow",
+                                         auto_close_seconds=6)
+            return
+        self.client.send_file_download(*got, save_immediately=True)
+
+    def junctions(self, ctx: DriveContext) -> list:
+        """The drive's junctions (made once per opened session and alignment)."""
+        key = (ctx.serial, ctx.version)
+        if self._junctions[0] != key:
+            self._junctions = (key, study_core.junctions(ctx))
+        return self._junctions[1]
+
     def _label_ready(self, frame: int) -> None:
         """The weak label of ``frame`` was computed: redraw if the page still shows it."""
         if self.state.frame == frame:
             self.state.set()
 
-    def on_ground_click(self, x_m: float, y_m: float) -> None:
+    def on_ground_click(self, x_m: float, y_m: float, shift: bool = True) -> None:
         """A click on the ground map (vehicle frame metres): edit the route while the route
-        editor is on, else select a frame or pin."""
+        editor is on (the user opted into click editing), else, on a shift+click only, select
+        a frame or choose a route point (a plain click is the user orbiting the view)."""
         draft = self.route_draft
         if draft is not None and draft.enabled:
             route_panel.ground_click(self.state, draft, x_m, y_m)
             return
-        editor.ground_click(self.state, x_m, y_m, self.client)
+        if shift:
+            editor.ground_click(self.state, x_m, y_m, self.client)
 
     def reopen_after_route_save(self) -> None:
         """A new route was saved and aligned: open the session again (new route points,
@@ -163,12 +206,16 @@ class Page:
     def result_key(ctx: DriveContext, frame: int, probe: Probe, label_state: str) -> tuple:
         return (ctx.serial, ctx.version, frame, probe, label_state)
 
-    def _label(self, frame: int, playing: bool) -> tuple[PathLabel | None, str | None, str]:
-        """(label, its error, "known" | "failed" | "pending") of ``frame``; during playback
-        the label is not asked for (only taken when already computed)."""
+    def _label(self, frame: int, playing: bool, recording: bool = False) -> tuple[PathLabel | None, str | None, str]:
+        """(label, its error, "known" | "failed" | "pending") of ``frame``: while recording,
+        always (computed now: a recording carries every frame's metrics); while playing, only
+        if already computed (the labels would compete with the redraws for the CPU); else queued."""
         if self.labels is None:
             return None, None, "pending"
-        label = self.labels.peek(frame) if playing else self.labels.get(frame)
+        if recording:
+            label = self.labels.compute_now(frame)
+        else:
+            label = self.labels.peek(frame) if playing else self.labels.get(frame)
         error = self.labels.error(frame)
         return label, error, "known" if label is not None else "failed" if error else "pending"
 
@@ -194,7 +241,7 @@ class Page:
         ctx = state.ctx
         if ctx is None:
             return None
-        label, error, known = self._label(state.frame, state.playing)
+        label, error, known = self._label(state.frame, state.playing, state.recording)
         key = self.result_key(ctx, state.frame, state.probe, known)
         with self._cache_lock:
             hit = self._results.get(key)
@@ -207,8 +254,8 @@ class Page:
                 res = pending.result()
                 self.meter.prefetch_hit()
                 return res
-            except NavvizError:
-                pass  # computed again below, where the error reaches the page
+            except Exception:  # noqa: BLE001 - computed again below, where the error reaches the page
+                pass
         return self._compute(ctx, state.frame, state.probe, label, error, key)
 
     def _prefetch(self, state: AppState) -> None:
@@ -216,6 +263,8 @@ class Page:
         ctx, nxt = state.ctx, state.frame + 1
         if ctx is None or nxt >= ctx.session.num_frames:
             return
+        if state.recording and self.labels is not None and not self.labels.has(nxt):
+            return  # computed with its label on the refresher when it is shown
         label, error, known = self._label(nxt, playing=True)
         key = self.result_key(ctx, nxt, state.probe, known)
         with self._cache_lock:
@@ -234,57 +283,89 @@ class Page:
             self._pending[key] = self._prefetcher.submit(job)
 
     def draw(self, state: AppState) -> None:
-        """Recompute through the core and push the views that changed (runs on the refresher thread)."""
+        """Recompute through the core and push the views that changed (runs on the refresher
+        thread). Any exception is shown in the page and the tab keeps working: the next
+        change (a step, a probe) draws again."""
         with state.lock:
             state = copy.copy(state)  # a snapshot: callbacks may change the live state meanwhile
             state.edit = copy.copy(state.edit)
         with self._draw_lock:
             if self._closed:  # the tab went away (a label or playback may still ask for a redraw)
                 return
+            problem = None
             try:
                 res = self.result(state)
-            except NavvizError as exc:
-                state.error, res = str(exc), None
-            if res is not None and state.playing:
-                self._prefetch(state)
-            t_push = time.perf_counter()
-            cpu: dict[str, float] = {}
-            c = time.thread_time()
-
-            def lap(part: str) -> None:
-                nonlocal c
-                now = time.thread_time()
-                cpu[part] = 1000.0 * (now - c)
-                c = now
-
+            except Exception as exc:  # noqa: BLE001 - shown in the page; the tab goes on
+                problem, res = self._problem(state, "compute", exc), None
             try:
-                with self.client.atomic():
-                    sessions.update(self.h.sessions, state)
-                    timeline.update(self.h.timeline, state)
-                    probing.update(self.h.probing, state)
-                    editor_panel.update(self.h.editor, state)
-                    if self.h.route_editor is not None:
-                        route_panel.update(self.client, self.h.route_editor, state, self.route_draft)
-                    lap("panels")
-                    if res is not None and self.canvas is not None:
-                        views.update(self.h.views, state, res, self.canvas, self.shown)
-                        lap("views")
-                        scene.update(self.client, self.h.scene, state, res, self.canvas, self.shown)
-                        lap("scene")
-                    record.update(self.h.record, state, res, self.live)
-                    lap("record")
-            except BaseException:
+                self._push(state, res, problem)
+            except Exception as exc:  # noqa: BLE001 - shown in the page; the tab goes on
                 self.shown.forget()  # a view may not have been sent: push them all next time
-                raise
-            lap("send")  # leaving atomic(): the messages are handed to the websocket thread
-            self.last_result = res
-            self.meter.push(1000.0 * (time.perf_counter() - t_push), cpu)
+                self._show_problem(self._problem(state, "draw", exc))
+
+    def _problem(self, state: AppState, stage: str, exc: BaseException) -> str:
+        """The one-line message of a failed redraw (the traceback goes to the server log)."""
+        if not isinstance(exc, NavvizError):
+            log.error("navviz: %s of frame %d failed", stage, state.frame, exc_info=exc)
+        return f"frame {state.frame} could not be drawn ({stage}): {type(exc).__name__}: {exc}"
+
+    def _show_problem(self, problem: str | None) -> None:
+        """Show (or clear, with None) a redraw's problem in the page, and notify it once."""
+        if problem != self.problem and problem is not None:
+            self.client.add_notification("Could not draw this frame", problem, color="red", auto_close_seconds=10)
+        self.problem = problem
+        self.h.sessions.status.content = "" if problem is None else f"**⚠ {problem}**"
+
+    def _push(self, state: AppState, res: FrameResult | None, problem: str | None) -> None:
+        if res is not None and state.playing:
+            self._prefetch(state)
+        t_push = time.perf_counter()
+        cpu: dict[str, float] = {}
+        c = time.thread_time()
+
+        def lap(part: str) -> None:
+            nonlocal c
+            now = time.thread_time()
+            cpu[part] = 1000.0 * (now - c)
+            c = now
+
+        with self.client.atomic():
+            sessions.update(self.h.sessions, state)
+            timeline.update(self.h.timeline, state)
+            probing.update(self.h.probing, state)
+            editor_panel.update(self.h.editor, state)
+            if self.h.route_editor is not None:
+                route_panel.update(self.client, self.h.route_editor, state, self.route_draft)
+            self._show_problem(problem)
+            lap("panels")
+            if res is not None and self.canvas is not None:
+                views.update(self.h.views, state, res, self.canvas, self.shown)
+                lap("views")
+                scene.update(self.client, self.h.scene, state, res, self.canvas, self.shown)
+                self._drive_shown = True
+                lap("scene")
+            elif state.ctx is None and self._drive_shown:  # a broken session: clear the old drive
+                views.clear(self.h.views, self.shown)
+                scene.clear(self.h.scene, self.shown)
+                self._drive_shown = False
+            elif problem is not None:
+                self.h.views.metrics.content = f"**⚠ {problem}**"
+            if state.ctx is not None:
+                study.update(self.h.study, state, self.junctions(state.ctx))
+            record.update(self.h.record, state, res, self.live)
+            if state.ctx is None and not state.recording and self.state.recording:
+                self.state.set(recording=False)
+            lap("record")
+        lap("send")  # leaving atomic(): the messages are handed to the websocket thread
+        self.last_result = res
+        self.meter.push(1000.0 * (time.perf_counter() - t_push), cpu)
 
     def close(self) -> None:
         self._closed = True  # (no lock: close may run on the server's event loop, which a draw may wait on)
         self.player.stop()
         self.refresher.stop()
         self._prefetcher.shutdown(wait=False, cancel_futures=True)
+        study.stop(self.h.study)
         if self.labels is not None:
             self.labels.stop()
         if self.h.record.recorder is not None:

@@ -70,8 +70,10 @@ class DriveContext:
     serial: int = 0  # unique per opened session (cache keys; ids of freed objects are reused)
 
     @classmethod
-    def open(cls, session: Session, predictors: Predictors | None = None) -> DriveContext:
-        alignment, revision = load_alignment(session.folder)
+    def open(cls, session: Session, predictors: Predictors | None = None, save: bool = False) -> DriveContext:
+        """``save``: store a freshly computed alignment as revision 1 (the page does, so the
+        editor and the Study tab's download have a file; scripts and tests read only)."""
+        alignment, revision = load_alignment(session.folder, save=save)
         return cls(FrameStages.open(session, predictors, alignment), revision, serial=next(_SERIALS))
 
     def with_alignment(self, alignment: Alignment, revision: int | None) -> DriveContext:

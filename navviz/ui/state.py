@@ -8,12 +8,13 @@ Widgets are never the source of truth.
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Literal, TypedDict, Unpack
+from typing import Any, Literal, TypedDict, Unpack
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from navviz.ui.meter import Meter
 from navviz.ui.pipeline import DriveContext, Probe
 from navviz.ui.render import Toggles
 
+log = logging.getLogger(__name__)
 ClickMode = Literal["select frame", "pin route point", "break at route point"]
 CLICK_MODES: tuple[str, ...] = ("select frame", "pin route point", "break at route point")
 
@@ -36,7 +38,8 @@ class EditState:
     redo: list[Alignment] = field(default_factory=list)
     moved_frames: np.ndarray | None = None  # (n,) int64 frames whose aligned route point changed
     moved_m: np.ndarray | None = None  # (n,) float64 how far each moved along the route, metres
-    dirty: bool = False  # unsaved edits
+    dirty: bool = False  # unsaved edits (pins other than the saved revision's)
+    saved_pins: tuple[Pin, ...] = ()  # the pins of the revision on disk (undoing back to them is clean again)
     message: str = ""
 
 
@@ -86,6 +89,12 @@ class AppState:
         if unknown:
             raise AttributeError(f"AppState.set: no settable field {sorted(unknown)}")
         with self.lock:
+            ctx = changes.get("ctx", self.ctx)
+            if "frame" in changes:  # every frame, from wherever it came, is one of the session's
+                last = ctx.session.num_frames - 1 if ctx is not None else 2**31 - 1
+                changes["frame"] = clamp_int(changes["frame"], 0, last)
+                if changes["frame"] != self.frame and "selected_route_index" not in changes:
+                    changes["selected_route_index"] = None  # a typed route point belongs to its frame
             for k, v in changes.items():
                 setattr(self, k, v)
             if not self.changed_at:
@@ -109,6 +118,17 @@ class AppState:
                 self.set(frame=min(max(self.frame + delta, 0), self.ctx.session.num_frames - 1))
 
 
+def clamp_int(value: Any, lo: int, hi: int) -> int:
+    """``value`` as an int within [lo, hi] (a browser may send anything: -1, 999999, NaN -> lo)."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return lo
+    if v != v:
+        return lo
+    return int(min(max(round(v) if abs(v) < 1e15 else v, lo), hi))
+
+
 class Refresher:
     """One thread per page: waits for a change, then calls ``draw(state)`` once for the
     newest state (changes that arrive while drawing coalesce into one more draw); each
@@ -118,6 +138,7 @@ class Refresher:
         self.state, self.draw = state, draw
         self.meter = meter or Meter()
         self.drawn_revision = -1
+        self.failures = 0  # draws that raised past the page's own handling (logged, the thread goes on)
         self.done = threading.Condition()
         self._stop = False
         self.thread = threading.Thread(target=self._run, name="navviz-refresh", daemon=True)
@@ -137,6 +158,9 @@ class Refresher:
             t0, c0 = time.perf_counter(), time.thread_time()
             try:
                 self.draw(self.state)
+            except Exception:  # noqa: BLE001 - the last guard: this thread must outlive any redraw
+                self.failures += 1  # (the page shows its own errors; this only keeps the tab alive)
+                log.exception("navviz: a redraw failed")
             finally:
                 t1 = time.perf_counter()
                 self.meter.redraw(1000.0 * (t1 - t0), 1000.0 * (t1 - (changed_at or t0)),

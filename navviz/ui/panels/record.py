@@ -16,14 +16,35 @@ from navviz.ui.pipeline import FrameResult
 from navviz.ui.state import AppState
 
 
+@dataclass(frozen=True)
+class ExternalViewer:
+    """A viewer the user already runs (rerun's ``--connect`` / ``--url``: a native viewer, or
+    one behind an SSH tunnel): recordings stream to ``grpc_url``; navviz does not own it."""
+
+    grpc_url: str
+
+    @property
+    def web_url(self) -> str:
+        return self.grpc_url
+
+    def close(self) -> None:
+        pass  # not ours to stop
+
+
 @dataclass
 class Live:
-    """The one live viewer of the app (shared by every tab; started on demand)."""
+    """The one live viewer of the app (shared by every tab): the user's own (``connect_url``),
+    or one navviz starts on demand on 127.0.0.1."""
 
-    viewer: LiveViewer | None = None
+    viewer: LiveViewer | ExternalViewer | None = None
     lock: threading.Lock = field(default_factory=threading.Lock)
+    connect_url: str | None = None
 
-    def get(self) -> LiveViewer:
+    def __post_init__(self) -> None:
+        if self.connect_url is not None and self.viewer is None:
+            self.viewer = ExternalViewer(self.connect_url)
+
+    def get(self) -> LiveViewer | ExternalViewer:
         with self.lock:
             if self.viewer is None:
                 self.viewer = LiveViewer.start()
@@ -37,6 +58,7 @@ class Handles:
     info: Any
     recorder: SessionRecorder | None = None
     last_path: Path | None = None
+    logged: dict[str, Any] = field(default_factory=dict)  # the probe and pins last logged as events
 
 
 def build(client: Any, state: AppState, live: Live) -> Handles:
@@ -62,17 +84,56 @@ def build(client: Any, state: AppState, live: Live) -> Handles:
 
 def update(h: Handles, state: AppState, res: FrameResult | None, live: Live) -> None:
     """Start / stop the recorder to match the toggle and log the shown frame."""
+    if state.recording and state.ctx is None:  # nothing to record: say so instead of doing nothing
+        state.recording = False  # (the draw's snapshot; the live state is turned off by the page)
+        h.info.content = "**Nothing to record:** no session is open (choose a drive that opens)."
     h.toggle.value = state.recording
     if state.recording and h.recorder is None and state.ctx is not None:
-        h.recorder = SessionRecorder.start(state.ctx.session, live=live.viewer,
-                                           route_xy_m=state.ctx.rp.xy_m, alignment_xy_m=state.ctx.alignment.xy_m)
+        h.recorder = SessionRecorder.start(state.ctx.session, live=live.viewer,  # type: ignore[arg-type]  # (only its grpc_url)
+                                           route_xy_m=state.ctx.rp.xy_m,
+                                           alignment_xy_m=state.ctx.alignment.xy_m, frame=state.frame)
+        h.logged = {"probe": state.probe, "pins": tuple(state.edit.pins)}  # the state it starts from
+        h.recorder.event("probe", **probe_fields(state.probe))
         h.info.content = f"recording to `{h.recorder.path}`"
     elif not state.recording and h.recorder is not None:
         h.last_path = h.recorder.close()
         h.recorder = None
         h.info.content = f"saved `{h.last_path}`"
+    if h.recorder is not None:
+        log_changes(h, h.recorder, state)
     if h.recorder is not None and res is not None:
         h.recorder.frame(res.frame, products(res))
+        log_variants(h.recorder, state, res)
+
+
+def log_variants(rec: SessionRecorder, state: AppState, res: FrameResult) -> None:
+    """Each prediction shown (the probed one, and the three fakes in compare mode) under
+    ``variants/<model>/<instruction>/``: a model switch or compare lands in the same recording."""
+    for k, source in enumerate(res.sources):
+        name = f"{state.probe.variant}/{source}"
+        rec.variant(res.frame, name, res.path_probs[k], res.instructions[k],
+                           dict(res.metrics) if k == 0 else None)
+
+
+def probe_fields(probe: Any) -> dict[str, Any]:
+    return {"instruction": probe.source, "lateral_m": probe.lateral_m, "longitudinal_m": probe.longitudinal_m,
+            "heading_deg": probe.heading_deg, "variant": probe.variant, "compare": probe.compare}
+
+
+def log_changes(h: Handles, rec: SessionRecorder, state: AppState) -> None:
+    """Log a probe change or a pin edit as an event at the frame where the user made it."""
+    if state.probe != h.logged.get("probe"):
+        rec.event("probe_changed", frame=state.frame, **probe_fields(state.probe))
+        h.logged["probe"] = state.probe
+    pins = tuple(state.edit.pins)
+    old = h.logged.get("pins", ())
+    if pins != old:
+        added = [p for p in pins if p not in old]
+        removed = [p for p in old if p not in pins]
+        fmt_pins = lambda ps: ";".join(f"{p.frame}:{p.route_index}:{p.kind}" for p in ps) or "-"  # noqa: E731
+        rec.event("pins_changed", frame=state.frame, added=fmt_pins(added), removed=fmt_pins(removed),
+                         pins=len(pins), note=state.edit.message or "-")
+        h.logged["pins"] = pins
 
 
 def products(res: FrameResult) -> LoggedFrame:

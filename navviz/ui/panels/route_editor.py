@@ -204,6 +204,9 @@ def _whole_map(client: Any, h: Handles, ctx: Any) -> None:
     hgt, wid = img.shape[:2]
     k = min(1.0, MAP_TEXTURE_MAX_PX / max(hgt, wid))
     tex = cv2.resize(img, (int(wid * k), int(hgt * k)), interpolation=cv2.INTER_AREA) if k < 1 else img
+    # viser lays an image's rows along +y (a three.js plane turned by pi about x); a map's
+    # rows run north to south (-y): flip them, or the map shows mirrored north-south
+    tex = np.ascontiguousarray(tex[::-1])
     centre = georef.px_to_world(np.array([[wid / 2, hgt / 2]]))[0]
     mpp = georef.metres_per_px
     if h.whole_map is not None:
