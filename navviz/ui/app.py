@@ -8,6 +8,7 @@ sessions root.
 from __future__ import annotations
 
 import argparse
+import ctypes
 import gc
 import signal
 import sys
@@ -37,6 +38,7 @@ class App:
     live: Live = field(default_factory=Live)  # the shared live Rerun viewer (started on demand)
     pages: dict[int, Page] = field(default_factory=dict)
     lock: threading.Lock = field(default_factory=threading.Lock)
+    reclaimer: Reclaimer = field(default_factory=lambda: Reclaimer())
 
     def stop(self) -> None:
         for p in list(self.pages.values()):
@@ -79,22 +81,75 @@ def build_app(sessions_root: Path, session_name: str | None = None, host: str = 
 
     @server.on_client_connect
     def _(client: Any) -> None:
+        if client.client_id not in server.get_clients():
+            return  # the tab closed before its page was started: build nothing
         page = Page(client, app.sessions_root, app.session_name, app.predictors, app.live)
         with app.lock:
             app.pages[client.client_id] = page
+        # a tab may close while its page is built (seconds on a busy machine): viser drops the
+        # client from get_clients() before it runs the disconnect callbacks, so either the
+        # callback below finds the page registered, or this check sees the client gone
+        if client.client_id not in server.get_clients():
+            _free_page(app, client.client_id)
 
     @server.on_client_disconnect
     def _(client: Any) -> None:
-        with app.lock:
-            page = app.pages.pop(client.client_id, None)
-        if page is not None:
-            page.close()
-            del page
-            # a page's panels and callbacks form reference cycles that only the cycle collector
-            # frees: collect now (off the event loop) so its memory, mapped session and fds come back
-            threading.Thread(target=gc.collect, name="navviz-free-page", daemon=True).start()
+        _free_page(app, client.client_id)
 
     return app
+
+
+def _free_page(app: App, client_id: int) -> None:
+    """Close the page of a tab that went away (whoever takes it from ``app.pages`` first)."""
+    with app.lock:
+        page = app.pages.pop(client_id, None)
+    if page is None:
+        return
+    page.close()
+    del page
+    app.reclaimer.request()
+
+
+class Reclaimer:
+    """Frees closed pages at once: a page's panels and callbacks form reference cycles that only
+    the cycle collector frees, and glibc keeps freed heap mapped until asked. One collection at a
+    time, off the event loop; requests that arrive meanwhile coalesce into one more pass."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._running = self._again = False
+        self.passes = 0  # collections run (for tests)
+
+    def request(self) -> None:
+        with self._lock:
+            if self._running:
+                self._again = True
+                return
+            self._running = True
+        threading.Thread(target=self._run, name="navviz-free-page", daemon=True).start()
+
+    def idle(self) -> bool:
+        with self._lock:
+            return not self._running
+
+    def _run(self) -> None:
+        while True:
+            gc.collect()
+            _trim_heap()
+            with self._lock:
+                self.passes += 1
+                if not self._again:
+                    self._running = False
+                    return
+                self._again = False
+
+
+def _trim_heap() -> None:
+    """Hand freed heap back to the system (glibc's malloc_trim; elsewhere nothing to do)."""
+    try:
+        ctypes.CDLL(None).malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:

@@ -1,12 +1,16 @@
-"""Soak: 20 websocket clients connect to the real web tool on 127.0.0.1 and leave, one every
-3 s over 60 s; afterwards the server's memory, threads and open files come back within a
-stated margin of the baseline (measured after one warm-up client, when the model and caches
-are loaded). Real viser handshakes with the page's own Origin; each client stays until its
-page has been built and drawn.
+"""Soak: 20 websocket clients connect to the real web tool on 127.0.0.1 and leave, spread over
+``NAVVIZ_SOAK_S`` seconds (default 12: the 20 overlap more than over the issue's 60 s, which is
+the harder case; ``NAVVIZ_SOAK_S=60`` runs the issue's schedule). Every fourth client leaves
+right after its handshake, often before its page is built (a tab closed while loading); the
+others stay until a new page exists and a little longer. Afterwards no page, page thread or
+session file is left, and RSS, threads and open files are back within a stated margin of the
+baseline (measured after a warm-up burst, when the model, caches and viser's pool are loaded).
+Real viser handshakes with the page's own Origin.
 """
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import threading
@@ -15,33 +19,50 @@ from pathlib import Path
 
 import msgspec
 import psutil
-import pytest
 import viser
 from factories import write_tiny_session
 from viser._messages import ViewerCameraMessage
 from websockets.sync.client import connect
 
-from navviz.ui.app import build_app
+from navviz.ui.app import App, build_app
+from navviz.ui.page import Page
 
-CLIENTS, OVER_S = 20, 60.0
+CLIENTS = 20
+OVER_S = float(os.environ.get("NAVVIZ_SOAK_S", "12"))
+STAYS_S = (0.0, 0.5, 1.0, 2.0)  # client i stays STAYS_S[i % 4] (0: leaves at once, its page may be unbuilt)
 CAMERA = msgspec.msgpack.encode(ViewerCameraMessage(
     wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 0.0, 10.0), fov=1.0, near=0.01, far=1000.0, image_height=600,
     image_width=800, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, 0.0, 1.0)).as_serializable_dict())
 VISER_POOL = 32  # viser runs callbacks on ThreadPoolExecutor(max_workers=32): it grows on demand, never
-# shrinks, and is shared by all clients (bounded, not per client), so its idle workers may stay
-MARGIN = {"rss_mib": 150.0, "threads": 4 + VISER_POOL, "fds": 12}  # the stated margin over the baseline
-SETTLE_S = 120.0  # how long the server may take to give everything back after the last client
+# shrinks and is shared by all clients (bounded, not per client): its idle workers may stay
+MARGIN = {"rss_mib": 60.0, "navviz_threads": 0, "pool_threads": VISER_POOL, "fds": 4}  # over the baseline
+SETTLE_S = 60.0  # how long the server may take to finish the pages' last draws and give everything back
 
 
 def _usage() -> dict[str, float]:
     p = psutil.Process()
-    return {"rss_mib": p.memory_info().rss / 2**20, "threads": threading.active_count(), "fds": p.num_fds()}
+    names = [t.name for t in threading.enumerate()]
+    pool = sum(n.startswith("ThreadPoolExecutor-") for n in names)
+    return {"rss_mib": round(p.memory_info().rss / 2**20, 1), "navviz_threads": sum(n.startswith("navviz-") for n in names),
+            "pool_threads": pool, "threads": len(names), "fds": p.num_fds(), "session_fds": _session_fds()}
 
 
-def _wait_for_new_page(app, known: set[int], timeout_s: float) -> None:  # noqa: ANN001
+def _session_fds() -> int:
+    """Open files (and mappings) of the sessions folder: a page left behind holds its session."""
+    n = 0
+    for fd in os.listdir("/proc/self/fd"):
+        try:
+            n += "sessions" in os.readlink(f"/proc/self/fd/{fd}")
+        except OSError:
+            pass
+    with open("/proc/self/maps") as maps:
+        return n + sum("/sessions/" in line for line in maps)
+
+
+def _wait_for_new_page(app: App, known: set[int], timeout_s: float) -> None:
     """Until a tab not in ``known`` (client ids) has its page."""
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout_s:
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
         with app.lock:
             if set(app.pages) - known:
                 return
@@ -49,12 +70,15 @@ def _wait_for_new_page(app, known: set[int], timeout_s: float) -> None:  # noqa:
     raise TimeoutError(f"no new page connected within {timeout_s} s")
 
 
-def _visit(port: int, app, stay_s: float) -> None:  # noqa: ANN001
-    """One tab: handshake, wait until its page exists, stay ``stay_s``, leave."""
+def _visit(port: int, app: App, stay_s: float) -> None:
+    """One tab: handshake, first camera message (viser's "connected"), then, unless ``stay_s`` is
+    0, wait until a new page exists and stay ``stay_s`` receiving; leave."""
     known = set(app.pages)
     with connect(f"ws://127.0.0.1:{port}", origin=f"http://127.0.0.1:{port}",
                  subprotocols=[f"viser-v{viser.__version__}"], open_timeout=60, max_size=None) as ws:
-        ws.send(CAMERA)  # viser counts a client as connected at its first camera message, as the browser sends
+        ws.send(CAMERA)
+        if stay_s == 0.0:
+            return
         _wait_for_new_page(app, known, timeout_s=120)
         t_end = time.monotonic() + stay_s
         while time.monotonic() < t_end:
@@ -64,48 +88,70 @@ def _visit(port: int, app, stay_s: float) -> None:  # noqa: ANN001
                 pass
 
 
+def _run_clients(port: int, app: App, n: int, over_s: float) -> int:
+    """``n`` clients, one every ``over_s / n`` seconds; returns the most pages open at once."""
+    visitors, peak = [], 0
+    for i in range(n):
+        t = threading.Thread(target=_visit, args=(port, app, STAYS_S[i % len(STAYS_S)]))
+        t.start()
+        visitors.append(t)
+        t_next = time.monotonic() + over_s / n
+        while time.monotonic() < t_next:
+            peak = max(peak, len(app.pages))
+            time.sleep(0.05)
+    for t in visitors:
+        t.join(timeout=180)
+    return max(peak, len(app.pages))
+
+
+def _pages_alive() -> int:
+    gc.collect()
+    return sum(isinstance(o, Page) for o in gc.get_objects())
+
+
+def _settled(app: App) -> bool:
+    """No page registered, no page thread running, the reclaimer done, no Page object left."""
+    if app.pages or not app.reclaimer.idle() or any(t.name.startswith("navviz-") for t in threading.enumerate()):
+        return False
+    return _pages_alive() == 0
+
+
+def _wait(cond, timeout_s: float) -> bool:  # noqa: ANN001
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if cond():
+            return True
+        time.sleep(0.25)
+    return cond()
+
+
 def _within(now: dict, base: dict) -> bool:
-    return all(now[k] - base[k] <= MARGIN[k] for k in MARGIN)
+    return all(now[k] - base[k] <= MARGIN[k] for k in MARGIN) and now["session_fds"] == 0
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="issue #22 item 9 not reached: on the loaded dev machine fds stayed at "
-                   "96 (baseline 30) and RSS +222 MiB 120 s after the last of 20 clients (docs/reliability.md)")
 def test_twenty_clients_leave_nothing_behind(tmp_path: Path) -> None:
     root = tmp_path / "sessions"
-    write_tiny_session(root / "drive", frames=30, h=128, w=256)
+    write_tiny_session(root / "drive", frames=20, h=96, w=192)
     app = build_app(root, "drive", port=0)
     port = app.server.get_port()
     try:
-        _visit(port, app, 2.0)  # warm-up: model, caches, viser's threads
-        _wait(lambda: not app.pages, 60)
-        time.sleep(1.0)
+        _run_clients(port, app, 4, 2.0)  # warm-up burst: model, caches, viser's threads
+        assert _wait(lambda: _settled(app), SETTLE_S), "the warm-up pages were not freed"
         base = _usage()
-        visitors = []
-        for _ in range(CLIENTS):
-            t = threading.Thread(target=_visit, args=(port, app, 4.0))
-            t.start()
-            visitors.append(t)
-            time.sleep(OVER_S / CLIENTS)
-        for t in visitors:
-            t.join(timeout=180)
-        peak = _usage()
-        _wait(lambda: not app.pages, 60)
         t0 = time.monotonic()
-        _wait(lambda: _within(_usage(), base), SETTLE_S)
-        after = _usage()
-        settle_s = time.monotonic() - t0
+        peak_pages = _run_clients(port, app, CLIENTS, OVER_S)
+        peak = _usage()
+        soak_s = time.monotonic() - t0
+        settled = _wait(lambda: _settled(app), SETTLE_S)
+        after, settle_s = _usage(), time.monotonic() - t0 - soak_s
     finally:
         app.stop()
-    result = {"clients": CLIENTS, "over_s": OVER_S, "baseline": base, "peak": peak, "after": after,
-              "settle_s": round(settle_s, 1), "margin": MARGIN}
+    result = {"clients": CLIENTS, "over_s": OVER_S, "soak_s": round(soak_s, 1), "peak_pages": peak_pages,
+              "baseline": base, "peak": peak, "after": after, "settle_s": round(settle_s, 1), "margin": MARGIN,
+              "reclaimer_passes": app.reclaimer.passes, "load_avg": os.getloadavg()}
     print(json.dumps(result))
     if os.environ.get("NAVVIZ_RELIABILITY_OUT"):
         Path(os.environ["NAVVIZ_RELIABILITY_OUT"]).with_name("soak.json").write_text(json.dumps(result, indent=1))
+    assert peak_pages >= 2, result  # pages were really built, and overlapped
+    assert settled, result  # every page closed, its threads ended, nothing keeps it alive
     assert _within(after, base), result
-
-
-def _wait(cond, timeout_s: float) -> None:  # noqa: ANN001
-    t_end = time.monotonic() + timeout_s
-    while time.monotonic() < t_end and not cond():
-        time.sleep(0.25)
