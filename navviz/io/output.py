@@ -1,15 +1,13 @@
 """What every importer shares: the staged output folder, the low-cost GPS, map and route.
 
-``staged_folder(out)`` yields a temporary folder beside ``out`` and renames it to ``out``
-only when the block succeeds; on any error or Ctrl-C it is removed, so ``out`` is either a
-complete session or untouched. ``finish_import`` writes the non-frame streams through the
+``staged_folder(out)`` yields a temporary folder beside ``out`` that replaces ``out`` in one
+atomic rename (or exchange) only when the block succeeds; on any error or Ctrl-C it is removed,
+so ``out`` is either a complete session or untouched. ``finish_import`` writes the non-frame streams through the
 ``SessionWriter`` with provenance kind ``import``.
 """
 
 from __future__ import annotations
 
-import os
-import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -18,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from navviz import __version__
+from navviz import __version__, atomic
 from navviz.io.errors import ImportInputError
 from navviz.maps.geodesy import LocalFrame
 from navviz.maps.placement import blank_map, place_world_file
@@ -33,25 +31,16 @@ DEFAULT_GPS_SIGMA_M = float(np.hypot(_SIM.gps_bias_sigma_m, _SIM.gps_noise_sigma
 
 @contextmanager
 def staged_folder(out: Path | str, overwrite: bool = False) -> Iterator[Path]:
-    """A temporary folder beside ``out``, renamed to ``out`` when the block ends without error."""
+    """A temporary folder beside ``out`` that replaces ``out`` when the block ends without error.
+
+    The publication is ``navviz.atomic.staged_folder``'s: a new ``out`` is one rename, an
+    existing one is swapped with the new folder in one ``renameat2(RENAME_EXCHANGE)`` (rename(2)
+    cannot replace a non-empty folder), so a kill leaves the old session whole or the new one."""
     out = Path(out)
     if out.exists() and any(out.iterdir()) and not overwrite:
         raise ImportInputError(out, "", "already exists and is not empty (pass --overwrite to replace it)")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.parent / f".{out.name}.importing-{os.getpid()}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    try:
+    with atomic.staged_folder(out) as tmp:
         yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    if out.exists():
-        old = out.parent / f".{out.name}.replaced-{os.getpid()}"
-        os.replace(out, old)
-        os.replace(tmp, out)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(tmp, out)
 
 
 @dataclass(frozen=True)

@@ -1,17 +1,24 @@
 """Run many ``navviz`` CLI invocations as real processes, fast: a fresh interpreter imports
 navviz once, then forks one child per command (stdout/stderr to files, a hard timeout, SIGKILL
-on a hang) and reports ``{"rc", "hung", "seconds", "stdout", "stderr"}`` per job as JSON lines.
+on a hang) and reports ``{"rc", "hung", "killed", "seconds", "stdout", "stderr"}`` per job as
+JSON lines.
 
 Started by ``tests/reliability/cli_runner.py`` as ``python forkserver.py PARALLEL TIMEOUT_S`` with
-one JSON job per stdin line (``{"id", "argv", "cwd"}``). The parent imports neither torch nor
-rerun, so a child that needs them starts them fresh; OMP_NUM_THREADS=1 gives each child one
-intra-op thread (jobs run side by side on a 2-core machine).
+one JSON job per stdin line (``{"id", "argv", "cwd"}``, optionally ``"kill_when": {"glob": G,
+"count": N, "min_bytes": B}``: SIGKILL the child as soon as N paths match the glob G under cwd and
+the largest is at least B bytes, a kill at a measured point of its progress). Jobs are started
+as their lines arrive, so a caller can send one, read its result, and send the next. The parent
+imports no rerun (its import starts threads, which a fork must not inherit) and runs no torch op
+(no OpenMP pool to inherit); OMP_NUM_THREADS=1 gives each child one intra-op thread (jobs run
+side by side on a 2-core machine).
 """
 
 from __future__ import annotations
 
+import glob
 import json
 import os
+import select
 import signal
 import sys
 import tempfile
@@ -43,42 +50,63 @@ def _child(argv: list[str], cwd: str, out: str, err: str) -> None:
         os._exit(rc)
 
 
-def _collect(job: dict, pid: int, t0: float, hung: bool, status: int, tmp: str) -> dict:
+def _collect(job: dict, t0: float, hung: bool, killed: bool, status: int, tmp: str) -> dict:
     def read(name: str) -> str:
         with open(os.path.join(tmp, f"{job['file']}.{name}"), errors="replace") as f:
             return f.read()[-20000:]
-    rc = os.waitstatus_to_exitcode(status) if not hung else -9
-    return {"id": job["id"], "rc": rc, "hung": hung, "seconds": round(time.monotonic() - t0, 3),
+    rc = os.waitstatus_to_exitcode(status) if not (hung or killed) else -9
+    return {"id": job["id"], "rc": rc, "hung": hung, "killed": killed, "seconds": round(time.monotonic() - t0, 3),
             "stdout": read("out"), "stderr": read("err")}
+
+
+def _kill_point_reached(job: dict) -> bool:
+    """The job's ``kill_when`` holds: enough paths match its glob, the largest big enough."""
+    cond = job.get("kill_when")
+    if not cond:
+        return False
+    sizes = []
+    for p in glob.glob(os.path.join(job["cwd"], cond["glob"]), include_hidden=True):
+        try:
+            sizes.append(os.stat(p).st_size)
+        except OSError:  # renamed or removed meanwhile
+            pass
+    return len(sizes) >= cond.get("count", 1) and max(sizes, default=-1) >= cond.get("min_bytes", 0)
 
 
 def serve(parallel: int, timeout_s: float) -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    import navviz.cli  # noqa: F401  - import once, every child inherits it. Not torch (a forked child
-    # inherits its OpenMP pool: inference ran ~6x slower) and not rerun (its import starts threads).
+    import navviz.cli  # noqa: F401  - import once, every child inherits it
 
-    jobs = [json.loads(line) for line in sys.stdin if line.strip()]
+    fd = sys.stdin.fileno()
+    jobs: list[dict] = []
     running: dict[int, tuple[dict, float]] = {}
+    stdin_open, n, pending = True, 0, b""
     with tempfile.TemporaryDirectory(prefix="navviz-fork-") as tmp:
-        while jobs or running:
+        while stdin_open or jobs or running:
+            if stdin_open and select.select([fd], [], [], 0 if (jobs or running) else None)[0]:
+                chunk = os.read(fd, 1 << 16)
+                stdin_open = bool(chunk)
+                *lines, pending = (pending + chunk).split(b"\n")
+                jobs += [json.loads(line) for line in lines if line.strip()]
             while jobs and len(running) < parallel:
                 job = jobs.pop(0)
-                job["file"] = f"job{len(jobs)}"
+                job["file"], n = f"job{n}", n + 1
                 out, err = (os.path.join(tmp, f"{job['file']}.{k}") for k in ("out", "err"))
                 pid = os.fork()
                 if pid == 0:
                     _child(job["argv"], job["cwd"], out, err)
                 running[pid] = (job, time.monotonic())
-            time.sleep(0.01)
+            time.sleep(0.005)
             for pid, (job, t0) in list(running.items()):
                 done, status = os.waitpid(pid, os.WNOHANG)
                 hung = not done and time.monotonic() - t0 > timeout_s
-                if hung:
+                killed = not done and not hung and _kill_point_reached(job)
+                if hung or killed:
                     os.kill(pid, signal.SIGKILL)
                     _, status = os.waitpid(pid, 0)
-                if done or hung:
+                if done or hung or killed:
                     del running[pid]
-                    print(json.dumps(_collect(job, pid, t0, hung, status, tmp)), flush=True)
+                    print(json.dumps(_collect(job, t0, hung, killed, status, tmp)), flush=True)
 
 
 if __name__ == "__main__":

@@ -1,94 +1,101 @@
-"""kill -9 during ``export-rrd --out x.rrd`` and ``simulate --overwrite``: the output is always
-the old one intact or the new one complete, never lost or cut short. Real processes, killed
-at moments spread over a measured uninterrupted run."""
+"""kill -9 during ``export-rrd --out x.rrd``, ``simulate --overwrite`` and ``import kitti
+--overwrite``: the output is always the old one intact or the new one complete, never lost or
+cut short. Real processes, killed at measured points of their own progress (the hidden partial
+file or staged folder appearing, growing, complete but not yet renamed) rather than after guessed
+delays, so every kill lands where it can do harm and no run waits longer than it must.
+"""
 
 from __future__ import annotations
 
 import json
 import os
-import signal
-import subprocess
-import sys
-import time
+import shutil
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
+from cli_runner import ForkServer
 from corruptions import make_base
+from factories import write_tiny_session
+from kittifactory import write_kitti
 
 from navviz.errors import NavvizError
 from navviz.log.readback import has_footer, read_rrd
 from navviz.session import Session, validate
 
-REPO = Path(__file__).resolve().parents[2]
-KILLS = 5
-ENV = {**os.environ, "PYTHONPATH": str(REPO), "OMP_NUM_THREADS": "1", "TQDM_DISABLE": "1"}
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[ForkServer]:
+    """The commands run as children of one fork server (navviz imported once)."""
+    fs = ForkServer()
+    yield fs
+    fs.close()
 
 
-def _navviz(*argv: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "navviz.cli", *argv], env=ENV, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE)
+def _kill_at(fs: ForkServer, argv: list[str], cwd: Path, glob: str, count: int = 1, min_bytes: int = 0) -> bool:
+    """Run ``navviz ARGV`` and SIGKILL it as soon as ``count`` paths match ``glob`` under ``cwd``,
+    the largest of at least ``min_bytes``; True if it was killed, False if it ended first."""
+    o = fs.run(argv, cwd, kill_when={"glob": glob, "count": count, "min_bytes": min_bytes})
+    assert not o.hung, o.describe()
+    assert o.killed or o.rc == 0, o.describe()
+    return o.killed
 
 
-def _run_killed(argv: list[str], after_s: float) -> bool:
-    """Start ``navviz ARGV``, SIGKILL it ``after_s`` seconds later; True if it was killed (not done)."""
-    proc = _navviz(*argv)
-    try:
-        proc.wait(timeout=after_s)
-        return False
-    except subprocess.TimeoutExpired:
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
-        return True
+def _run(fs: ForkServer, argv: list[str], cwd: Path) -> None:
+    o = fs.run(argv, cwd)
+    assert o.rc == 0 and not o.hung, o.describe()
 
 
-def _timed(argv: list[str]) -> float:
-    t0 = time.monotonic()
-    proc = _navviz(*argv)
-    _, err = proc.communicate(timeout=600)
-    assert proc.returncode == 0, err.decode()[-2000:]
-    return time.monotonic() - t0
+def _partials(folder: Path, name: str) -> list[Path]:
+    return list(folder.glob(f".{name}.partial*"))
+
+
+def _report(name: str, result: dict) -> None:
+    print(json.dumps({name: {**result, "load_avg": os.getloadavg()}}))
+    if os.environ.get("NAVVIZ_RELIABILITY_OUT"):
+        p = Path(os.environ["NAVVIZ_RELIABILITY_OUT"]).with_name(f"kill_{name}.json")
+        p.write_text(json.dumps(result, indent=1))
+
+
+@pytest.fixture(scope="module")
+def base(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The 20-frame session every .rrd test exports (one per module)."""
+    return make_base(tmp_path_factory.mktemp("kill") / "s")
 
 
 def _frames_in(rrd: Path) -> int:
     return read_rrd(rrd).rows["world/vehicle"]["frame"]
 
 
-def _report(name: str, result: dict) -> None:
-    print(json.dumps({name: result}))
-    if os.environ.get("NAVVIZ_RELIABILITY_OUT"):
-        p = Path(os.environ["NAVVIZ_RELIABILITY_OUT"]).with_name(f"kill_{name}.json")
-        p.write_text(json.dumps(result, indent=1))
-
-
-def test_kill_during_export_rrd_keeps_old_or_new(tmp_path: Path) -> None:
-    session = make_base(tmp_path / "s")
+def test_kill_during_export_rrd_keeps_old_or_new(server: ForkServer, base: Path, tmp_path: Path) -> None:
     out = tmp_path / "x.rrd"
-    old = ["export-rrd", str(session), "--frames", "0:2", "--sensors-only", "--out", str(out)]
-    new = ["export-rrd", str(session), "--frames", "0:8", "--laser-stride", "4", "--out", str(out)]
-    _timed(old)
-    assert _frames_in(out) == 2
-    full_s = _timed(new)  # measure the run the kills interrupt
+    old = ["export-rrd", str(base), "--frames", "0:2", "--sensors-only", "--out", str(out)]
+    new = ["export-rrd", str(base), "--frames", "0:8", "--laser-stride", "4", "--out", str(out)]
+    _run(server, new, tmp_path)  # the complete new file: the kill points are fractions of its size
     assert _frames_in(out) == 8
-    _timed(old)
-    kills, outcomes = 0, {"old": 0, "new": 0, "lost": 0}
-    for k in range(KILLS):
-        kills += _run_killed(new, full_s * (0.2 + 0.75 * k / (KILLS - 1)))
+    new_size = out.stat().st_size
+    _run(server, old, tmp_path)
+    assert _frames_in(out) == 2
+    outcomes, killed_at = {"old": 0, "new": 0, "lost": 0}, []
+    for frac in (0.0, 0.3, 0.6, 0.9):  # partial just created, a third, two thirds, nearly all written
+        n_bytes = max(1, int(frac * new_size))
+        if _kill_at(server, new, tmp_path, f".{out.name}.partial*", min_bytes=n_bytes):
+            killed_at.append(n_bytes)
         try:
             assert has_footer(out)
             outcomes["old" if _frames_in(out) == 2 else "new"] += 1
         except (AssertionError, NavvizError, KeyError, FileNotFoundError):
             outcomes["lost"] += 1
-        if _frames_in(out) == 8:
-            _timed(old)  # start the next kill from the old file again
-    _report("export_rrd", {"runs": KILLS, "killed": kills, **outcomes})
-    assert outcomes["lost"] == 0 and kills >= KILLS - 2, outcomes
-    assert not list(tmp_path.glob(".x.rrd.partial*")) or kills  # partials only from killed runs
+        if out.exists() and has_footer(out) and _frames_in(out) == 8:
+            _run(server, old, tmp_path)  # the run ended before its kill point: the next starts from the old file
+    _report("export_rrd", {"runs": 4, "killed": len(killed_at), "killed_at_bytes": killed_at,
+                           "new_bytes": new_size, **outcomes})
+    assert outcomes["lost"] == 0 and len(killed_at) >= 3, outcomes
 
 
-def test_incomplete_rrd_is_refused_unless_salvaged(tmp_path: Path) -> None:
-    session = make_base(tmp_path / "s")
+def test_incomplete_rrd_is_refused_unless_salvaged(server: ForkServer, base: Path, tmp_path: Path) -> None:
     out = tmp_path / "x.rrd"
-    _timed(["export-rrd", str(session), "--frames", "0:3", "--sensors-only", "--out", str(out)])
+    _run(server, ["export-rrd", str(base), "--frames", "0:3", "--sensors-only", "--out", str(out)], tmp_path)
     data = out.read_bytes()
     cut = tmp_path / "cut.rrd"
     cut.write_bytes(data[:-12])  # the last message whole, the footer gone: what a kill leaves
@@ -100,28 +107,77 @@ def test_incomplete_rrd_is_refused_unless_salvaged(tmp_path: Path) -> None:
         read_rrd(cut, salvage=True)
 
 
-@pytest.mark.slow
-def test_kill_during_simulate_overwrite_keeps_old_or_new(tmp_path: Path) -> None:
-    out = tmp_path / "sim"
-    args = ["simulate", "--route", "demo", "--image-hw", "48", "64", "--out", str(out)]
-    _timed([*args, "--frames", "6"])
-    (out / "marker.txt").write_text("the old session")  # only the old session has it
-    full_s = _timed([*args, "--frames", "12", "--overwrite"])
-    assert Session.open(out).num_frames == 12
-    outcomes, kills = {"old": 0, "new": 0, "lost": 0}, 0
-    for frac in (0.5, 0.8, 0.95):
-        _timed([*args, "--frames", "6", "--overwrite"])
-        (out / "marker.txt").write_text("the old session")
-        kills += _run_killed([*args, "--frames", "12", "--overwrite"], full_s * frac)
-        try:
-            n = Session.open(out).num_frames
-            if n == 6 and (out / "marker.txt").exists():
-                outcomes["old"] += 1
-            elif n == 12 and validate(out) == []:
-                outcomes["new"] += 1
-            else:
-                outcomes["lost"] += 1
-        except NavvizError:
+def _old_or_new(out: Path, old_frames: int, new_frames: int, outcomes: dict) -> None:
+    """Count what a killed or finished run left at ``out``: the old session whole (it alone has
+    marker.txt), the new one complete and valid, or neither (lost)."""
+    try:
+        n = Session.open(out).num_frames
+        if n == old_frames and (out / "marker.txt").exists():
+            outcomes["old"] += 1
+        elif n == new_frames and validate(out) == [] and not (out / "marker.txt").exists():
+            outcomes["new"] += 1
+        else:
             outcomes["lost"] += 1
-    _report("simulate_overwrite", {"runs": 3, "killed": kills, **outcomes})
-    assert outcomes["lost"] == 0 and kills >= 2, outcomes
+    except NavvizError:
+        outcomes["lost"] += 1
+
+
+def _kill_series(fs: ForkServer, argv: list[str], cwd: Path, out: Path, points: dict[str, tuple[str, int]],
+                 restore: Callable[[], None], old_frames: int, new_frames: int) -> dict:
+    """Kill ``argv`` at each named point ``(glob under cwd, count)``, then run it to the end
+    once; count what each run left at ``out``."""
+    outcomes, killed = {"old": 0, "new": 0, "lost": 0}, []
+    for name, (glob, count) in points.items():
+        if _kill_at(fs, argv, cwd, glob, count):
+            killed.append(name)
+        _old_or_new(out, old_frames, new_frames, outcomes)
+        if not (out / "marker.txt").exists():
+            restore()  # the run ended before its kill point: the next one starts from the old session
+    _run(fs, argv, cwd)  # the uninterrupted run publishes the new session
+    _old_or_new(out, old_frames, new_frames, outcomes)
+    return {"runs": len(points) + 1, "killed": killed, **outcomes}
+
+
+def _staged_points(name: str, frames: int) -> dict[str, tuple[str, int]]:
+    """Where to kill a command that stages a session in ``.NAME.partial<pid>``: its first frame,
+    half its frames, its manifest (written last, just before the swap)."""
+    return {"first frame staged": (f".{name}.partial*/camera/*.jpg", 1),
+            "half the frames staged": (f".{name}.partial*/camera/*.jpg", frames // 2),
+            "manifest staged (just before the swap)": (f".{name}.partial*/manifest.json", 1)}
+
+
+def test_kill_during_simulate_overwrite_keeps_old_or_new(server: ForkServer, tmp_path: Path) -> None:
+    out = tmp_path / "sim"
+
+    def args(frames: int, dest: Path) -> list[str]:
+        return ["simulate", "--route", "demo", "--image-hw", "48", "64", "--frames", str(frames), "--out", str(dest)]
+
+    _run(server, args(6, tmp_path / "old"), tmp_path)
+    restore = lambda: _put_old(out, tmp_path / "old")  # noqa: E731
+    restore()
+    result = _kill_series(server, [*args(12, out), "--overwrite"], tmp_path, out, _staged_points(out.name, 12),
+                          restore, 6, 12)
+    _report("simulate_overwrite", result)
+    assert result["lost"] == 0 and len(result["killed"]) >= 2 and result["new"] >= 1, result
+    assert not _partials(tmp_path, out.name) or result["killed"]  # a staged folder only from killed runs
+
+
+def test_kill_during_import_overwrite_keeps_old_or_new(server: ForkServer, tmp_path: Path) -> None:
+    """The importers publish through ``navviz.io.output.staged_folder`` (one rename or exchange)."""
+    write_tiny_session(tmp_path / "src", frames=12)
+    drive, velo_h = write_kitti(tmp_path / "src", tmp_path / "kitti")
+    write_tiny_session(tmp_path / "small", frames=5)
+    out = tmp_path / "imp"
+    restore = lambda: _put_old(out, tmp_path / "small")  # noqa: E731
+    restore()
+    argv = ["import", "kitti", str(drive), "--velodyne-height", str(velo_h), "--out", str(out), "--overwrite"]
+    result = _kill_series(server, argv, tmp_path, out, _staged_points(out.name, 12), restore, 5, 12)
+    _report("import_overwrite", result)
+    assert result["lost"] == 0 and len(result["killed"]) >= 2 and result["new"] >= 1, result
+
+
+def _put_old(out: Path, old: Path) -> None:
+    """Make ``out`` the recognisable old session: a copy of ``old`` with a hand-made marker."""
+    shutil.rmtree(out, ignore_errors=True)
+    shutil.copytree(old, out)
+    (out / "marker.txt").write_text("the old session")
