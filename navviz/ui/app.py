@@ -39,6 +39,7 @@ class App:
     pages: dict[int, Page] = field(default_factory=dict)
     lock: threading.Lock = field(default_factory=threading.Lock)
     reclaimer: Reclaimer = field(default_factory=lambda: Reclaimer())
+    pages_closed: int = 0  # pages of tabs that went away, closed (for the soak test)
 
     def stop(self) -> None:
         for p in list(self.pages.values()):
@@ -103,8 +104,9 @@ def _free_page(app: App, client_id: int) -> None:
     """Close the page of a tab that went away (whoever takes it from ``app.pages`` first)."""
     with app.lock:
         page = app.pages.pop(client_id, None)
-    if page is None:
-        return
+        if page is None:
+            return
+        app.pages_closed += 1
     page.close()
     del page
     app.reclaimer.request()

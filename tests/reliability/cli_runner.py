@@ -46,51 +46,46 @@ ENV = {**os.environ, "PYTHONPATH": str(REPO), "OMP_NUM_THREADS": "1", "TQDM_DISA
 
 
 class ForkServer:
-    """One fork server for commands run one after another (``run`` waits for each): a child
-    starts in milliseconds instead of importing navviz afresh, and can be SIGKILLed at a point
-    of its own progress (``kill_when``: see forkserver.py)."""
+    """A fork server (forkserver.py) kept for many commands: a child starts in milliseconds
+    instead of importing navviz afresh; ``run_all`` runs a batch ``parallel`` at a time, ``run``
+    one command, which can be SIGKILLed at a point of its own progress (``kill_when``)."""
 
-    def __init__(self, timeout_s: float = 300.0) -> None:
-        self._proc = subprocess.Popen([sys.executable, str(FORKSERVER), "1", str(timeout_s)], stdin=subprocess.PIPE,
+    def __init__(self, parallel: int = 2) -> None:
+        self._proc = subprocess.Popen([sys.executable, str(FORKSERVER), str(parallel), "600"], stdin=subprocess.PIPE,
                                       stdout=subprocess.PIPE, text=True, env=ENV)
         self._n = 0
+        self._log = os.environ.get("NAVVIZ_MATRIX_LOG")
 
-    def run(self, argv: list[str], cwd: Path, kill_when: dict | None = None) -> Outcome:
+    def run_all(self, jobs: list[tuple[str, list[str]]], cwd: Path, timeout_s: float = 60.0,
+                kill_when: dict | None = None) -> dict[str, Outcome]:
+        """Run ``navviz ARGV`` for each ``(id, argv)`` in ``cwd``; a run past ``timeout_s`` is a hang."""
         assert self._proc.stdin is not None and self._proc.stdout is not None
-        self._n += 1
-        job = {"id": str(self._n), "argv": argv, "cwd": str(cwd), "kill_when": kill_when}
-        self._proc.stdin.write(json.dumps(job) + "\n")
+        argv_of = {}
+        for i, argv in jobs:
+            self._n += 1
+            key = f"{self._n}:{i}"
+            argv_of[key] = (i, argv)
+            job = {"id": key, "argv": argv, "cwd": str(cwd), "timeout_s": timeout_s, "kill_when": kill_when}
+            self._proc.stdin.write(json.dumps(job) + "\n")
         self._proc.stdin.flush()
-        line = self._proc.stdout.readline()
-        if not line:
-            raise RuntimeError(f"forkserver ended (rc {self._proc.wait()})")
-        r = json.loads(line)
-        return Outcome(r["id"], tuple(argv), r["rc"], r["hung"], r["seconds"], r["stdout"], r["stderr"], r["killed"])
+        out: dict[str, Outcome] = {}
+        while len(out) < len(jobs):  # every job ends within timeout_s: the server kills it otherwise
+            line = self._proc.stdout.readline()
+            if not line:
+                raise RuntimeError(f"forkserver ended (rc {self._proc.wait()})")
+            r = json.loads(line)
+            i, argv = argv_of[r["id"]]
+            o = Outcome(i, tuple(argv), r["rc"], r["hung"], r["seconds"], r["stdout"], r["stderr"], r["killed"])
+            out[i] = o
+            if self._log:
+                with open(self._log, "a") as log:
+                    print(("ok  " if o.clean else "BAD ") + o.describe()[:400], file=log)
+        return out
+
+    def run(self, argv: list[str], cwd: Path, kill_when: dict | None = None, timeout_s: float = 300.0) -> Outcome:
+        return self.run_all([("run", argv)], cwd, timeout_s, kill_when)["run"]
 
     def close(self) -> None:
         if self._proc.stdin is not None:
             self._proc.stdin.close()
         self._proc.wait(timeout=60)
-
-
-def run_cli_jobs(jobs: list[tuple[str, list[str]]], cwd: Path, parallel: int = 2,
-                 timeout_s: float = 60.0) -> dict[str, Outcome]:
-    """Run ``navviz ARGV`` for each ``(id, argv)`` in ``cwd``, ``parallel`` at a time."""
-    lines = "".join(json.dumps({"id": i, "argv": a, "cwd": str(cwd)}) + "\n" for i, a in jobs)
-    argv_of = dict(jobs)
-    out = {}
-    log = open(os.environ["NAVVIZ_MATRIX_LOG"], "a") if os.environ.get("NAVVIZ_MATRIX_LOG") else None  # noqa: SIM115
-    with subprocess.Popen([sys.executable, str(FORKSERVER), str(parallel), str(timeout_s)], stdin=subprocess.PIPE,
-                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV) as proc:
-        proc.stdin.write(lines)
-        proc.stdin.close()
-        for line in proc.stdout:  # every job ends within timeout_s: the server kills it otherwise
-            r = json.loads(line)
-            o = Outcome(r["id"], tuple(argv_of[r["id"]]), r["rc"], r["hung"], r["seconds"], r["stdout"], r["stderr"], r["killed"])
-            out[o.id] = o
-            if log:
-                print(("ok  " if o.clean else "BAD ") + o.describe()[:400], file=log, flush=True)
-        err = proc.stderr.read()
-    if proc.returncode != 0:
-        raise RuntimeError(f"forkserver failed: {err[-2000:]}")
-    return out

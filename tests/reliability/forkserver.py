@@ -4,7 +4,7 @@ on a hang) and reports ``{"rc", "hung", "killed", "seconds", "stdout", "stderr"}
 JSON lines.
 
 Started by ``tests/reliability/cli_runner.py`` as ``python forkserver.py PARALLEL TIMEOUT_S`` with
-one JSON job per stdin line (``{"id", "argv", "cwd"}``, optionally ``"kill_when": {"glob": G,
+one JSON job per stdin line (``{"id", "argv", "cwd"}``, optionally ``"timeout_s"``, and ``"kill_when": {"glob": G,
 "count": N, "min_bytes": B}``: SIGKILL the child as soon as N paths match the glob G under cwd and
 the largest is at least B bytes, a kill at a measured point of its progress). Jobs are started
 as their lines arrive, so a caller can send one, read its result, and send the next. The parent
@@ -99,7 +99,7 @@ def serve(parallel: int, timeout_s: float) -> None:
             time.sleep(0.005)
             for pid, (job, t0) in list(running.items()):
                 done, status = os.waitpid(pid, os.WNOHANG)
-                hung = not done and time.monotonic() - t0 > timeout_s
+                hung = not done and time.monotonic() - t0 > job.get("timeout_s", timeout_s)
                 killed = not done and not hung and _kill_point_reached(job)
                 if hung or killed:
                     os.kill(pid, signal.SIGKILL)

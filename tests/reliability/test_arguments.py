@@ -10,8 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from cli_runner import REPO, run_cli_jobs
-from corruptions import make_base
+from cli_runner import REPO, ForkServer
 
 from navviz.session import layout as L
 
@@ -41,9 +40,8 @@ CASES = [
 
 
 @pytest.fixture(scope="module")
-def outcomes(tmp_path_factory: pytest.TempPathFactory) -> dict:
-    root = tmp_path_factory.mktemp("args")
-    base = make_base(root / "base")
+def outcomes(tmp_path_factory: pytest.TempPathFactory, forkserver: ForkServer, base_session: Path) -> dict:
+    root, base = tmp_path_factory.mktemp("args"), base_session
     (root / "file").write_text("a file, not a folder")
     jobs = []
     for name, argv, _ in CASES:
@@ -51,7 +49,7 @@ def outcomes(tmp_path_factory: pytest.TempPathFactory) -> dict:
         shutil.copytree(base, s)
         (root / f"{name}.out").mkdir()
         jobs.append((name, [a.format(s=s, f=root / "file", o=root / f"{name}.out") for a in argv]))
-    return run_cli_jobs(jobs, cwd=root, parallel=2, timeout_s=120)
+    return forkserver.run_all(jobs, cwd=root, timeout_s=120)
 
 
 @pytest.mark.parametrize("name,argv,message", CASES, ids=[c[0] for c in CASES])
@@ -62,20 +60,21 @@ def test_bad_argument_is_one_clear_line(outcomes: dict, name: str, argv: list, m
     assert message in last, r.describe()
 
 
-def test_read_commands_never_write_into_the_session(tmp_path: Path) -> None:
-    s = make_base(tmp_path / "s")
+def test_read_commands_never_write_into_the_session(forkserver: ForkServer, base_session: Path,
+                                                   tmp_path: Path) -> None:
+    s = shutil.copytree(base_session, tmp_path / "s")
     (s / L.ALIGNMENT).unlink()
     before = {p: p.stat().st_mtime_ns for p in s.rglob("*")}
     jobs = [("instruction", ["instruction", str(s), "--frame", "1", "--out", str(tmp_path / "i.png")]),
             ("costmap", ["costmap", str(s), "--frame", "1", "--out", str(tmp_path / "c.png")]),
             ("export", ["export-rrd", str(s), "--frames", "0:1", "--out", str(tmp_path / "x.rrd")])]
-    res = run_cli_jobs(jobs, cwd=tmp_path, parallel=2, timeout_s=120)
+    res = forkserver.run_all(jobs, cwd=tmp_path, timeout_s=120)
     assert all(r.rc == 0 for r in res.values()), [r.describe() for r in res.values()]
     assert {p: p.stat().st_mtime_ns for p in s.rglob("*")} == before  # nothing written, nothing touched
 
 
-def test_info_into_a_closed_pipe_prints_no_traceback(tmp_path: Path) -> None:
-    s = make_base(tmp_path / "s")
+def test_info_into_a_closed_pipe_prints_no_traceback(base_session: Path) -> None:
+    s = base_session  # (info only reads)
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     cmd = f"{sys.executable} -m navviz.cli info {s} | head -2"
     proc = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, env=env, timeout=300)

@@ -14,8 +14,8 @@ import shutil
 from pathlib import Path
 
 import pytest
-from cli_runner import run_cli_jobs
-from corruptions import CORRUPTIONS, FRAME, make_base
+from cli_runner import ForkServer
+from corruptions import CORRUPTIONS, FRAME
 
 COMMANDS: dict[str, list[str]] = {
     "info": ["info", "{s}"],
@@ -23,16 +23,15 @@ COMMANDS: dict[str, list[str]] = {
     "align": ["align", "{s}"],
     "instruction": ["instruction", "{s}", "--frame", str(FRAME), "--out", "{o}/inst.png"],
     "costmap": ["costmap", "{s}", "--frame", str(FRAME), "--out", "{o}/cost.png"],
-    "export-rrd": ["export-rrd", "{s}", "--frames", "0:2", "--laser-stride", "4", "--out", "{o}/x.rrd"],
+    "export-rrd": ["export-rrd", "{s}", "--frames", f"{FRAME}:{FRAME + 1}", "--laser-stride", "4", "--out", "{o}/x.rrd"],
 }
 TIMEOUT_S = 240.0  # a hang is a run past this; the slowest clean run (export-rrd) takes ~8 s on a quiet
 # 2-core machine and 60-90 s on one loaded 12-fold
 
 
 @pytest.fixture(scope="module")
-def matrix(tmp_path_factory: pytest.TempPathFactory) -> dict:
-    root = tmp_path_factory.mktemp("matrix")
-    base = make_base(root / "base")
+def matrix(tmp_path_factory: pytest.TempPathFactory, forkserver: ForkServer, base_session: Path) -> dict:
+    root, base = tmp_path_factory.mktemp("matrix"), base_session
     jobs = []
     for name, corrupt in {"uncorrupted": lambda f: None, **CORRUPTIONS}.items():
         for copy in ("read", "align"):  # align writes into its session: its own copy; the others only read
@@ -42,7 +41,7 @@ def matrix(tmp_path_factory: pytest.TempPathFactory) -> dict:
             folder, out = root / f"{name}.{'align' if cmd == 'align' else 'read'}", root / f"{name}.{cmd}.out"
             out.mkdir()
             jobs.append((f"{name}/{cmd}", [a.format(s=folder, o=out) for a in template]))
-    return run_cli_jobs(jobs, cwd=root, parallel=2, timeout_s=TIMEOUT_S)
+    return forkserver.run_all(jobs, cwd=root, timeout_s=TIMEOUT_S)
 
 
 def _counts(matrix: dict) -> dict:

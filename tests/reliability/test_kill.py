@@ -10,26 +10,17 @@ from __future__ import annotations
 import json
 import os
 import shutil
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 from cli_runner import ForkServer
-from corruptions import make_base
 from factories import write_tiny_session
 from kittifactory import write_kitti
 
 from navviz.errors import NavvizError
 from navviz.log.readback import has_footer, read_rrd
 from navviz.session import Session, validate
-
-
-@pytest.fixture(scope="module")
-def server() -> Iterator[ForkServer]:
-    """The commands run as children of one fork server (navviz imported once)."""
-    fs = ForkServer()
-    yield fs
-    fs.close()
 
 
 def _kill_at(fs: ForkServer, argv: list[str], cwd: Path, glob: str, count: int = 1, min_bytes: int = 0) -> bool:
@@ -57,29 +48,23 @@ def _report(name: str, result: dict) -> None:
         p.write_text(json.dumps(result, indent=1))
 
 
-@pytest.fixture(scope="module")
-def base(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The 20-frame session every .rrd test exports (one per module)."""
-    return make_base(tmp_path_factory.mktemp("kill") / "s")
-
-
 def _frames_in(rrd: Path) -> int:
     return read_rrd(rrd).rows["world/vehicle"]["frame"]
 
 
-def test_kill_during_export_rrd_keeps_old_or_new(server: ForkServer, base: Path, tmp_path: Path) -> None:
+def test_kill_during_export_rrd_keeps_old_or_new(forkserver: ForkServer, base_session: Path, tmp_path: Path) -> None:
     out = tmp_path / "x.rrd"
-    old = ["export-rrd", str(base), "--frames", "0:2", "--sensors-only", "--out", str(out)]
-    new = ["export-rrd", str(base), "--frames", "0:8", "--laser-stride", "4", "--out", str(out)]
-    _run(server, new, tmp_path)  # the complete new file: the kill points are fractions of its size
+    old = ["export-rrd", str(base_session), "--frames", "0:2", "--sensors-only", "--out", str(out)]
+    new = ["export-rrd", str(base_session), "--frames", "0:8", "--laser-stride", "4", "--out", str(out)]
+    _run(forkserver, new, tmp_path)  # the complete new file: the kill points are fractions of its size
     assert _frames_in(out) == 8
     new_size = out.stat().st_size
-    _run(server, old, tmp_path)
+    _run(forkserver, old, tmp_path)
     assert _frames_in(out) == 2
     outcomes, killed_at = {"old": 0, "new": 0, "lost": 0}, []
     for frac in (0.0, 0.3, 0.6, 0.9):  # partial just created, a third, two thirds, nearly all written
         n_bytes = max(1, int(frac * new_size))
-        if _kill_at(server, new, tmp_path, f".{out.name}.partial*", min_bytes=n_bytes):
+        if _kill_at(forkserver, new, tmp_path, f".{out.name}.partial*", min_bytes=n_bytes):
             killed_at.append(n_bytes)
         try:
             assert has_footer(out)
@@ -87,15 +72,15 @@ def test_kill_during_export_rrd_keeps_old_or_new(server: ForkServer, base: Path,
         except (AssertionError, NavvizError, KeyError, FileNotFoundError):
             outcomes["lost"] += 1
         if out.exists() and has_footer(out) and _frames_in(out) == 8:
-            _run(server, old, tmp_path)  # the run ended before its kill point: the next starts from the old file
+            _run(forkserver, old, tmp_path)  # the run ended before its kill point: the next starts from the old file
     _report("export_rrd", {"runs": 4, "killed": len(killed_at), "killed_at_bytes": killed_at,
                            "new_bytes": new_size, **outcomes})
     assert outcomes["lost"] == 0 and len(killed_at) >= 3, outcomes
 
 
-def test_incomplete_rrd_is_refused_unless_salvaged(server: ForkServer, base: Path, tmp_path: Path) -> None:
+def test_incomplete_rrd_is_refused_unless_salvaged(forkserver: ForkServer, base_session: Path, tmp_path: Path) -> None:
     out = tmp_path / "x.rrd"
-    _run(server, ["export-rrd", str(base), "--frames", "0:3", "--sensors-only", "--out", str(out)], tmp_path)
+    _run(forkserver, ["export-rrd", str(base_session), "--frames", "0:3", "--sensors-only", "--out", str(out)], tmp_path)
     data = out.read_bytes()
     cut = tmp_path / "cut.rrd"
     cut.write_bytes(data[:-12])  # the last message whole, the footer gone: what a kill leaves
@@ -146,23 +131,23 @@ def _staged_points(name: str, frames: int) -> dict[str, tuple[str, int]]:
             "manifest staged (just before the swap)": (f".{name}.partial*/manifest.json", 1)}
 
 
-def test_kill_during_simulate_overwrite_keeps_old_or_new(server: ForkServer, tmp_path: Path) -> None:
+def test_kill_during_simulate_overwrite_keeps_old_or_new(forkserver: ForkServer, tmp_path: Path) -> None:
     out = tmp_path / "sim"
 
     def args(frames: int, dest: Path) -> list[str]:
         return ["simulate", "--route", "demo", "--image-hw", "48", "64", "--frames", str(frames), "--out", str(dest)]
 
-    _run(server, args(6, tmp_path / "old"), tmp_path)
+    _run(forkserver, args(6, tmp_path / "old"), tmp_path)
     restore = lambda: _put_old(out, tmp_path / "old")  # noqa: E731
     restore()
-    result = _kill_series(server, [*args(12, out), "--overwrite"], tmp_path, out, _staged_points(out.name, 12),
+    result = _kill_series(forkserver, [*args(12, out), "--overwrite"], tmp_path, out, _staged_points(out.name, 12),
                           restore, 6, 12)
     _report("simulate_overwrite", result)
     assert result["lost"] == 0 and len(result["killed"]) >= 2 and result["new"] >= 1, result
     assert not _partials(tmp_path, out.name) or result["killed"]  # a staged folder only from killed runs
 
 
-def test_kill_during_import_overwrite_keeps_old_or_new(server: ForkServer, tmp_path: Path) -> None:
+def test_kill_during_import_overwrite_keeps_old_or_new(forkserver: ForkServer, tmp_path: Path) -> None:
     """The importers publish through ``navviz.io.output.staged_folder`` (one rename or exchange)."""
     write_tiny_session(tmp_path / "src", frames=12)
     drive, velo_h = write_kitti(tmp_path / "src", tmp_path / "kitti")
@@ -171,7 +156,7 @@ def test_kill_during_import_overwrite_keeps_old_or_new(server: ForkServer, tmp_p
     restore = lambda: _put_old(out, tmp_path / "small")  # noqa: E731
     restore()
     argv = ["import", "kitti", str(drive), "--velodyne-height", str(velo_h), "--out", str(out), "--overwrite"]
-    result = _kill_series(server, argv, tmp_path, out, _staged_points(out.name, 12), restore, 5, 12)
+    result = _kill_series(forkserver, argv, tmp_path, out, _staged_points(out.name, 12), restore, 5, 12)
     _report("import_overwrite", result)
     assert result["lost"] == 0 and len(result["killed"]) >= 2 and result["new"] >= 1, result
 

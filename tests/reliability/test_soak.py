@@ -137,7 +137,7 @@ def test_twenty_clients_leave_nothing_behind(tmp_path: Path) -> None:
     try:
         _run_clients(port, app, 4, 2.0)  # warm-up burst: model, caches, viser's threads
         assert _wait(lambda: _settled(app), SETTLE_S), "the warm-up pages were not freed"
-        base = _usage()
+        base, warm_pages = _usage(), app.pages_closed
         t0 = time.monotonic()
         peak_pages = _run_clients(port, app, CLIENTS, OVER_S)
         peak = _usage()
@@ -148,10 +148,11 @@ def test_twenty_clients_leave_nothing_behind(tmp_path: Path) -> None:
         app.stop()
     result = {"clients": CLIENTS, "over_s": OVER_S, "soak_s": round(soak_s, 1), "peak_pages": peak_pages,
               "baseline": base, "peak": peak, "after": after, "settle_s": round(settle_s, 1), "margin": MARGIN,
+              "pages_closed": app.pages_closed - warm_pages,
               "reclaimer_passes": app.reclaimer.passes, "load_avg": os.getloadavg()}
     print(json.dumps(result))
     if os.environ.get("NAVVIZ_RELIABILITY_OUT"):
         Path(os.environ["NAVVIZ_RELIABILITY_OUT"]).with_name("soak.json").write_text(json.dumps(result, indent=1))
-    assert peak_pages >= 2, result  # pages were really built, and overlapped
+    assert result["pages_closed"] >= CLIENTS // 2, result  # pages were really built (and freed)
     assert settled, result  # every page closed, its threads ended, nothing keeps it alive
     assert _within(after, base), result
