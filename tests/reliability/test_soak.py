@@ -2,9 +2,10 @@
 ``NAVVIZ_SOAK_S`` seconds (default 12: the 20 overlap more than over the issue's 60 s, which is
 the harder case; ``NAVVIZ_SOAK_S=60`` runs the issue's schedule). Every fourth client leaves
 right after its handshake, often before its page is built (a tab closed while loading); the
-others stay until a new page exists and a little longer. Afterwards no page, page thread or
-session file is left, and RSS, threads and open files are back within a stated margin of the
-baseline (measured after a warm-up burst, when the model, caches and viser's pool are loaded).
+others stay until a new page exists and a little longer. The 20 come in two halves of 10; after
+each, no page, page thread or session file is left, RSS, threads and open files are back within a
+stated margin of the baseline (measured after a warm-up burst, when the model, caches and viser's
+pool are loaded), and the second half adds (almost) nothing to what the first left.
 Real viser handshakes with the page's own Origin.
 """
 
@@ -35,7 +36,12 @@ CAMERA = msgspec.msgpack.encode(ViewerCameraMessage(
     image_width=800, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, 0.0, 1.0)).as_serializable_dict())
 VISER_POOL = 32  # viser runs callbacks on ThreadPoolExecutor(max_workers=32): it grows on demand, never
 # shrinks and is shared by all clients (bounded, not per client): its idle workers may stay
-MARGIN = {"rss_mib": 60.0, "navviz_threads": 0, "pool_threads": VISER_POOL, "fds": 4}  # over the baseline
+MARGIN = {"rss_mib": 120.0, "navviz_threads": 0, "pool_threads": VISER_POOL, "fds": 4}  # over the baseline:
+# RSS: native heap the allocator keeps (arenas of viser's grown pool, fragmentation: +33..+79 MiB
+# measured after 20 clients, with no Python object or traced allocation left over); a page left
+# behind (~24 MiB) is caught exactly by the page, thread and session-file checks
+HALF_GROWTH_OBJECTS = 500  # the second 10 clients may leave at most this many more Python objects
+# than the first 10 did (measured +8..+28; about 4 pages in flight held ~6,800 more objects)
 SETTLE_S = 60.0  # how long the server may take to finish the pages' last draws and give everything back
 
 
@@ -44,7 +50,13 @@ def _usage() -> dict[str, float]:
     names = [t.name for t in threading.enumerate()]
     pool = sum(n.startswith("ThreadPoolExecutor-") for n in names)
     return {"rss_mib": round(p.memory_info().rss / 2**20, 1), "navviz_threads": sum(n.startswith("navviz-") for n in names),
-            "pool_threads": pool, "threads": len(names), "fds": p.num_fds(), "session_fds": _session_fds()}
+            "pool_threads": pool, "threads": len(names), "fds": p.num_fds(), "session_fds": _session_fds(),
+            "py_objects": _py_objects()}
+
+
+def _py_objects() -> int:
+    gc.collect()
+    return len(gc.get_objects())
 
 
 def _session_fds() -> int:
@@ -138,16 +150,18 @@ def test_twenty_clients_leave_nothing_behind(tmp_path: Path) -> None:
         _run_clients(port, app, 4, 2.0)  # warm-up burst: model, caches, viser's threads
         assert _wait(lambda: _settled(app), SETTLE_S), "the warm-up pages were not freed"
         base, warm_pages = _usage(), app.pages_closed
-        t0 = time.monotonic()
-        peak_pages = _run_clients(port, app, CLIENTS, OVER_S)
-        peak = _usage()
-        soak_s = time.monotonic() - t0
-        settled = _wait(lambda: _settled(app), SETTLE_S)
-        after, settle_s = _usage(), time.monotonic() - t0 - soak_s
+        t0, peak_pages, settled, halves = time.monotonic(), 0, True, []
+        for _ in range(2):  # two halves: what one half leaves, the other must not add to
+            peak_pages = max(peak_pages, _run_clients(port, app, CLIENTS // 2, OVER_S / 2))
+            peak = _usage()
+            settled = _wait(lambda: _settled(app), SETTLE_S) and settled
+            halves.append(_usage())
+        (mid, after), soak_s = halves, time.monotonic() - t0
     finally:
         app.stop()
     result = {"clients": CLIENTS, "over_s": OVER_S, "soak_s": round(soak_s, 1), "peak_pages": peak_pages,
-              "baseline": base, "peak": peak, "after": after, "settle_s": round(settle_s, 1), "margin": MARGIN,
+              "baseline": base, "peak": peak, "mid": mid, "after": after, "margin": MARGIN,
+              "half_growth_objects": HALF_GROWTH_OBJECTS,
               "pages_closed": app.pages_closed - warm_pages,
               "reclaimer_passes": app.reclaimer.passes, "load_avg": os.getloadavg()}
     print(json.dumps(result))
@@ -155,4 +169,5 @@ def test_twenty_clients_leave_nothing_behind(tmp_path: Path) -> None:
         Path(os.environ["NAVVIZ_RELIABILITY_OUT"]).with_name("soak.json").write_text(json.dumps(result, indent=1))
     assert result["pages_closed"] >= CLIENTS // 2, result  # pages were really built (and freed)
     assert settled, result  # every page closed, its threads ended, nothing keeps it alive
-    assert _within(after, base), result
+    assert _within(mid, base) and _within(after, base), result
+    assert after["py_objects"] - mid["py_objects"] <= HALF_GROWTH_OBJECTS, result  # no growth per client
