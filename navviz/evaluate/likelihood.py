@@ -1,18 +1,25 @@
-"""The normalised trajectory likelihood: how well a cost map predicts each step of the human.
+"""The normalised trajectory likelihood: how well a cost map picks the way the human went.
 
 The paper's Table III figure (``navviz.costmap.trajectory_nll``, kept as ``nll_5m`` /
 ``nll_10m``) is the mean of -log(potential) over the cells the human drives through. It is
 not normalised: a cost map that calls every cell "path" scores about 0 and wins.
 
-``step_nll`` normalises over each step's candidates: the human's future trajectory, sampled
-at the grid's cell size, moves from a cell to one of its 8 neighbours; the probability of the
-step is the potential of the cell it went to over the sum of the potentials of all 8
-(``+ eps`` each, so a zero map is uniform too). Its mean -log is ``nll_norm``: a constant
-map scores exactly log 8 = 2.079 (chance), a map can only do better by putting more
-potential where the human goes than beside it. Only steps from a cell whose 8 neighbours
-the camera all sees are scored: the blind zone in front of the bumper (which the cost map
-fills from the prediction's near edge) and the ground beyond the view never enter, and the
-set of steps is the same for every model.
+``lattice_nll`` normalises it over the planner's choices. A lattice of ``N_ARCS`` arcs of
+constant curvature (|curvature| <= ``MAX_CURVATURE``, i.e. turns down to a 5 m radius) leaves
+the vehicle with the human trajectory's length; the human trajectory takes the place of the
+arc nearest to it. Each candidate ``j`` scores the paper's figure ``s_j`` (mean -log(potential
++ eps) over its points), and the candidates form a distribution ``p_j ~ exp(-s_j)``; the
+metric is ``-log p_human``. A constant map gives every candidate the same score: exactly
+``log K`` (chance, K the candidates scored). A map does better only by putting more potential
+on the way the human went than on the other ways it could have gone: on a straight road
+many arcs stay on the road, at a junction only the instructed branch does.
+
+Only points the camera sees count (``seen``): the blind zone in front of the bumper, which
+the cost map fills from the prediction's near edge, never enters (the view starts 3.6 m ahead of the
+rear axle on the simulated car, so about 1.4 m of a 5 m trajectory is scored); a candidate
+with less than ``MIN_SEEN_M`` in view is not scored, and a frame whose human trajectory is not in
+view scores NaN. ``seen`` does not depend on the model, so every model is scored on the
+same candidates and frames.
 """
 
 from __future__ import annotations
@@ -23,31 +30,51 @@ import numpy as np
 
 from navviz.costmap.grid import GridConfig
 
-NEIGHBOURS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)])
-CHANCE_NLL = math.log(len(NEIGHBOURS))  # what a constant map scores
+N_ARCS = 21  # candidates of the lattice, the human's included
+MAX_CURVATURE = 0.2  # 1/m: a 5 m turning radius, the tightest junction turn
+MIN_SEEN_M = 1.0  # metres of a candidate that must be in view for it to be scored
+CHANCE_NLL = math.log(N_ARCS)  # what a constant map scores when every candidate is in view
 
 
-def step_nll(potential: np.ndarray, seen: np.ndarray, xy_vehicle_m: np.ndarray, grid: GridConfig,
-             eps: float = 1e-3) -> float:
-    """Mean -log p(next cell | current cell) over the steps of ``xy_vehicle_m (n, 2)`` (vehicle
-    frame, spaced at most one cell apart) on ``potential (X, Y)`` in [0, 1], among the 8
-    neighbours; ``seen (X, Y) bool`` marks the cells the camera sees: only steps from a cell
-    whose 8 neighbours are all seen count. NaN when no step counts."""
-    ixy, inside = grid.cell_of(np.asarray(xy_vehicle_m, np.float64).reshape(-1, 2))
-    X, Y = potential.shape
-    a, b = ixy[:-1], ixy[1:]
-    step = b - a
-    ok = inside[:-1] & inside[1:] & (np.abs(step).max(axis=1) == 1)
-    cand = a[:, None, :] + NEIGHBOURS[None]  # (m, 8, 2)
-    on = (cand[..., 0] >= 0) & (cand[..., 0] < X) & (cand[..., 1] >= 0) & (cand[..., 1] < Y)
-    cx, cy = np.clip(cand[..., 0], 0, X - 1), np.clip(cand[..., 1], 0, Y - 1)
-    ok &= (on & seen[cx, cy]).all(axis=1)
-    if not ok.any():
-        return float("nan")
-    pot = potential.astype(np.float64) + eps
-    cand_pot = pot[cx[ok], cy[ok]]
-    p = pot[b[ok, 0], b[ok, 1]] / cand_pot.sum(axis=1)
-    return float(np.mean(-np.log(p)))
+def arc_lattice(length_m: float, n_points: int, n_arcs: int = N_ARCS,
+                max_curvature: float = MAX_CURVATURE) -> np.ndarray:
+    """``(n_arcs, n_points, 2)`` arcs of constant curvature from the vehicle's origin (x ahead,
+    y left), evenly spaced over ``length_m`` of arc length."""
+    s = np.linspace(0.0, length_m, n_points)
+    k = np.linspace(-max_curvature, max_curvature, n_arcs)[:, None]
+    straight = np.abs(k) < 1e-12
+    ks = np.where(straight, 1.0, k)
+    x = np.where(straight, s, np.sin(ks * s) / ks)
+    y = np.where(straight, 0.0, (1.0 - np.cos(ks * s)) / ks)
+    return np.stack([x, y], axis=-1)
 
 
-__all__ = ["CHANCE_NLL", "step_nll"]
+def lattice_nll(potential: np.ndarray, seen: np.ndarray, xy_vehicle_m: np.ndarray, grid: GridConfig,
+                eps: float = 1e-3) -> tuple[float, int]:
+    """``(-log p_human, K)``: the human trajectory ``xy_vehicle_m (n, 2)`` (vehicle frame, from
+    the origin, evenly spaced) among the arc lattice on ``potential (X, Y)`` in [0, 1];
+    ``seen (X, Y) bool`` marks the cells the camera sees. ``(nan, 0)`` when the human
+    trajectory is not in view or nothing else is. Chance is ``log K``."""
+    human = np.asarray(xy_vehicle_m, np.float64).reshape(-1, 2)
+    if len(human) < 2:
+        return float("nan"), 0
+    length = float(np.linalg.norm(np.diff(human, axis=0), axis=1).sum())
+    cands = arc_lattice(length, len(human))
+    nearest = int(np.argmin(np.linalg.norm(cands - human[None], axis=2).mean(axis=1)))
+    cands[nearest] = human
+    ixy, inside = grid.cell_of(cands.reshape(-1, 2))
+    ix, iy = ixy[:, 0].reshape(cands.shape[:2]), ixy[:, 1].reshape(cands.shape[:2])
+    ok = inside.reshape(cands.shape[:2]) & seen[ix, iy]
+    spacing = length / max(len(human) - 1, 1)
+    scored = ok.sum(axis=1) * spacing >= MIN_SEEN_M - 1e-9
+    if not scored[nearest] or scored.sum() < 2:
+        return float("nan"), 0
+    nll = -np.log(potential[ix, iy].astype(np.float64) + eps)
+    s = np.where(ok, nll, 0.0).sum(axis=1) / np.maximum(ok.sum(axis=1), 1)
+    s = s[scored]
+    h = s[int(scored[:nearest].sum())]
+    lo = s.min()
+    return float(h - lo + math.log(np.exp(lo - s).sum())), int(scored.sum())
+
+
+__all__ = ["CHANCE_NLL", "MAX_CURVATURE", "MIN_SEEN_M", "N_ARCS", "arc_lattice", "lattice_nll"]

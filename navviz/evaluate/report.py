@@ -85,12 +85,20 @@ def _norm_row(rows: list[dict]) -> dict[str, float]:
 
 def honest_tables(models: list[str], sel: dict, default_model: str | None, cfg: EvalConfig) -> dict[str, Any]:
     """The issue-18 additions: the GPS-only condition beside the precise pose, and Table III
-    normalised (``nll_norm_*``, chance = log 8) beside the paper's ``nll_*``."""
+    normalised (``nll_norm_*``, among a lattice of arcs; its chance, the mean log of the candidates
+    scored, is the same for every model) beside the paper's ``nll_*``."""
     gps = {m: {**_path_row(sel[(m, "gps_only")]), **_nll_row(sel[(m, "gps_only")]), **_norm_row(sel[(m, "gps_only")])}
            for m in models}
     norm = {m: {c: {**_norm_row(sel[(m, c)]), **_nll_row(sel[(m, c)])} for c in ("precise", "gps_only")} for m in models}
     return {"default_model": default_model, "instruction_style": cfg.instruction_style, "gps_only": gps,
-            "table_III_norm": norm, "chance_nll_norm": CHANCE_NLL}
+            "table_III_norm": norm, "chance_nll_norm": _chance(sel[(models[0], "precise")]) if models else {}}
+
+
+def _chance(rows: list[dict]) -> dict[str, float]:
+    """What a constant map scores on these rows: the mean log of each frame's scored candidates
+    (at most ``CHANCE_NLL`` = log N_ARCS, less where arcs leave the view)."""
+    return {d: _mean(rows, f"nll_chance_{d}") if any(f"nll_chance_{d}" in r for r in rows) else CHANCE_NLL
+            for d in ("5m", "10m")}
 
 
 def _f(x: float | None, nd: int = 2) -> str:
@@ -175,11 +183,15 @@ def honest_markdown(t: dict[str, Any]) -> list[str]:
     for m, r in t["gps_only"].items():
         L.append(f"| {m} | {_f(r['iou_pct'])} | {_f(t['table_I'][m]['iou_pct'])} | {_f(r['cover_rate_pct'])} "
                  f"| {_f(r['dyaw_deg'])} | {_f(r['nll_5m'], 3)} | {_f(r['nll_norm_5m'], 3)} | {_f(r['nll_norm_10m'], 3)} |")
-    L += ["", "## Table III normalised: per-step NLL among the 8 neighbouring cells", "",
-          f"Chance (a constant map) = log 8 = {t['chance_nll_norm']:.3f}; lower is better. Only steps from cells whose 8",
-          "neighbours the camera sees count: the blind zone in front of the bumper, which the cost map fills from the",
-          "prediction, never enters. Beside it the paper's unnormalised `nll_5m` / `nll_10m` (the mean -log potential",
-          "of the cells driven through, blind zone filled): a map that calls every cell path scores about 0 there.", "",
+    ch = t["chance_nll_norm"]
+    L += ["", "## Table III normalised: the human trajectory among a lattice of arcs", "",
+          "-log p of the way the human went among 21 arcs of constant curvature (turning radius >= 5 m, the human's",
+          "trajectory in place of the nearest arc), each scored by the paper's figure on its seen cells,",
+          f"p ~ exp(-score). Chance (a constant map): {_f(ch.get('5m'), 3)} at 5 m, {_f(ch.get('10m'), 3)} at 10 m",
+          "(log of the arcs in view); lower is better. Cells the camera does not see never count: the blind zone",
+          "in front of the bumper, which the cost map fills from the prediction, never enters. Beside it the",
+          "paper's unnormalised `nll_5m` / `nll_10m` (the mean -log potential of the cells driven through, blind",
+          "zone filled): a map that calls every cell path scores about 0 there.", "",
           "| model | nll_norm_5m | nll_norm_10m | nll_norm_5m GPS-only | nll_norm_10m GPS-only | nll_5m | nll_10m |",
           "|---|---|---|---|---|---|---|"]
     for m, by in t["table_III_norm"].items():

@@ -168,10 +168,10 @@ def compliance_rows(stages: FrameStages, names: list[str]) -> list[dict]:
         f = int(j["frame"])
         if not 0 <= f < session.num_frames:
             continue
-        for opt in j["options"]:
-            for name in names:
-                region = predict_paths(stages, f, [Probe(name, fake=opt, centre="pose")])[0].path_region
-                got = turn_direction(region, calib)
+        for name in names:  # one batch per model and junction: every option at once
+            paths = predict_paths(stages, f, [Probe(name, fake=opt, centre="pose") for opt in j["options"]])
+            for opt, fp in zip(j["options"], paths, strict=True):
+                got = turn_direction(fp.path_region, calib)
                 rows.append({"session": session.name, "model": name, "frame": f, "told": opt, "went": got, "ok": got == opt})
     return rows
 

@@ -17,6 +17,7 @@ Each part is cached in ``stages.cache`` on exactly what it depends on (see ``Fra
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -27,7 +28,7 @@ import numpy as np
 from navviz.costmap import CostMap, PlannedPath, plan_path, trajectory_nll
 from navviz.directions import DIRECTIONS, Direction
 from navviz.errors import NavvizError
-from navviz.evaluate.likelihood import step_nll  # leaf modules of pure functions: no cycle
+from navviz.evaluate.likelihood import lattice_nll  # leaf modules of pure functions: no cycle
 from navviz.evaluate.metrics import cover_misses, cover_rate, dyaw, iou, path_mask
 from navviz.frame.predictors import BASELINES, ORACLES
 from navviz.frame.stages import FrameStages
@@ -181,7 +182,8 @@ def frame_metrics(region: np.ndarray, label: PathLabel | None, cost_map: CostMap
     """METRICS of one path region against the weak label, and the human trajectory's NLL on
     its cost map (definitions: the module docstring; ``navviz.evaluate.metrics``); given
     ``seen`` (the cells the camera sees), the normalised likelihood ``nll_norm_5m`` /
-    ``nll_norm_10m`` too (``navviz.evaluate.likelihood``: per step among 8 neighbours)."""
+    ``nll_norm_10m`` too (``navviz.evaluate.likelihood``: among a lattice of arcs), with its chance
+    ``nll_chance_5m`` / ``nll_chance_10m`` (log of the candidates scored)."""
     nan = float("nan")
     out = dict.fromkeys(METRICS, nan)
     if label is not None and label.path_mask.any():
@@ -194,7 +196,8 @@ def frame_metrics(region: np.ndarray, label: PathLabel | None, cost_map: CostMap
     for d, fut in nll_futures.items():
         out[f"nll_{d:g}m"] = float(trajectory_nll(cost_map, fut)) if cost_map is not None and len(fut) > 1 else nan
         if seen is not None and cost_map is not None:
-            out[f"nll_norm_{d:g}m"] = step_nll(cost_map.potential, seen, fut, cost_map.grid, cost_map.config.eps)
+            nll, k = lattice_nll(cost_map.potential, seen, fut, cost_map.grid, cost_map.config.eps)
+            out[f"nll_norm_{d:g}m"], out[f"nll_chance_{d:g}m"] = nll, math.log(k) if k else nan
     return out
 
 

@@ -65,13 +65,35 @@ def project_laser(scan: LaserScan, calibration: Calibration) -> tuple[np.ndarray
     return project_vehicle_points(scan.points_vehicle_m, calibration)
 
 
+_GROUND_CACHE: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+_GROUND_CACHE_SIZE = 4  # cameras; each entry is ~2.5 MB at 314 x 648
+
+
 def pixel_ground_xy(calibration: Calibration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where every pixel centre's ray meets the flat ground.
 
     Returns ``ground_xy_m: (H, W, 2) float32`` vehicle x, y, ``depth_m: (H, W) float32``
     (camera z of the ground point) and ``hit: (H, W) bool`` (the ray goes down and meets
-    the ground in front of the camera; pixels at or above the horizon do not).
+    the ground in front of the camera; pixels at or above the horizon do not). The arrays
+    are read-only and shared: a pure function of the camera, computed once per calibration
+    (it costs a few hundred ms at 314 x 648, and the evaluation's geometric baseline asks
+    for it every frame and condition).
     """
+    key = (tuple(calibration.image_hw), np.asarray(calibration.K).tobytes(), np.asarray(calibration.dist).tobytes(),
+           np.asarray(calibration.T_vehicle_camera).tobytes())
+    got = _GROUND_CACHE.get(key)
+    if got is None:
+        got = _pixel_ground_xy(calibration)
+        for a in got:
+            a.flags.writeable = False
+        if len(_GROUND_CACHE) >= _GROUND_CACHE_SIZE:
+            _GROUND_CACHE.pop(next(iter(_GROUND_CACHE)))
+        _GROUND_CACHE[key] = got
+    return got
+
+
+def _pixel_ground_xy(calibration: Calibration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``pixel_ground_xy`` computed afresh."""
     h, w = calibration.image_hw
     vv, uu = np.mgrid[0:h, 0:w]
     uv = np.stack([uu.ravel(), vv.ravel()], axis=1).astype(np.float64) + PIXEL_CENTRE

@@ -50,7 +50,9 @@ def test_every_table_carries_the_trivial_baselines_and_gps_only(tiny_drive: Path
     assert t["table_III"]["all_path"]["nll_5m"] < 0.01
     assert t["table_III"]["all_path"]["nll_5m"] < t["table_III"]["tiny"]["nll_5m"]
     assert t["table_III"]["all_path"]["nll_5m"] <= t["table_III"]["lane_keep"]["nll_5m"]
-    assert abs(t["table_III_norm"]["all_path"]["precise"]["nll_norm_10m"] - CHANCE_NLL) < 0.3
+    chance = t["chance_nll_norm"]
+    assert 0.0 < chance["10m"] <= CHANCE_NLL
+    assert abs(t["table_III_norm"]["all_path"]["precise"]["nll_norm_10m"] - chance["10m"]) < 0.3
     # the road under the vehicle overlaps the driven path far better than the whole image does
     assert t["table_I"]["lane_keep"]["iou_pct"] > t["table_I"]["all_path"]["iou_pct"]
     assert t["gps_only"]["lane_keep"]["iou_pct"] > t["gps_only"]["all_path"]["iou_pct"]
@@ -77,7 +79,7 @@ def test_the_cli_names_the_models_and_the_default(tiny_drive: Path, tmp_path: Pa
     t = json.loads(capsys.readouterr().out)
     assert t["default_model"] == "rand_navi"
     assert set(t["models"]) == {"rand_navi", GEOMETRIC} | TRIVIAL
-    assert math.isfinite(t["chance_nll_norm"])
+    assert math.isfinite(t["chance_nll_norm"]["5m"]) and math.isfinite(t["chance_nll_norm"]["10m"])
 
 
 def test_the_geometric_route_error_is_the_users(tiny_drive: Path) -> None:
