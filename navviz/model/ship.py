@@ -188,7 +188,7 @@ def simulate_missing(sessions_dir: Path, drives: tuple[Drive, ...] = TRAIN_DRIVE
 
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
              epochs_decay: int | None = None, seed: int = 0, style: str = "ahead", max_steps: int = 0,
-             layout: str = "grid-v1") -> Path:
+             layout: str = "grid-v1", drive_frames: int = 0) -> Path:
     """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given; instructions in
     ``style``; ``max_steps`` > 0 stops early, for a smoke test), then export it."""
     from dataclasses import replace
@@ -198,10 +198,20 @@ def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epoc
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP, style=style), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
              "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads(), "instruction_style": style,
-             "layout": layout}
+             "layout": layout, "drive_frames": drive_frames}
     res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR, extra=extra)
     print(f"{name}: {res.steps} steps in {res.wall_s:.0f} s", flush=True)
     return export_one(name, work_dir, out_dir, res.epoch_losses)
+
+
+def _command(name: str, cfg: TrainConfig, extra: dict) -> str:
+    """The ``ship`` command line that trains model ``name`` again the same way."""
+    cmd = f"python -m navviz.model.ship --only {name} --epochs {cfg.epochs} --epochs-decay {cfg.epochs_decay}"
+    cmd += f" --seed {cfg.seed}" if cfg.seed else ""
+    if extra.get("layout", "grid-v1") != "grid-v1":
+        cmd += f" --layout {extra['layout']} --sessions-dir sessions/proc"
+    cmd += f" --style {extra['instruction_style']}" if extra.get("instruction_style", "ahead") != "ahead" else ""
+    return cmd + (f" --drive-frames {extra['drive_frames']}" if extra.get("drive_frames") else "")
 
 
 def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | None = None) -> Path:
@@ -212,7 +222,8 @@ def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | No
         raise NavvizError(f"{work_dir / name / CHECKPOINT_NAME}: a training checkpoint without its train config")
     prov = {"model": name, "train_config": cfg.to_dict(), "generator_config": info.generator.to_dict(),
             "discriminator_config": info.discriminator.to_dict() if info.discriminator else None,
-            "drives": [d.__dict__ for d in training_drives(info.extra.get("layout", "grid-v1"))
+            "drives": [d.__dict__ for d in training_drives(info.extra.get("layout", "grid-v1"), 0,
+                                                           int(info.extra.get("drive_frames") or 0))
                        if d.name in info.extra.get("sessions", [d.name])], "frame_step": FRAME_STEP,
             "instruction_style": info.extra.get("instruction_style", "ahead"),
             "layout": info.extra.get("layout", "grid-v1"),
@@ -221,8 +232,7 @@ def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | No
             "steps": info.step, "train_wall_s": round(float(info.extra.get("wall_s", 0.0)), 1),
             "epoch_losses": epoch_losses or info.extra.get("epoch_losses"),
             "torch": torch.__version__, "threads": info.extra.get("threads", torch.get_num_threads()),
-            "machine": f"{platform.machine()} x{os.cpu_count()}", "command": f"python -m navviz.model.ship --only {name} --epochs {cfg.epochs} --epochs-decay {cfg.epochs_decay}"
-                       + (f" --seed {cfg.seed}" if cfg.seed else "")}
+            "machine": f"{platform.machine()} x{os.cpu_count()}", "command": _command(name, cfg, info.extra)}
     path = save_checkpoint(out_dir / f"{name}.safetensors", gen, train=cfg, epoch=info.epoch, step=info.step,
                            extra=prov, half=True)
     (out_dir / f"{name}.json").write_text(json.dumps(prov, indent=1) + "\n")
@@ -272,7 +282,7 @@ def main(argv: list[str] | None = None) -> int:
         return _parallel(args)
     for name in args.only:
         ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay, args.seed,
-                 args.style, args.max_steps, args.layout)
+                 args.style, args.max_steps, args.layout, args.drive_frames)
     return 0
 
 

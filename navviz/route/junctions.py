@@ -39,14 +39,12 @@ class RoadColours:
 
     def mask(self, rgb: np.ndarray) -> np.ndarray:
         """(H, W) bool road mask of an RGB image."""
-        px = rgb.reshape(-1, 3).astype(np.float32)
-        nearest = np.empty(len(px), np.int64)
-        best = np.full(len(px), np.inf, np.float32)
-        for k, c in enumerate(self.palette):  # a loop over P colours keeps memory at O(H W)
-            d = np.abs(px - c).sum(axis=1)
-            closer = d < best
-            best[closer], nearest[closer] = d[closer], k
-        return (nearest == self.road_index).reshape(rgb.shape[:2])
+        rgb8 = np.ascontiguousarray(rgb[..., :3], dtype=np.uint8)
+        packed = (rgb8[..., 0].astype(np.uint32) << 16) | (rgb8[..., 1].astype(np.uint32) << 8) | rgb8[..., 2]
+        colours, inverse = np.unique(packed.ravel(), return_inverse=True)  # a map has few distinct colours
+        px = np.stack([(colours >> 16) & 255, (colours >> 8) & 255, colours & 255], axis=1).astype(np.float32)
+        nearest = np.abs(px[:, None, :] - self.palette[None].astype(np.float32)).sum(axis=2).argmin(axis=1)
+        return (nearest == self.road_index)[inverse].reshape(rgb.shape[:2])
 
 
 @dataclass(frozen=True)
