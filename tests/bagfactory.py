@@ -34,6 +34,7 @@ class BagSpec:
     float64: bool = False  # PointCloud2 x/y/z as float64
     pose_via_tf: bool = False  # /tf map -> odom -> base_link instead of /odom
     rtk: bool = False  # also an RTK NavSatFix (the exact poses' lat/lon)
+    no_ring: bool = False  # PointCloud2 without a ring field
     spoil: str | None = None  # no_camera, two_cameras, no_xyz, no_tf_static, unsorted, nan_fix, pose_gap
 
 
@@ -85,7 +86,8 @@ class _Msgs:
         return g["sensor_msgs/msg/CameraInfo"](header=self.header(t, "camera_optical_frame"), height=hw[0], width=hw[1],
                                                distortion_model="plumb_bob", binning_x=0, binning_y=0, roi=roi, **kw)
 
-    def cloud(self, t: float, pts: np.ndarray, inten: np.ndarray, ring: np.ndarray, f64: bool, no_xyz: bool) -> object:
+    def cloud(self, t: float, pts: np.ndarray, inten: np.ndarray, ring: np.ndarray, f64: bool, no_xyz: bool,
+              no_ring: bool = False) -> object:
         g = self.T
         F = g["sensor_msgs/msg/PointField"]
         ft = "<f8" if f64 else "<f4"
@@ -100,7 +102,8 @@ class _Msgs:
         fields = [F(name="intensity", offset=0, datatype=7, count=1)]
         names = ("zz", "xx", "yy") if no_xyz else ("z", "x", "y")
         fields += [F(name=n, offset=dt.fields[k][1], datatype=code, count=1) for n, k in zip(names, ("z", "x", "y"))]
-        fields.append(F(name="ring", offset=dt.fields["ring"][1], datatype=4, count=1))
+        if not no_ring:  # else its two bytes are padding
+            fields.append(F(name="ring", offset=dt.fields["ring"][1], datatype=4, count=1))
         return g["sensor_msgs/msg/PointCloud2"](header=self.header(t, "velodyne"), height=1, width=len(pts),
                                                 fields=fields, is_bigendian=False, point_step=dt.itemsize,
                                                 row_step=dt.itemsize * len(pts),
@@ -176,7 +179,7 @@ def _events(session: Session, spec: BagSpec, m: _Msgs) -> list[tuple[float, int,
         sc = session.laser(i)
         pts = sc.points_vehicle_m.astype(np.float64) @ T_laser_vehicle[:3, :3].T + T_laser_vehicle[:3, 3]
         ev.append((t, 3, LASER, "sensor_msgs/msg/PointCloud2",
-                   m.cloud(t, pts, sc.intensity, sc.ring, spec.float64, spec.spoil == "no_xyz")))
+                   m.cloud(t, pts, sc.intensity, sc.ring, spec.float64, spec.spoil == "no_xyz", spec.no_ring)))
         if spec.raw_image:
             ev.append((t, 4, CAM.rsplit("/", 1)[0], "sensor_msgs/msg/Image", m.raw(t, session.image(i), spec.raw_image)))
         else:

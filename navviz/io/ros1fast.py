@@ -39,7 +39,7 @@ def _blob(mv: memoryview, p: int) -> tuple[np.ndarray, int]:
     return np.frombuffer(mv, np.uint8, n, p + 4), p + 4 + n
 
 
-def compressed_image(raw: bytes) -> RosMsg:
+def compressed_image(raw: bytes | memoryview) -> RosMsg:
     """sensor_msgs/CompressedImage (ROS 1): header, format, data."""
     mv = memoryview(raw)
     header, p = _header(mv)
@@ -48,7 +48,7 @@ def compressed_image(raw: bytes) -> RosMsg:
     return SimpleNamespace(header=header, format=fmt, data=data)
 
 
-def point_cloud2(raw: bytes) -> RosMsg:
+def point_cloud2(raw: bytes | memoryview) -> RosMsg:
     """sensor_msgs/PointCloud2 (ROS 1): header, size, fields, layout, data."""
     mv = memoryview(raw)
     header, p = _header(mv)

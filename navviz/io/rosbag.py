@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import struct
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,18 +24,28 @@ import numpy as np
 from rosbags.highlevel import AnyReader
 from tqdm import tqdm
 
-from navviz.geometry import T_world_vehicle, invert_T
 from navviz.io import ros1fast
+from navviz.io.bagseek import chunk_messages
 from navviz.io.bagstreams import LightStreams, fit_pose_frame, read_light_streams
 from navviz.io.bagtopics import BAG_ERRORS, assign_roles, open_bag, topic_types
 from navviz.io.errors import ImportInputError
 from navviz.io.output import GpsNoise, ImportedStreams, MapSpec, finish_import, staged_folder
-from navviz.io.rosmsgs import DecodedImage, RosMsg, decode_cloud, decode_compressed, decode_raw, stamp_s
+from navviz.io.rosmsgs import (
+    CloudArrays,
+    DecodedImage,
+    RosMsg,
+    cloud_layout,
+    decode_cloud,
+    decode_compressed,
+    decode_raw,
+    stamp_s,
+)
 from navviz.io.timematch import (
+    T_between_planar,
     first_unsorted,
-    interp_xyz_yaw,
     median_rate_hz,
     nearest,
+    pose_at,
     pose_gap_at,
     transform_points_fast,
 )
@@ -69,18 +80,33 @@ class RosbagOptions:
 
 
 @dataclass
+class _Scan:
+    """A laser message held for matching (a view into the bag's chunk, kept until no frame can
+    use it), decoded once, when the first frame uses it (scans no frame uses are never decoded)."""
+
+    stamp_s: float
+    msg: RosMsg | None
+    cloud: CloudArrays | None = None
+
+    def decoded(self) -> CloudArrays:
+        if self.cloud is None:
+            self.cloud, self.msg = decode_cloud(self.msg), None
+        return self.cloud
+
+
+@dataclass
 class _Pass2:
     """State of the camera/laser pass."""
 
     path: Path
     roles: dict[str, str]
     light: LightStreams
-    poses: np.ndarray  # (P, 4) in the session's world frame
-    poses_unwrapped: np.ndarray | None = None  # the same with yaw unwrapped (interpolation per frame)
+    pose_t_list: list = field(default_factory=list)  # light.pose_stamp_s as floats, for bisect
+    pose_rows: list = field(default_factory=list)  # the vehicle's (x, y, z, yaw unwrapped) tuples at them
     T_vehicle_laser: np.ndarray | None = None
     laser_frame: str = ""
     has_ring: bool = True
-    scans: deque = field(default_factory=lambda: deque(maxlen=4))  # (stamp_s, CloudArrays)
+    scans: deque = field(default_factory=lambda: deque(maxlen=4))  # _Scan
     pending: deque = field(default_factory=deque)  # (stamp_s, DecodedImage)
     scan_stamps: list = field(default_factory=list)
     image_hw: tuple[int, int] | None = None
@@ -88,14 +114,19 @@ class _Pass2:
     dropped_no_scan: int = 0
     fast: dict = field(default_factory=dict)  # topic -> in-place ROS 1 reader, or False once refused
 
+    def __post_init__(self) -> None:
+        self.pose_t_list = self.light.pose_stamp_s.tolist()
+        p = self.light.poses_xyz_yaw  # only relative poses are used: the pose frame's placement does not matter
+        self.pose_rows = [tuple(r) for r in np.c_[p[:, :3], np.unwrap(p[:, 3])].tolist()]
 
-def _deserialize(st: _Pass2, reader: AnyReader, conn, raw: bytes) -> RosMsg:  # noqa: ANN001
+
+def _deserialize(st: _Pass2, reader: AnyReader, conn, raw: bytes | memoryview) -> RosMsg:  # noqa: ANN001
     """A camera or laser message: read in place (``ros1fast``) once its first message has shown
     the in-place reader to agree with rosbags' deserialiser, else deserialised by rosbags."""
     fast = st.fast.get(conn.topic)
     if fast:
         return fast(raw)
-    msg = reader.deserialize(raw, conn.msgtype)
+    msg = reader.deserialize(raw, conn.msgtype)  # type: ignore[arg-type]  # any buffer deserialises
     if fast is None:
         f = None if reader.is2 else ros1fast.READERS.get(conn.msgtype)
         try:
@@ -132,11 +163,11 @@ def _emit(st: _Pass2, wr: SessionWriter, t: float, img: DecodedImage, opts: Rosb
     if t < pt[0] or t > pt[-1]:
         st.dropped_no_pose += 1
         return
-    gap = pose_gap_at(pt, t)
+    gap = pose_gap_at(st.pose_t_list, t)
     if gap > opts.max_pose_gap_s:
         raise ImportInputError(st.path, st.light.pose_source, f"a {gap:.2f} s gap in the precise poses at "
                                f"t={t - pt[0]:.2f} s (limit {opts.max_pose_gap_s} s)")
-    stamps = np.array([s for s, _ in st.scans])
+    stamps = [s.stamp_s for s in st.scans]
     if len(stamps) == 0:
         raise ImportInputError(st.path, st.roles["laser"], "no message on the laser topic")
     j, off = nearest(stamps, t)
@@ -146,55 +177,69 @@ def _emit(st: _Pass2, wr: SessionWriter, t: float, img: DecodedImage, opts: Rosb
     if off > opts.max_scan_offset_s:
         raise ImportInputError(st.path, st.roles["laser"], f"the scan nearest the camera frame at t={t - pt[0]:.2f} s "
                                f"is {off:.3f} s away (limit {opts.max_scan_offset_s} s)")
-    ts, cloud = st.scans[j]
-    if st.poses_unwrapped is None:
-        st.poses_unwrapped = np.c_[st.poses[:, :3], np.unwrap(st.poses[:, 3])]
-    p_frame, p_scan = interp_xyz_yaw(pt, st.poses_unwrapped, [t, ts], unwrapped=True)
-    T = invert_T(T_world_vehicle(*p_frame)) @ T_world_vehicle(*p_scan) @ st.T_vehicle_laser
+    scan = st.scans[j]
+    _write_frame(st, wr, t, img, _scan_at_frame(st, scan, t))
+
+
+def _scan_at_frame(st: _Pass2, scan: _Scan, t: float) -> LaserScan:
+    """A frame's scan, decoded and moved into the vehicle frame at the frame's stamp ``t`` (the
+    vehicle moves between the scan's stamp and the camera's)."""
+    assert st.T_vehicle_laser is not None  # set by the first scan
+    p_frame, p_scan = (pose_at(st.pose_t_list, st.pose_rows, s) for s in (t, scan.stamp_s))
+    T = T_between_planar(p_frame, p_scan) @ st.T_vehicle_laser
+    try:
+        cloud = scan.decoded()
+    except ValueError as exc:
+        raise ImportInputError(st.path, st.roles["laser"], str(exc)) from None
     pts = transform_points_fast(T, cloud.points_m)
     ring = cloud.ring if cloud.ring is not None else np.zeros(len(pts), np.uint8)
-    st.has_ring = st.has_ring and cloud.ring is not None
-    scan = LaserScan(pts, cloud.intensity, ring)
+    return LaserScan(pts, cloud.intensity, ring)
+
+
+def _write_frame(st: _Pass2, wr: SessionWriter, t: float, img: DecodedImage, laser: LaserScan) -> None:
+    """Append a frame's image and points to the session."""
     try:
         if img.jpeg is not None:
-            wr.add_frame_jpeg(t, img.jpeg, img.image_hw, scan)
+            wr.add_frame_jpeg(t, img.jpeg, img.image_hw, laser)
         else:
             assert img.rgb is not None  # a DecodedImage holds a JPEG or RGB pixels
-            wr.add_frame(t, img.rgb, scan)
+            wr.add_frame(t, img.rgb, laser)
     except ValueError as exc:
         raise ImportInputError(st.path, st.roles["camera"], f"frame at {t:.3f}: {exc}") from None
 
 
 def _flush(st: _Pass2, wr: SessionWriter, opts: RosbagOptions, final: bool = False) -> None:
-    while st.pending and (final or (st.scans and st.scans[-1][0] >= st.pending[0][0])):
+    while st.pending and (final or (st.scans and st.scans[-1].stamp_s >= st.pending[0][0])):
         t, img = st.pending.popleft()
         _emit(st, wr, t, img, opts)
 
 
-def _camera_laser_pass(st: _Pass2, reader: AnyReader, wr: SessionWriter, opts: RosbagOptions, progress: bool) -> int:
+def _camera_laser_pass(st: _Pass2, reader: AnyReader, wr: SessionWriter, opts: RosbagOptions,
+                       tick: Callable[[], object]) -> int:
+    """Camera and laser in bag order; ``tick()`` once a frame. Returns how many camera messages
+    were selected."""
     cam, las = st.roles["camera"], st.roles["laser"]
     conns = [c for c in reader.connections if c.topic in (cam, las)]
     t0 = reader.start_time * 1e-9
     lo = -np.inf if opts.start_s is None else t0 + opts.start_s
     hi = np.inf if opts.end_s is None else t0 + opts.end_s
-    total = sum(c.msgcount for c in conns if c.topic == cam) // opts.every
     k, last_cam, topic = -1, -np.inf, cam
-    bar = tqdm(total=total, desc="importing", unit="frame", disable=not progress)
     try:
-        for conn, _, raw in reader.messages(connections=conns):
+        for conn, _, raw in chunk_messages(reader, conns):
             topic = conn.topic
             msg: RosMsg = _deserialize(st, reader, conn, raw)
             t = stamp_s(msg)
             if topic == las:
-                if st.scans and t <= st.scans[-1][0]:
+                if st.scans and t <= st.scans[-1].stamp_s:
                     raise ImportInputError(st.path, las, f"scan stamps go back in time at {t - t0:.3f} s (clock jump "
                                            f"or unsorted messages)")
                 if st.T_vehicle_laser is None:
                     _laser_mount(st, msg.header.frame_id, opts.vehicle_frame)
                 try:
-                    st.scans.append((t, decode_cloud(msg)))
+                    st.has_ring = st.has_ring and "ring" in cloud_layout(msg)  # decoded when a frame uses it
                 except ValueError as exc:
                     raise ImportInputError(st.path, las, str(exc)) from None
+                st.scans.append(_Scan(t, msg))
                 st.scan_stamps.append(t)
                 _flush(st, wr, opts)
                 continue
@@ -209,14 +254,12 @@ def _camera_laser_pass(st: _Pass2, reader: AnyReader, wr: SessionWriter, opts: R
                 continue
             st.pending.append((t, _decode_image(st, conn, msg)))
             _flush(st, wr, opts)
-            bar.update()
+            tick()
         _flush(st, wr, opts, final=True)
     except BAG_ERRORS as exc:
         if isinstance(exc, ImportInputError):
             raise
         raise ImportInputError(st.path, topic, f"truncated or corrupt bag while reading ({exc!r})") from None
-    finally:
-        bar.close()
     return k + 1
 
 
@@ -260,9 +303,11 @@ def import_rosbag(path: Path | str, out: Path | str, opts: RosbagOptions, overwr
         roles = assign_roles(path, topic_types(reader), dict(opts.topics))
         light = read_light_streams(path, reader, roles, opts.vehicle_frame)
         frame, poses, placement = _place(path, light, opts)
-        st = _Pass2(path, roles, light, poses)
+        st = _Pass2(path, roles, light)
         with staged_folder(out, overwrite) as tmp, SessionWriter(tmp) as wr:
-            seen = _camera_laser_pass(st, reader, wr, opts, progress)
+            total = sum(c.msgcount for c in reader.connections if c.topic == roles["camera"]) // opts.every
+            with tqdm(total=total, desc="importing", unit="frame", disable=not progress) as bar:
+                seen = _camera_laser_pass(st, reader, wr, opts, bar.update)
             if wr.frames == 0:
                 raise ImportInputError(path, roles["camera"], f"no camera frame within the poses' time span "
                                        f"({seen} camera messages selected)")

@@ -112,15 +112,21 @@ def cloud_fields(msg: RosMsg) -> dict[str, tuple[int, np.dtype]]:
     return out
 
 
+def cloud_layout(msg: RosMsg) -> dict[str, tuple[int, np.dtype]]:
+    """``cloud_fields`` of a PointCloud2 that has x, y and z (else ``ValueError``)."""
+    fields = cloud_fields(msg)
+    missing = [k for k in ("x", "y", "z") if k not in fields]
+    if missing:
+        raise ValueError(f"PointCloud2 has no field {', '.join(missing)} (fields: {', '.join(fields) or 'none'})")
+    return fields
+
+
 def decode_cloud(msg: RosMsg) -> CloudArrays:
     """sensor_msgs/PointCloud2 with x, y, z (float32 or float64), optional intensity and ring.
 
     Each field is read as a strided view into the message bytes (no per-point records), which
     keeps a 30k-point cloud well under a millisecond."""
-    fields = cloud_fields(msg)
-    missing = [k for k in ("x", "y", "z") if k not in fields]
-    if missing:
-        raise ValueError(f"PointCloud2 has no field {', '.join(missing)} (fields: {', '.join(fields) or 'none'})")
+    fields = cloud_layout(msg)
     h, w, row, step = int(msg.height), int(msg.width), int(msg.row_step), int(msg.point_step)
     n = h * w
     buf = np.frombuffer(msg.data, np.uint8)

@@ -7,6 +7,9 @@ than ``max_pose_gap_s`` apart). Frames before the first or after the last pose a
 
 from __future__ import annotations
 
+import bisect
+from collections.abc import Sequence
+
 import cv2
 import numpy as np
 import numpy.typing as npt
@@ -30,9 +33,34 @@ def interp_xyz_yaw(pose_t: np.ndarray, xyz_yaw: np.ndarray, t: npt.ArrayLike, un
     return out
 
 
-def pose_gap_at(pose_t: np.ndarray, t: float) -> float:
-    """Length of the pose interval that brackets ``t`` (0 when ``t`` is a pose stamp)."""
-    k = int(np.searchsorted(pose_t, t))
+def pose_at(pose_t: Sequence[float], rows: Sequence[Sequence[float]], t: float) -> tuple[float, ...]:
+    """One pose ``(x, y, z, yaw_unwrapped)`` linearly interpolated at ``t`` from ``rows`` (tuples)
+    at ``pose_t``, clamped at the ends: ``np.interp``'s arithmetic for one stamp, in Python floats
+    (a frame needs two; ``interp_xyz_yaw``'s array set-up costs more than the sums)."""
+    k = bisect.bisect_right(pose_t, t)
+    if k == 0:
+        return tuple(rows[0])
+    if k >= len(pose_t):
+        return tuple(rows[-1])
+    t0, t1, a, b = pose_t[k - 1], pose_t[k], rows[k - 1], rows[k]
+    return tuple((b[i] - a[i]) / (t1 - t0) * (t - t0) + a[i] for i in range(4))
+
+
+def T_between_planar(p_a: Sequence[float], p_b: Sequence[float]) -> np.ndarray:
+    """(4, 4) ``T_a_b``: planar pose ``p_b`` (x, y, z, yaw) in the frame of planar pose ``p_a``."""
+    c, s = np.cos(p_a[3]), np.sin(p_a[3])
+    dx, dy, dz, dyaw = p_b[0] - p_a[0], p_b[1] - p_a[1], p_b[2] - p_a[2], p_b[3] - p_a[3]
+    cd, sd = np.cos(dyaw), np.sin(dyaw)
+    return np.array([[cd, -sd, 0.0, c * dx + s * dy], [sd, cd, 0.0, -s * dx + c * dy], [0.0, 0.0, 1.0, dz],
+                     [0.0, 0.0, 0.0, 1.0]])
+
+
+def pose_gap_at(pose_t: Sequence[float] | np.ndarray, t: float) -> float:
+    """Length of the pose interval that brackets ``t`` (0 when ``t`` is a pose stamp).
+
+    ``bisect``, not ``np.searchsorted``: numpy releases the GIL for the call, and getting it back
+    from the bag-reading thread costs more than the search."""
+    k = bisect.bisect_left(pose_t, t)
     if k < len(pose_t) and pose_t[k] == t:
         return 0.0
     if k == 0 or k == len(pose_t):
@@ -40,9 +68,9 @@ def pose_gap_at(pose_t: np.ndarray, t: float) -> float:
     return float(pose_t[k] - pose_t[k - 1])
 
 
-def nearest(stamps: np.ndarray, t: float) -> tuple[int, float]:
+def nearest(stamps: Sequence[float] | np.ndarray, t: float) -> tuple[int, float]:
     """Index of the stamp in sorted ``stamps`` nearest to ``t`` and its absolute offset, seconds."""
-    k = int(np.searchsorted(stamps, t))
+    k = bisect.bisect_left(stamps, t)
     cands = [j for j in (k - 1, k) if 0 <= j < len(stamps)]
     j = min(cands, key=lambda j: abs(stamps[j] - t))
     return j, float(abs(stamps[j] - t))

@@ -44,6 +44,7 @@ def test_bag_round_trip_loses_nothing(sim_drive, tmp_path, fmt):
     assert got["frames"] == orig.num_frames and validate(imp.folder) == []
     m = imp.manifest
     assert m.provenance.kind == "import" and m.provenance.params["topics"]["laser"] == "/velodyne_points"
+    assert m.provenance.params["ring"] == "from the cloud"
     np.testing.assert_array_equal(imp.frame_stamp_s, orig.frame_stamp_s)
     np.testing.assert_allclose(imp.poses_xyz_yaw, orig.poses_xyz_yaw, atol=1e-9)
     oc, ic = orig.manifest.calibration, m.calibration
@@ -82,6 +83,17 @@ def test_origin_fitted_to_rtk_fixes(sim_drive, tmp_path):
     b = LocalFrame(*imp.manifest.georef.origin_lat_lon).to_lat_lon(imp.poses_xyz_yaw[:, :2])
     _, _, err_m = GEOD.inv(a[:, 1], a[:, 0], b[:, 1], b[:, 0])
     assert err_m.max() < 0.01
+    for i in (0, 20):  # scans are moved by relative poses, whatever frame the poses are placed in
+        assert np.abs(orig.laser(i).points_vehicle_m - imp.laser(i).points_vehicle_m).max() < 1e-4
+
+
+def test_cloud_without_ring_says_so(sim_drive, tmp_path):
+    """A PointCloud2 without a ring field: points kept, ring 0, and the manifest says it is absent."""
+    orig, imp, _ = _import(sim_drive, tmp_path, BagSpec(fmt="ros1", no_ring=True))
+    assert imp.manifest.provenance.params["ring"] == "absent (0)"
+    a, b = orig.laser(3), imp.laser(3)
+    assert np.abs(a.points_vehicle_m - b.points_vehicle_m).max() < 1e-4 and a.ring.any()
+    assert not b.ring.any()
 
 
 def test_predicted_path_matches(sim_drive, tmp_path):
