@@ -1,19 +1,23 @@
 """Import throughput and memory: a ROS 1 bag of 640x480 JPEG + 30k-point clouds -> a session.
 
-Writes a synthetic bag with rosbags' ROS 1 writer (camera and laser at 10 Hz, odometry at
-50 Hz, GPS at 5 Hz, /tf_static), then measures in the same run
+Writes a short and a long synthetic bag with rosbags' ROS 1 writer (camera and laser at 10 Hz,
+odometry at 50 Hz, GPS at 5 Hz, /tf_static), then, for each, measures in the same run
   - the baseline: reading and deserialising every message with rosbags alone (what any
     importer must pay), and
-  - ``navviz.io.rosbag.import_rosbag`` on the same bag,
-printing frames/s of both and their ratio, and the process RSS sampled every 0.2 s during the
-import (flat memory: the RSS of the last fifth of the import is close to that of the first).
+  - ``navviz.io.rosbag.import_rosbag`` on the same bag, with its progress bar,
+alternating the two ``--repeat`` times and keeping the best of each (the machine is shared).
+It prints frames/s of both, their ratio, the ratio of their CPU seconds (less sensitive to
+other load than wall time), the process RSS sampled every 0.2 s during the import (flat memory:
+the long bag's peak is close to the short one's) and the load average beside the figures.
 
-    .venv/bin/python bench/bench_import.py [--frames 5000] [--keep DIR]
+    .venv/bin/python bench/bench_import.py [--frames 5000] [--short 500] [--repeat 2] [--keep DIR]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import shutil
 import tempfile
 import threading
@@ -122,6 +126,11 @@ def write_bench_bag(path: Path, frames: int, seed: int = 0) -> Path:
     return path
 
 
+def _cpu_s() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
 def raw_read_s(path: Path) -> float:
     """Seconds to read and deserialise every message with rosbags alone (the baseline)."""
     t0 = time.perf_counter()
@@ -150,36 +159,67 @@ class RssSampler(threading.Thread):
         return self.samples
 
 
+def measure(bag: Path, frames: int, out: Path, repeat: int) -> dict:
+    """Best-of-``repeat`` wall and CPU seconds of the baseline and the import, alternated, and the
+    import's RSS samples (of its best run)."""
+    raw_read_s(bag)  # warms the page cache for both
+    best: dict = {"base_s": np.inf, "imp_s": np.inf, "base_cpu": np.inf, "imp_cpu": np.inf}
+    load0 = os.getloadavg()
+    for _ in range(repeat):
+        c0 = _cpu_s()
+        base_s = raw_read_s(bag)
+        best["base_s"], best["base_cpu"] = min(best["base_s"], base_s), min(best["base_cpu"], _cpu_s() - c0)
+        sampler = RssSampler()
+        sampler.start()
+        t0, c0 = time.perf_counter(), _cpu_s()
+        got = import_rosbag(bag, out, RosbagOptions(origin_lat_lon=(49.0, 8.4)), overwrite=True, progress=True)
+        imp_s, imp_cpu = time.perf_counter() - t0, _cpu_s() - c0
+        rss = np.array(sampler.stop())
+        if imp_s < best["imp_s"]:
+            best.update(imp_s=imp_s, rss=rss, n=got["frames"])
+        best["imp_cpu"] = min(best["imp_cpu"], imp_cpu)
+    best.update(frames=frames, load=(load0, os.getloadavg()))
+    return best
+
+
+def report(m: dict) -> None:
+    fps, base_fps = m["n"] / m["imp_s"], m["frames"] / m["base_s"]
+    rss, fifth = m["rss"], max(1, len(m["rss"]) // 5)
+    (a1, a5, _), (b1, b5, _) = m["load"]
+    print(f"--- {m['frames']} frames (load average 1/5 min: {a1:.1f}/{a5:.1f} before, {b1:.1f}/{b5:.1f} after)")
+    print(f"baseline (rosbags read + deserialise, same bag): {base_fps:7.1f} frames/s ({m['base_s']:.1f} s, "
+          f"{m['base_cpu']:.1f} CPU s)")
+    print(f"navviz import rosbag                           : {fps:7.1f} frames/s ({m['imp_s']:.1f} s, "
+          f"{m['imp_cpu']:.1f} CPU s, {m['n']} frames)")
+    print(f"ratio import / raw read: {fps / base_fps:.2f} (CPU seconds: {m['base_cpu'] / m['imp_cpu']:.2f}); "
+          f"target >= {TARGET_FPS:.0f} frames/s: {'met' if fps >= TARGET_FPS else 'NOT met'}")
+    print(f"RSS MB during the import: first fifth median {np.median(rss[:fifth]):.0f}, last fifth median "
+          f"{np.median(rss[-fifth:]):.0f}, peak {rss.max():.0f} ({len(rss)} samples)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=5000)
-    ap.add_argument("--keep", type=Path, default=None, help="keep the bag and session here")
+    ap.add_argument("--frames", type=int, default=5000, help="frames of the long bag")
+    ap.add_argument("--short", type=int, default=500, help="frames of the short bag (0: none)")
+    ap.add_argument("--repeat", type=int, default=2, help="baseline / import runs per bag (best kept)")
+    ap.add_argument("--keep", type=Path, default=None, help="keep the bags and sessions here")
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix="bench_import_")) if args.keep is None else args.keep
     work.mkdir(parents=True, exist_ok=True)
     try:
-        t0 = time.perf_counter()
-        bag = write_bench_bag(work / "drive.bag", args.frames)
-        print(f"bag: {args.frames} frames, {bag.stat().st_size / 2**30:.2f} GiB, written in {time.perf_counter() - t0:.0f} s")
-        base_s = raw_read_s(bag)  # also warms the page cache for the import
-        base_s = min(base_s, raw_read_s(bag))
-        rss0 = psutil.Process().memory_info().rss / 2**20
-        sampler = RssSampler()
-        sampler.start()
-        t0 = time.perf_counter()
-        got = import_rosbag(bag, work / "session", RosbagOptions(origin_lat_lon=(49.0, 8.4)), overwrite=True)
-        imp_s = time.perf_counter() - t0
-        rss = np.array(sampler.stop())
-        n = got["frames"]
-        fps, base_fps = n / imp_s, args.frames / base_s
-        fifth = max(1, len(rss) // 5)
-        print(f"baseline (rosbags read + deserialise, same bag): {base_fps:7.1f} frames/s ({base_s:.1f} s)")
-        print(f"navviz import rosbag                           : {fps:7.1f} frames/s ({imp_s:.1f} s, {n} frames)")
-        print(f"ratio import / raw read: {fps / base_fps:.2f}; target >= {TARGET_FPS:.0f} frames/s: "
-              f"{'met' if fps >= TARGET_FPS else 'NOT met'}")
-        print(f"RSS MB: before {rss0:.0f}, first fifth median {np.median(rss[:fifth]):.0f}, last fifth median "
-              f"{np.median(rss[-fifth:]):.0f}, peak {rss.max():.0f} ({len(rss)} samples); growth first->last fifth "
-              f"{np.median(rss[-fifth:]) - np.median(rss[:fifth]):+.0f} MB")
+        got = []
+        for n in [k for k in (args.short, args.frames) if k > 0]:
+            t0 = time.perf_counter()
+            bag = write_bench_bag(work / f"drive{n}.bag", n)
+            print(f"bag: {n} frames, {bag.stat().st_size / 2**30:.2f} GiB, written in {time.perf_counter() - t0:.0f} s")
+            got.append(measure(bag, n, work / f"session{n}", args.repeat))
+            report(got[-1])
+            if args.keep is None:
+                bag.unlink()
+                shutil.rmtree(work / f"session{n}", ignore_errors=True)
+        if len(got) == 2:
+            print(f"peak RSS: {got[0]['rss'].max():.0f} MB on {got[0]['frames']} frames, {got[1]['rss'].max():.0f} MB "
+                  f"on {got[1]['frames']} frames (flat memory: {got[1]['rss'].max() - got[0]['rss'].max():+.0f} MB)")
     finally:
         if args.keep is None:
             shutil.rmtree(work, ignore_errors=True)
