@@ -141,7 +141,8 @@ def raw_read_s(path: Path) -> float:
 
 
 class RssSampler(threading.Thread):
-    """Samples this process's RSS (MB) every ``period_s`` until stopped."""
+    """Samples the RSS (MB) of this process and its children (the import's laser worker) every
+    ``period_s`` until stopped."""
 
     def __init__(self, period_s: float = 0.2) -> None:
         super().__init__(daemon=True)
@@ -150,7 +151,13 @@ class RssSampler(threading.Thread):
 
     def run(self) -> None:
         while not self._halt.is_set():
-            self.samples.append(self.proc.memory_info().rss / 2**20)
+            rss = self.proc.memory_info().rss
+            for child in self.proc.children(recursive=True):
+                try:
+                    rss += child.memory_info().rss
+                except psutil.Error:  # it ended between the listing and the sample
+                    pass
+            self.samples.append(rss / 2**20)
             self._halt.wait(self.period_s)
 
     def stop(self) -> list[float]:
@@ -193,7 +200,7 @@ def report(m: dict) -> None:
           f"{m['imp_cpu']:.1f} CPU s, {m['n']} frames)")
     print(f"ratio import / raw read: {fps / base_fps:.2f} (CPU seconds: {m['base_cpu'] / m['imp_cpu']:.2f}); "
           f"target >= {TARGET_FPS:.0f} frames/s: {'met' if fps >= TARGET_FPS else 'NOT met'}")
-    print(f"RSS MB during the import: first fifth median {np.median(rss[:fifth]):.0f}, last fifth median "
+    print(f"RSS MB during the import (with its worker): first fifth median {np.median(rss[:fifth]):.0f}, last fifth median "
           f"{np.median(rss[-fifth:]):.0f}, peak {rss.max():.0f} ({len(rss)} samples)")
 
 
