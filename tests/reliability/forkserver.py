@@ -8,9 +8,11 @@ one JSON job per stdin line (``{"id", "argv", "cwd"}``, optionally ``"timeout_s"
 "count": N, "min_bytes": B}``: SIGKILL the child as soon as N paths match the glob G under cwd and
 the largest is at least B bytes, a kill at a measured point of its progress). Jobs are started
 as their lines arrive, so a caller can send one, read its result, and send the next. The parent
-imports no rerun (its import starts threads, which a fork must not inherit) and runs no torch op
-(no OpenMP pool to inherit); OMP_NUM_THREADS=1 gives each child one intra-op thread (jobs run
-side by side on a 2-core machine).
+imports navviz, torch and rerun but runs no torch op (no OpenMP pool to inherit) and logs nothing
+(rerun's import starts 4 idle threads, which a child does not get: every command, export-rrd's
+recordings included, ran clean without them: 324 matrix runs, the kill tests' complete .rrd
+files); OMP_NUM_THREADS=1 gives each child one intra-op thread (jobs run side by side on a
+2-core machine).
 """
 
 from __future__ import annotations
@@ -75,7 +77,12 @@ def _kill_point_reached(job: dict) -> bool:
 
 def serve(parallel: int, timeout_s: float) -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    import navviz.cli  # noqa: F401  - import once, every child inherits it
+    # import once, every child inherits it: every child builds the CLI parser, which imports rerun
+    # (0.6 s on a quiet machine, ~5 s at load 15, x 324 matrix runs); see the docstring
+    import rerun  # noqa: F401
+    import torch  # noqa: F401
+
+    import navviz.cli  # noqa: F401
 
     fd = sys.stdin.fileno()
     jobs: list[dict] = []
