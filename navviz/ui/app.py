@@ -212,10 +212,10 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     app = build_app(args.sessions, args.session, args.host, args.port, verbose=True, allow_origins=policy_origins,
                     live=live)
-    if live.viewer is not None:
-        print(f"navviz: recordings stream to {live.viewer.grpc_url}", flush=True)
-    print(f"navviz: serving http://{args.host}:{app.server.get_port()} (sessions from {args.sessions})", flush=True)
-    try:
+    try:  # (the prints inside: a SIGTERM right after "serving" is printed must still end cleanly)
+        if live.viewer is not None:
+            print(f"navviz: recordings stream to {live.viewer.grpc_url}", flush=True)
+        print(f"navviz: serving http://{args.host}:{app.server.get_port()} (sessions from {args.sessions})", flush=True)
         while True:
             time.sleep(3600)
     except KeyboardInterrupt:
