@@ -78,13 +78,21 @@ def _config(args: argparse.Namespace):  # noqa: ANN202
                         products=not args.sensors_only, map_in_3d=not args.no_map_3d)
 
 
+# rerun's script options, as ``rr.script_add_args`` declares them (rerun-sdk 0.41), declared
+# here so that building the CLI's parser does not import rerun's SDK for every command;
+# tests/log/test_export_cli.py checks that they still match rerun's own.
+RERUN_SCRIPT_FLAGS = (("--headless", "do not show a viewer"), ("--connect", "connect to a running viewer (--url)"),
+                      ("--serve", "serve a gRPC + web viewer of our own (127.0.0.1)"),
+                      ("--stdout", "log to standard output (not supported)"))
+RERUN_SCRIPT_VALUES = (("--url", "connect to this rerun URL"), ("--save", "save to this .rrd file"))
+
+
 def _rerun_script_args(group: argparse._ArgumentGroup) -> None:
     """rerun's ``script_add_args`` (the arguments of every rerun script), on ``group``."""
-    import rerun as rr
-
-    rr.script_add_args(group)  # type: ignore[arg-type]  # it only calls add_argument, which a group has
-
-
+    for flag, text in RERUN_SCRIPT_FLAGS:
+        group.add_argument(flag, action="store_true", help=text)
+    for opt, text in RERUN_SCRIPT_VALUES:
+        group.add_argument(opt, type=str, default=None, help=text)
 
 
 def sinks_of(args: argparse.Namespace) -> tuple[str | None, str | None]:

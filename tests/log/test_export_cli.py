@@ -33,6 +33,26 @@ def test_connect_url_streams_into_a_running_viewer(tiny_session: Path, tmp_path:
     assert rows[S.CAMERA_IMAGE].get("frame", 0) == 4, rows[S.CAMERA_IMAGE]
 
 
+def test_the_rerun_options_are_reruns_own() -> None:
+    """export-rrd declares rerun's script options itself (no rerun import to build the CLI):
+    the same option strings, destinations, actions and defaults as ``rr.script_add_args``."""
+    import argparse
+
+    import rerun as rr
+
+    from navviz.commands.log_cmds import _rerun_script_args
+
+    ours, theirs = argparse.ArgumentParser(), argparse.ArgumentParser()
+    _rerun_script_args(ours.add_argument_group("rerun"))
+    rr.script_add_args(theirs)
+
+    def shape(p: argparse.ArgumentParser) -> set[tuple]:
+        return {(tuple(a.option_strings), a.dest, type(a).__name__, a.default, a.type) for a in p._actions
+                if a.dest != "help"}
+
+    assert shape(ours) == shape(theirs)
+
+
 @pytest.mark.parametrize("argv, why", [
     ([], "give --save FILE"),
     (["--stdout"], "--stdout is not supported"),
