@@ -1,12 +1,12 @@
 """The timeline: frame slider, play / pause, speed, step; hotkeys space (play / pause),
-J / L (step back / forward, as in video editors; the arrow keys belong to viser's 3D camera,
-which turns with them whatever else listens)."""
+← / → and J / L (step back / forward; ``keys`` keeps the arrows from viser's 3D camera)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any
 
+from navviz.ui.panels import keys
 from navviz.ui.panels.common import echo, from_user
 from navviz.ui.state import AppState, clamp_int
 
@@ -36,8 +36,8 @@ def build(client: Any, state: AppState) -> Handles:
                               hint=f"scrub frame by frame within {FINE_FRAMES} frames of where you started")
         play = gui.add_button("Play", hint="space")
         with gui.add_folder("Step and speed", expand_by_default=True):
-            prev = gui.add_button("◀ step", hint="J")
-            nxt = gui.add_button("step ▶", hint="L")
+            prev = gui.add_button("◀ step", hint="← or J")
+            nxt = gui.add_button("step ▶", hint="→ or L")
             speed = gui.add_dropdown("Speed", SPEEDS, initial_value="1x")
         readout = gui.add_markdown("")
     h = Handles(slider, play, speed, prev, nxt, readout, fine)
@@ -66,8 +66,11 @@ def build(client: Any, state: AppState) -> Handles:
     speed.on_update(from_user(lambda _: state.set(speed=float(speed.value.rstrip("x")))
                               if speed.value in SPEEDS else state.set()))
     for name, key, fn in (("play / pause", "space", lambda _: state.set(playing=not state.playing)),
-                          ("step back", "J", lambda _: state.step(-1)), ("step forward", "L", lambda _: state.step(+1))):
+                          ("step back", "J", lambda _: state.step(-1)), ("step forward", "L", lambda _: state.step(+1)),
+                          ("step back (arrow)", "arrowleft", lambda _: state.step(-1)),
+                          ("step forward (arrow)", "arrowright", lambda _: state.step(+1))):
         gui.add_command(f"timeline: {name}", hotkey=key).on_trigger(fn)
+    keys.install(client)
     return h
 
 

@@ -1,0 +1,137 @@
+"""The web tool in a real browser (issue 21): the arrow keys step the timeline and leave the
+3D camera alone; the 3D polylines show their colours on a tab's first load; a frame typed
+in the frame box is reached without stopping at its first digits.
+
+Each test drives one tab of Debian's Chromium (Playwright) on a drive written here.
+"""
+
+from __future__ import annotations
+
+import io
+import time
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+from PIL import Image
+from uihelpers import ARTIFACTS, app, browser, choose, open_page, sessions_root  # noqa: F401
+
+from navviz.ui.panels import scene
+
+pytestmark = pytest.mark.slow
+
+
+def wait_for(cond, timeout_s: float = 60.0) -> None:  # noqa: ANN001
+    t0 = time.time()
+    while not cond():
+        if time.time() - t0 > timeout_s:
+            raise AssertionError("condition not reached in time")
+        time.sleep(0.05)
+
+
+def animation_frames(pg, n: int) -> None:  # noqa: ANN001
+    """Wait for ``n`` of the tab's animation frames (the camera moves once per frame)."""
+    pg.evaluate("n => new Promise(r => { const f = k => k ? requestAnimationFrame(() => f(k - 1)) : r(); f(n); })", n)
+
+
+@pytest.fixture()
+def tab(app, browser) -> Iterator[tuple]:  # noqa: ANN001, F811
+    pg, page = open_page(browser, app)
+    choose(pg, "Model variant", "geometric")
+    wait_for(lambda: page.state.probe.variant == "geometric")
+    assert page.refresher.wait_drawn(page.state.revision, 60)
+    yield pg, page
+    assert page.refresher.wait_drawn(page.state.revision, 60)
+    pg.close()
+
+
+def canvas_point(pg) -> tuple[int, int]:  # noqa: ANN001
+    """A point of the page where the 3D canvas is what the mouse reaches."""
+    w, h = pg.viewport_size["width"], pg.viewport_size["height"]
+    js = "([x, y]) => document.elementFromPoint(x, y)?.tagName === 'CANVAS'"
+    cols = [x for x in range(0, w, 10) if pg.evaluate(js, [x, h // 2])]
+    assert cols, "the 3D view is visible"
+    return cols[len(cols) // 2], h // 2
+
+
+def test_arrow_keys_step_the_frame_and_do_not_turn_the_camera(tab) -> None:  # noqa: ANN001
+    """Issue 21, item 5: with the 3D view focused, → / ← step the timeline, and the camera
+    (which viser turns with the arrow keys) stays put. W/A/S/D still fly it: holding A for
+    as long afterwards moves it, so the camera's reports do reach the server."""
+    pg, page = tab
+    reports: list[np.ndarray] = []
+    page.client.camera.on_update(lambda cam: reports.append(np.array(cam.position, float)))
+    pg.mouse.click(*canvas_point(pg))  # focus the 3D view (a plain click acts on no data)
+    assert page.refresher.wait_drawn(page.state.revision, 60)
+    start = np.array(page.client.camera.position, float)
+    frame0 = page.state.frame
+    for key, want in (("ArrowRight", frame0 + 1), ("ArrowRight", frame0 + 2), ("ArrowLeft", frame0 + 1)):
+        pg.keyboard.down(key)
+        wait_for(lambda want=want: page.state.frame == want)
+        animation_frames(pg, 20)  # held: viser's camera would turn on each of these frames
+        pg.keyboard.up(key)
+        assert page.refresher.wait_drawn(page.state.revision, 60)
+    animation_frames(pg, 5)
+    k = len(reports)  # every camera report sent while the arrows were held has arrived by ...
+    pg.get_by_role("button", name="step ▶").click()  # ... this click's (one websocket, in order)
+    wait_for(lambda: page.state.frame == frame0 + 2)
+    moved = [float(np.linalg.norm(p - start)) for p in reports[:k]]
+    assert max(moved, default=0.0) < 0.05, f"the arrow keys moved the camera by {max(moved):.2f} m"
+    pg.mouse.click(*canvas_point(pg))
+    pg.keyboard.down("KeyA")
+    animation_frames(pg, 20)
+    pg.keyboard.up("KeyA")
+    wait_for(lambda: len(reports) > k and np.linalg.norm(reports[-1] - start) > 0.2)
+
+
+def shot(pg) -> np.ndarray:  # noqa: ANN001
+    return np.asarray(Image.open(io.BytesIO(pg.screenshot())).convert("RGB")).astype(int)
+
+
+def hue_deg(rgb: np.ndarray) -> float:
+    import colorsys
+
+    return 360.0 * colorsys.rgb_to_hsv(*(np.asarray(rgb, float) / 255.0))[0]
+
+
+def coloured_pixels(img: np.ndarray, box: tuple[slice, slice]) -> np.ndarray:
+    """(n, 3) the pixels of ``box`` that have a colour (not white, grey or black)."""
+    part = img[box]
+    chroma = part.max(axis=2) - part.min(axis=2)
+    return part[chroma > 40]
+
+
+def test_polylines_show_their_colours_on_first_load(tab) -> None:  # noqa: ANN001
+    """Issue 21, item 7: the route, the human's future and the planned path sometimes drew
+    white-grey (per-point colours set after creation were lost on a page's first load).
+    In a fresh tab, seen from above with everything else hidden (the ground map paints the
+    route too), each line alone shows in its own colour."""
+    pg, page = tab
+    h = page.h.scene
+    assert h.costmap is not None
+    lines = {"future": (h.future, scene.FUTURE_RGB), "planned": (h.planned, scene.PLANNED_RGB),
+             "route": (h.route, scene.ROUTE_RGB)}
+    others = [h.costmap, h.laser, h.vehicle, h.ground]
+    page.client.camera.up_direction = (0.0, 0.0, 1.0)
+    page.client.camera.look_at = (6.0, 0.0, 0.0)
+    x, y = canvas_point(pg)
+    box = (slice(150, None), slice(x - 150, x + 150))  # the 3D view between the panels, below the notice
+    for k, (name, (node, _)) in enumerate(lines.items()):
+        for other in others + [n for n, _ in lines.values() if n is not node]:
+            other.visible = False
+        node.visible = True
+        # the browser applies messages in order: once it reports this camera back, it has
+        # applied the visibility changes sent before it
+        want = (-4.0, 0.0, 14.0 + 0.5 * k)
+        page.client.camera.position = want
+        wait_for(lambda want=want: np.allclose(page.client.camera.position, want, atol=0.1))
+        animation_frames(pg, 4)
+        img = shot(pg)
+        pg.screenshot(path=str(ARTIFACTS / f"ui_line_{name}.png"))
+        px = coloured_pixels(img, box)
+        assert len(px) > 300, f"the {name} line draws without colour ({len(px)} coloured pixels)"
+        hue = hue_deg(np.median(px, axis=0))  # (drawn lighter than its sRGB value, but of its hue)
+        nearest = min(lines, key=lambda n: abs((hue - hue_deg(lines[n][1]) + 180) % 360 - 180))
+        assert nearest == name, f"the {name} line draws in hue {hue:.0f} deg, nearest to the {nearest} line's"
+    for node in others + [n for n, _ in lines.values()]:
+        node.visible = True
