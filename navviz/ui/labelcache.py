@@ -47,9 +47,16 @@ class LabelCache:
             self._cond.notify()
             return None
 
+    def want(self, frame: int) -> None:
+        """Queue ``frame`` for the worker unless it is known (playback asks a few frames
+        ahead, so the label is there when the frame is shown)."""
+        with self._cond:
+            if frame not in self._labels:
+                self._wanted = frame
+                self._cond.notify()
+
     def peek(self, frame: int) -> PathLabel | None:
-        """The label if computed, without queueing (during playback the worker would only
-        compete with the redraws for the CPU)."""
+        """The label if computed, without queueing this frame."""
         with self._cond:
             return _label(self._labels.get(frame))
 

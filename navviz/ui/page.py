@@ -12,8 +12,9 @@ Speed (issue 6: <= 50 ms from a control change to the views, >= 20 frames/s play
   state), so going back recomputes nothing;
 - a redraw re-encodes and resends only the views whose inputs changed (``Shown``);
 - during playback the next frame is computed on a worker thread while the current one is
-  drawn and sent (``_prefetch``), so compute and push overlap on the two cores. The weak
-  label is not computed during playback (``LabelCache.peek``) and is when playback stops.
+  drawn and sent (``_prefetch``), so compute and push overlap on the two cores. During
+  playback the label worker (lowest CPU priority) is asked for the label of the frame
+  ``LABEL_LEAD_FRAMES`` ahead, so the shown frames carry their metrics when the CPU allows.
 """
 
 from __future__ import annotations
@@ -206,16 +207,23 @@ class Page:
     def result_key(ctx: DriveContext, frame: int, probe: Probe, label_state: str) -> tuple:
         return (ctx.serial, ctx.version, frame, probe, label_state)
 
+    LABEL_LEAD_FRAMES = 3  # during playback, the label worker works this many frames ahead
+
     def _label(self, frame: int, playing: bool, recording: bool = False) -> tuple[PathLabel | None, str | None, str]:
         """(label, its error, "known" | "failed" | "pending") of ``frame``: while recording,
-        always (computed now: a recording carries every frame's metrics); while playing, only
-        if already computed (the labels would compete with the redraws for the CPU); else queued."""
+        always (computed now: a recording carries every frame's metrics); while playing, if
+        computed, the worker being asked for a frame ahead (it is on its way there); else queued."""
         if self.labels is None:
             return None, None, "pending"
         if recording:
             label = self.labels.compute_now(frame)
+        elif playing:
+            label = self.labels.peek(frame)
+            ctx = self.state.ctx
+            if ctx is not None:
+                self.labels.want(min(frame + self.LABEL_LEAD_FRAMES, ctx.session.num_frames - 1))
         else:
-            label = self.labels.peek(frame) if playing else self.labels.get(frame)
+            label = self.labels.get(frame)
         error = self.labels.error(frame)
         return label, error, "known" if label is not None else "failed" if error else "pending"
 

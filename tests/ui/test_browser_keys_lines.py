@@ -1,6 +1,7 @@
 """The web tool in a real browser (issue 21): the arrow keys step the timeline and leave the
-3D camera alone; the 3D polylines show their colours on a tab's first load; a frame typed
-in the frame box is reached without stopping at its first digits.
+3D camera alone; the 3D polylines show their colours on a tab's first load; played frames
+carry their metrics; a frame typed in the frame box is reached without stopping at its
+first digits.
 
 Each test drives one tab of Debian's Chromium (Playwright) on a drive written here.
 """
@@ -135,3 +136,53 @@ def test_polylines_show_their_colours_on_first_load(tab) -> None:  # noqa: ANN00
         assert nearest == name, f"the {name} line draws in hue {hue:.0f} deg, nearest to the {nearest} line's"
     for node in others + [n for n, _ in lines.values()]:
         node.visible = True
+
+
+def test_playback_shows_metrics_of_the_frames_it_plays(tab) -> None:  # noqa: ANN001
+    """Issue 21, item 10: during playback (not recording) no weak label was computed, so
+    IOU / cover_rate read "-" on every played frame. Now the label worker works a few
+    frames ahead of playback: frames drawn while playing carry their metrics."""
+    pg, page = tab
+    drawn: list[tuple[int, float]] = []
+    real = page._push
+
+    def spy(state, res, problem) -> None:  # noqa: ANN001 - observes the real redraw, which still runs
+        if res is not None and state.playing:
+            drawn.append((res.frame, res.metrics.get("iou", float("nan"))))
+        real(state, res, problem)
+
+    page._push = spy  # type: ignore[method-assign]
+    start = page.state.frame
+    choose(pg, "Speed", "0.5x")
+    pg.get_by_role("button", name="Play").click()
+    wait_for(lambda: len({f for f, iou in drawn if np.isfinite(iou) and f > start + 1}) >= 3)
+    pg.get_by_role("button", name="Pause").click()
+    wait_for(lambda: not page.state.playing)
+    page._push = real  # type: ignore[method-assign]
+    played = {f for f, _ in drawn}
+    assert page.labels is not None
+    assert sum(page.labels.has(f) for f in played) >= 3, "labels of frames only played through were computed"
+
+
+def test_a_frame_typed_in_the_box_is_reached_without_its_first_digits(tab) -> None:  # noqa: ANN001
+    """Issue 21, low: typing 25 in the frame box beside the timeline's slider jumped to
+    frame 2, then 25 (the box sends every keystroke). The page goes to 25 only."""
+    pg, page = tab
+    drawn: list[int] = []
+    real = page._push
+
+    def spy(state, res, problem) -> None:  # noqa: ANN001 - observes the real redraw, which still runs
+        drawn.append(state.frame)
+        real(state, res, problem)
+
+    page._push = spy  # type: ignore[method-assign]
+    box = pg.locator("[role=slider]").first.locator(
+        "xpath=ancestor::div[.//input[not(@type='hidden')]][1]//input[not(@type='hidden')]").first
+    box.click()
+    box.press("Control+a")
+    box.press_sequentially("25", delay=150)
+    wait_for(lambda: page.state.frame == 25)
+    assert page.refresher.wait_drawn(page.state.revision, 60)
+    page._push = real  # type: ignore[method-assign]
+    assert 2 not in drawn, drawn
+    assert box.input_value() == "25"

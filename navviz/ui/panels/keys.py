@@ -10,7 +10,7 @@ them (↑ / ↓ do nothing; the mouse still orbits, and W/A/S/D/Q/E still fly).
 
 The script rides in a GUI HTML element (viser sets its content as HTML; an ``<img>``
 whose load fails runs its ``onerror``): pinned viser 1.1.1, checked end to end by
-``tests/ui/test_keys_browser.py``.
+``tests/ui/test_browser_keys_lines.py``.
 """
 
 from __future__ import annotations

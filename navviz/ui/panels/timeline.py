@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from typing import Any
 
@@ -12,6 +13,55 @@ from navviz.ui.state import AppState, clamp_int
 
 SPEEDS = ("0.25x", "0.5x", "1x", "2x", "4x", "8x")
 FINE_FRAMES = 30  # the fine scrubber's reach either side
+TYPING_S = 0.6  # a frame number that could be the start of a longer one waits this long for its next digit
+
+
+class TypedFrame:
+    """The frame box sends every keystroke: typing 300 sends 3, 30, 300, and the page used
+    to jump to each. A value that could still grow by a digit (``3`` of 549 frames) waits
+    ``TYPING_S`` for the next keystroke; a value that extends it (``30``) replaces it; a
+    value that cannot grow (``300``), or one that does not extend the waiting one (a
+    slider drag: 3 then 4), applies at once. ``apply(frame)`` is called at most once per
+    value, from the caller's thread or a timer's."""
+
+    def __init__(self, apply: Any, wait_s: float = TYPING_S) -> None:
+        self.apply, self.wait_s = apply, wait_s
+        self._lock = threading.Lock()
+        self._waiting: tuple[int, threading.Timer] | None = None
+
+    def waiting(self) -> int | None:
+        with self._lock:
+            return self._waiting[0] if self._waiting else None
+
+    def sent(self, value: int, last_frame: int) -> None:
+        """The browser sent ``value`` (already clamped to [0, last_frame])."""
+        with self._lock:
+            waiting = self._waiting
+            if waiting is not None:
+                waiting[1].cancel()
+                self._waiting = None
+            extends = waiting is not None and value > waiting[0] and str(value).startswith(str(waiting[0]))
+            can_grow = 0 < value and value * 10 <= last_frame
+            if can_grow and (waiting is None or extends):
+                timer = threading.Timer(self.wait_s, self._fire, args=(value,))
+                timer.daemon = True
+                self._waiting = (value, timer)
+                timer.start()
+                return
+        self.apply(value)
+
+    def cancel(self) -> None:
+        with self._lock:
+            if self._waiting is not None:
+                self._waiting[1].cancel()
+                self._waiting = None
+
+    def _fire(self, value: int) -> None:
+        with self._lock:
+            if self._waiting is None or self._waiting[0] != value:
+                return
+            self._waiting = None
+        self.apply(value)
 
 
 @dataclass
@@ -25,6 +75,7 @@ class Handles:
     fine: Any = None
     fine_anchor: int = 0  # the frame the fine slider's 0 stands for
     fine_frame: int | None = None  # the frame it last set (moved elsewhere: it re-centres)
+    typed: TypedFrame | None = None  # a frame number being typed in the frame box
 
 
 def build(client: Any, state: AppState) -> Handles:
@@ -50,14 +101,23 @@ def build(client: Any, state: AppState) -> Handles:
                                      state.ctx.session.num_frames - 1 if state.ctx else 0)
             state.set(frame=h.fine_frame, playing=False)
 
+    def go(frame: int) -> None:
+        with state.lock:
+            was_playing = state.playing
+            moved = slider.value != frame  # a redraw pushed another frame while this one waited
+            state.set(frame=frame, playing=False)
+            if moved:
+                slider.value = frame
+        if was_playing or moved:  # playback's pushes may have crossed this edit (a frame typed in the box)
+            echo(slider)  # (not while paused: nothing else pushes, and echoes would tug at a drag)
+
+    h.typed = TypedFrame(go)
+
     @slider.on_update
     @from_user
     def _(_: Any) -> None:
-        with state.lock:
-            was_playing = state.playing
-            state.set(frame=slider.value, playing=False)  # clamped to the session's frames by set()
-        if was_playing:  # playback's pushes may have crossed this edit (a frame typed in the box)
-            echo(slider)  # (not while paused: nothing else pushes, and echoes would tug at a drag)
+        last = state.ctx.session.num_frames - 1 if state.ctx else 0
+        h.typed.sent(clamp_int(slider.value, 0, last), last)
 
     play.on_click(lambda _: state.set(playing=not state.playing))
     prev.on_click(lambda _: state.step(-1))
@@ -85,7 +145,8 @@ def update(h: Handles, state: AppState) -> None:
     n = s.num_frames
     if h.slider.max != max(n - 1, 1):
         h.slider.max = max(n - 1, 1)
-    h.slider.value = state.frame
+    if h.typed is None or h.typed.waiting() is None:  # (else: the box has more digits to come)
+        h.slider.value = state.frame
     if state.frame != h.fine_frame:  # the frame moved by other means: the fine slider re-centres on it
         h.fine_anchor, h.fine_frame = state.frame, state.frame
         h.fine.value = 0
