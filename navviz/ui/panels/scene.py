@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from navviz.costmap import GridConfig
+from navviz.costmap import CostMap, GridConfig
 from navviz.ui import render, seams
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.panels.common import Shown
@@ -62,7 +62,27 @@ class Handles:
 MAX_SEGMENTS = 160  # every polyline is sent as this many segments (its colours fixed at creation)
 
 
-def _segments(xy: np.ndarray | None, z: float, n: int = MAX_SEGMENTS) -> np.ndarray:
+HEIGHT_M_PER_COST = 0.15  # the cost map's height field: z = min(cost, 8) * this
+LINE_LIFT_M = 0.12  # the lines ride this high above the cost map's surface under them
+
+
+def surface_z(xy: np.ndarray | None, cm: CostMap | None, lift_m: float = LINE_LIFT_M) -> np.ndarray | float:
+    """(m,) heights for a (m, 2) polyline: over the cost map, the highest cell of the 3 x 3
+    around each point plus ``lift_m``, so the line is never hidden inside the height field
+    (it lay at z ~ 0, under every costly cell); off the grid, ``lift_m``."""
+    if xy is None or len(xy) == 0 or cm is None:
+        return lift_m
+    height = np.minimum(np.asarray(cm.cost, np.float64), 8.0) * HEIGHT_M_PER_COST
+    X, Y = height.shape
+    ij, inside = cm.grid.cell_of(np.asarray(xy, np.float64))
+    best = np.zeros(len(ij))
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            best = np.maximum(best, height[np.clip(ij[:, 0] + dx, 0, X - 1), np.clip(ij[:, 1] + dy, 0, Y - 1)])
+    return np.where(inside, best, 0.0) + lift_m
+
+
+def _segments(xy: np.ndarray | None, z: float | np.ndarray, n: int = MAX_SEGMENTS) -> np.ndarray:
     """(n, 2, 3) float32 line segments of a (m, 2) polyline at height ``z``: always ``n``
     of them (a long line is thinned, a short one ends in zero-length segments), so a
     line's per-point colours, sent once when the node is made, always match its points.
@@ -71,9 +91,11 @@ def _segments(xy: np.ndarray | None, z: float, n: int = MAX_SEGMENTS) -> np.ndar
     if xy is None or len(xy) < 2:
         return np.zeros((n, 2, 3), np.float32)
     xy = np.asarray(xy, np.float64)
+    zz = np.broadcast_to(np.asarray(z, np.float64), (len(xy),))
     if len(xy) > n + 1:
-        xy = xy[np.round(np.linspace(0, len(xy) - 1, n + 1)).astype(np.intp)]
-    p = np.c_[xy, np.full(len(xy), z)].astype(np.float32)
+        keep = np.round(np.linspace(0, len(xy) - 1, n + 1)).astype(np.intp)
+        xy, zz = xy[keep], zz[keep]
+    p = np.c_[xy, zz].astype(np.float32)
     seg = np.repeat(p[-1:][None], n, axis=0).reshape(n, 1, 3).repeat(2, axis=1)
     seg[: len(p) - 1, 0], seg[: len(p) - 1, 1] = p[:-1], p[1:]
     return seg
@@ -162,12 +184,13 @@ def _update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: 
         cols = (render.intensity_colours(res.scan.intensity[keep]) if state.toggles.laser_colour == "intensity"
                 else render.height_colours(pts))
         h.laser.points, h.laser.colors = pts.astype(np.float32), cols
-    if shown.changed("future", frame_key):
-        h.future.points = _segments(res.future_vehicle_xy_m, 0.05)
-    if shown.changed("route", (frame_key, ctx.version)):
-        h.route.points = _segments(res.route_vehicle_xy_m, 0.03)
+    # the lines lie on the cost map's surface (so they follow the probe too)
+    if shown.changed("future", result_key):
+        h.future.points = _segments(res.future_vehicle_xy_m, surface_z(res.future_vehicle_xy_m, res.cost_map, 0.1))
+    if shown.changed("route", result_key):
+        h.route.points = _segments(res.route_vehicle_xy_m, surface_z(res.route_vehicle_xy_m, res.cost_map, 0.06))
     if shown.changed("planned", result_key):
-        h.planned.points = _segments(res.planned_vehicle_xy_m, 0.1)
+        h.planned.points = _segments(res.planned_vehicle_xy_m, surface_z(res.planned_vehicle_xy_m, res.cost_map, 0.14))
     if shown.changed("costmap", result_key):
         _update_costmap(client, h, res)
 
@@ -184,7 +207,7 @@ def _update_costmap(client: Any, h: Handles, res: FrameResult) -> None:
         h.cells_xy = (cm.grid, np.stack([xx.ravel(), yy.ravel()], 1))
     cells = h.cells_xy
     assert cells is not None
-    got = seams.cost_map_cells(cm, xy=cells[1])
+    got = seams.cost_map_cells(cm, HEIGHT_M_PER_COST, xy=cells[1])
     if got is None:  # (only without a cost map, ruled out above)
         return
     pts, cols = got
