@@ -12,8 +12,6 @@ everywhere: forward projection through ``cv2.projectPoints``, back-projection th
 
 from __future__ import annotations
 
-import threading
-
 import cv2
 import numpy as np
 
@@ -113,28 +111,3 @@ def _pixel_ground_xy(calibration: Calibration) -> tuple[np.ndarray, np.ndarray, 
     depth = t  # rays_cam has z = 1, so the ray parameter is the camera depth
     return (xy.reshape(h, w, 2).astype(np.float32), depth.reshape(h, w).astype(np.float32),
             hit.reshape(h, w))
-
-
-_GROUND_CACHE: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-_GROUND_CACHE_LOCK = threading.Lock()
-_GROUND_CACHE_SIZE = 4  # cameras kept (a page or a batch job sees one or two)
-
-
-def pixel_ground_xy_cached(calibration: Calibration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``pixel_ground_xy`` kept per camera (image size, K, distortion, extrinsic), as
-    read-only arrays: it depends only on the calibration and is most of a weak label's
-    time (~110 of ~150 ms CPU at 314x648), so labels of one drive compute it once."""
-    key = b"".join(np.ascontiguousarray(a, np.float64).tobytes() for a in (
-        np.asarray(calibration.image_hw), calibration.K, calibration.dist, calibration.T_vehicle_camera))
-    with _GROUND_CACHE_LOCK:
-        hit = _GROUND_CACHE.get(key)
-    if hit is not None:
-        return hit
-    got = pixel_ground_xy(calibration)
-    for a in got:
-        a.setflags(write=False)
-    with _GROUND_CACHE_LOCK:
-        while len(_GROUND_CACHE) >= _GROUND_CACHE_SIZE:
-            _GROUND_CACHE.pop(next(iter(_GROUND_CACHE)))
-        _GROUND_CACHE[key] = got
-    return got

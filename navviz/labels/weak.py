@@ -27,7 +27,7 @@ from scipy.spatial import cKDTree
 
 from navviz.errors import NavvizError
 from navviz.labels.footprint import footprint_mask
-from navviz.labels.projection import pixel_ground_xy_cached, project_vehicle_points
+from navviz.labels.projection import pixel_ground_xy, project_vehicle_points
 from navviz.labels.trajectory import future_trajectory_vehicle
 from navviz.session import Calibration, LaserScan, Session
 
@@ -115,7 +115,7 @@ def label_from_geometry(
     radius = config.vehicle_width_m / 2 + config.blocked_margin_m
     full = np.asarray(trajectory_vehicle_xy_m, np.float64)
     traj = cut_at_obstacle(full, band[:, :2].astype(np.float64), radius)
-    ground_xy, ground_depth, hit = pixel_ground_xy_cached(calibration)
+    ground_xy, ground_depth, hit = pixel_ground_xy(calibration)
     h, w = calibration.image_hw
     path = np.zeros((h, w), bool)
     if len(traj) > 0:

@@ -101,16 +101,16 @@ def test_footprint_follows_a_left_curve(calibration: Calibration) -> None:
     assert cols.mean() < calibration.image_hw[1] / 2  # the path bends to the left of the image
 
 
-def test_cached_pixel_ground_equals_the_computed_one_and_is_read_only() -> None:
-    """The weak labels keep ``pixel_ground_xy`` per camera: same arrays, which no caller
-    may change (another camera gets its own)."""
-    from navviz.labels.projection import pixel_ground_xy_cached
+def test_pixel_ground_is_kept_per_camera_read_only() -> None:
+    """``pixel_ground_xy`` is kept per camera (the weak labels ask for it every frame): the
+    same arrays as computed afresh, which no caller may change; another camera gets its own."""
+    from navviz.labels.projection import _pixel_ground_xy
 
     cal = flat_calibration()
-    got, want = pixel_ground_xy_cached(cal), pixel_ground_xy(cal)
-    for a, b in zip(got, want, strict=True):
+    got = pixel_ground_xy(cal)
+    for a, b in zip(got, _pixel_ground_xy(cal), strict=True):
         np.testing.assert_array_equal(a, b)
         assert not a.flags.writeable
-    assert pixel_ground_xy_cached(cal)[0] is got[0]
+    assert pixel_ground_xy(cal)[0] is got[0]
     other = replace(cal, K=cal.K * np.array([[1.1], [1.1], [1.0]]))
-    np.testing.assert_array_equal(pixel_ground_xy_cached(other)[0], pixel_ground_xy(other)[0])
+    np.testing.assert_array_equal(pixel_ground_xy(other)[0], _pixel_ground_xy(other)[0])
