@@ -6,7 +6,7 @@ import argparse
 import json
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import cv2
 import numpy as np
@@ -18,7 +18,7 @@ from navviz.costmap import (
     render_cost_map,
     save_ros_map,
 )
-from navviz.directions import DIRECTIONS
+from navviz.directions import DIRECTIONS, Direction
 from navviz.errors import NavvizError, SessionError
 from navviz.labels import LabelConfig, check_labels, weak_label
 from navviz.session import Session, atomic_write_bytes
@@ -123,7 +123,7 @@ def frame_runner(session: Session, args: argparse.Namespace) -> Callable[[int], 
     return run
 
 
-def junction_directions(session: Session, before: int = 20, after: int = 15) -> Callable[[int], str | None]:
+def junction_directions(session: Session, before: int = 20, after: int = 15) -> Callable[[int], Direction | None]:
     """``frame -> direction``: the turn taken at a simulator junction within ``before`` frames
     ahead / ``after`` frames past it (``truth/junctions.json``), else None (any)."""
     path = session.folder / L.TRUTH_JUNCTIONS
@@ -134,7 +134,10 @@ def junction_directions(session: Session, before: int = 20, after: int = 15) -> 
         spans = [(int(j["frame"]) - before, int(j["frame"]) + after, str(j["taken"])) for j in junctions]
     except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
         raise SessionError(path, f"malformed junctions ({exc})") from None
-    return lambda i: next((d for a, b, d in spans if a <= i <= b), None)
+    odd = sorted({d for _, _, d in spans} - set(DIRECTIONS))
+    if odd:
+        raise SessionError(path, f"malformed junctions (taken {odd[0]!r}: not one of {', '.join(DIRECTIONS)})")
+    return lambda i: next((cast(Direction, d) for a, b, d in spans if a <= i <= b), None)
 
 
 def cost_map_layers(cm: CostMap) -> np.ndarray:
@@ -160,13 +163,13 @@ def write_cost_map(cm: CostMap, out: Path, scale: int, trajectory: np.ndarray, p
         cost_map_mesh(cm).export(out)
 
 
-def planner_direction(session: Session, args: argparse.Namespace) -> Callable[[int], str | None]:
+def planner_direction(session: Session, args: argparse.Namespace) -> Callable[[int], Direction | None]:
     """``frame -> direction`` for the planner: ``--plan`` if it names one, else the ``--fake``
     instruction, else the simulator's junction truth (the turn the human took), else any."""
     if args.plan not in ("auto", "none"):
-        return lambda i: args.plan
+        return lambda i: cast(Direction, args.plan)  # (argparse's choices: DIRECTIONS)
     if args.fake:
-        return lambda i: args.fake
+        return lambda i: cast(Direction, args.fake)
     return junction_directions(session)
 
 

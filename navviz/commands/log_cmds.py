@@ -82,7 +82,7 @@ def _rerun_script_args(group: argparse._ArgumentGroup) -> None:
     """rerun's ``script_add_args`` (the arguments of every rerun script), on ``group``."""
     import rerun as rr
 
-    rr.script_add_args(group)
+    rr.script_add_args(group)  # type: ignore[arg-type]  # (a group takes add_argument as a parser does)
 
 
 

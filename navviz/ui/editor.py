@@ -15,6 +15,7 @@ import numpy as np
 
 from navviz.geometry import T_world_vehicle
 from navviz.route import Aligner, Alignment
+from navviz.route.align import PinKind
 from navviz.ui import seams
 from navviz.ui.pipeline import DriveContext
 from navviz.ui.state import AppState, EditState
@@ -62,7 +63,7 @@ def _swap(state: AppState, new: Alignment, message: str, resolved: int | None = 
     state.set(ctx=ctx.with_alignment(new, ctx.revision))
 
 
-def pin(state: AppState, frame: int, route_index: int, kind: str = "pin") -> None:
+def pin(state: AppState, frame: int, route_index: int, kind: PinKind = "pin") -> None:
     """Pin ``frame`` to route point ``route_index`` (``kind`` "break" starts a new piece)."""
     with state.lock:
         if state.ctx is None:

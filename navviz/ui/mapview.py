@@ -7,6 +7,8 @@ panel, and a vehicle-aligned ground texture for the 3D scene (which is clickable
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import cv2
 import numpy as np
 
@@ -49,7 +51,7 @@ class MapCanvas:
         return float(np.median(np.linalg.norm(np.diff(route_xy_m, axis=0), axis=1))) if len(route_xy_m) > 1 else 1.0
 
     def view(self, center_xy_m: np.ndarray, window_m: float, out_px: int, links: list[tuple[np.ndarray, np.ndarray]],
-             pins: list[tuple[np.ndarray, np.ndarray, str]], current: tuple[np.ndarray, float], gps_xy_m: np.ndarray,
+             pins: Sequence[tuple[np.ndarray, np.ndarray, str]], current: tuple[np.ndarray, float], gps_xy_m: np.ndarray,
              aligned_xy_m: np.ndarray) -> np.ndarray:
         """North-up crop of ``window_m`` around ``center_xy_m`` resized to ``out_px``, with the
         DTW links (frame xy, route xy), pins (frame xy, route xy, kind), the current pose

@@ -189,6 +189,8 @@ class Page:
         with self.state.lock:
             frame, name = self.state.frame, self.state.session_name
             message = self.route_draft.message if self.route_draft is not None else ""
+        if name is None:  # (a route is saved only from an opened session)
+            return
         self.open_session(self.state, name)
         with self.state.lock:
             if self.route_draft is not None:

@@ -93,7 +93,7 @@ class RouteDraft:
             self._change(np.insert(pts, s + 1, xy, axis=0), f"inserted point {s + 1}{snap}", s + 1)
         elif self.mode == "select" or (self.mode == "move selected" and self.selected is None):
             self.selected, self.message, self.version = k, f"selected point {k}", self.version + 1
-        elif self.mode == "move selected":
+        elif self.mode == "move selected" and self.selected is not None:  # (None: handled above)
             j = int(min(self.selected, len(pts) - 1))
             moved = pts.copy()
             moved[j] = xy

@@ -40,8 +40,9 @@ def conflict_type() -> type[Exception]:
 
 
 def save_alignment(folder: Path, alignment: Alignment, expected_revision: int | None) -> int:
-    """Save through the route stage's store; raises its AlignmentConflict on a conflict."""
-    return int(_route.save_alignment(folder, alignment, expected_revision=expected_revision))
+    """Save through the route stage's store; raises its AlignmentConflict on a conflict.
+    ``expected_revision`` None: the page loaded no file (the store's revision 0)."""
+    return int(_route.save_alignment(folder, alignment, expected_revision=expected_revision or 0))
 
 
 def cost_map_cells(cm: CostMap | None, height_m_per_cost: float = 0.15,

@@ -111,11 +111,11 @@ def start_viser(policy: OriginPolicy, **kwargs: Any) -> viser.ViserServer:
         return original(*args, **kw)
 
     with _PATCH_LOCK:
-        ws_server.serve = serve
+        ws_server.serve = serve  # type: ignore[misc, assignment]  # (websockets' serve is a class)
         try:
             server = viser.ViserServer(**kwargs)
         finally:
-            ws_server.serve = original
+            ws_server.serve = original  # type: ignore[misc]
     if not installed:
         server.stop()
         raise RuntimeError(f"viser {viser.__version__} no longer starts its websocket server through "

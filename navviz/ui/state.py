@@ -102,12 +102,13 @@ class AppState:
             self.revision += 1
         self.wake.set()
 
-    def set_probe(self, **changes: str | float | bool) -> None:
-        """Change probe fields (validated by ``Probe``)."""
+    def set_probe(self, **changes: Any) -> None:
+        """Change probe fields (validated by ``Probe``'s checks: a browser's values arrive as
+        plain strings and numbers, so they are not typed finer here)."""
         with self.lock:
             self.set(probe=replace(self.probe, **changes))
 
-    def set_toggles(self, **changes: str | bool) -> None:
+    def set_toggles(self, **changes: Any) -> None:
         with self.lock:
             self.set(toggles=replace(self.toggles, **changes))
 

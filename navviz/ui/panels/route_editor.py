@@ -140,8 +140,10 @@ def build(client: Any, state: AppState, hooks: Hooks, on_click_world: Callable[[
 
     @up.on_upload
     def _(event: Any) -> None:
-        f = up.value
-        act(lambda d: d.import_file(f.name, f.content, state.ctx.session))(event)
+        f, ctx = up.value, state.ctx
+        if ctx is None:
+            return
+        act(lambda d: d.import_file(f.name, f.content, ctx.session))(event)
 
     @dl_route.on_click
     def _(event: Any) -> None:
@@ -162,6 +164,8 @@ def build(client: Any, state: AppState, hooks: Hooks, on_click_world: Callable[[
 
 
 def _reload(state: AppState, d: route_edit.RouteDraft) -> None:
+    if state.ctx is None:
+        return
     fresh = route_edit.RouteDraft.of_session(Session.open(state.ctx.session.folder))
     d.points_xy_m, d.revision, d.selected, d.dirty = fresh.points_xy_m, fresh.revision, None, False
     d.undo.clear()
@@ -215,6 +219,8 @@ def _whole_map(client: Any, h: Handles, ctx: Any) -> None:
                                          position=(float(centre[0]), float(centre[1]), GROUND_Z - 0.02),
                                          visible=False, receive_shadow=False, cast_shadow=False)
     cb = h.on_click_world
+    if cb is None:
+        return
 
     @h.whole_map.on_click
     def _(event: Any) -> None:

@@ -111,13 +111,13 @@ def build(client: Any, state: AppState) -> Handles:
         if was_playing or moved:  # playback's pushes may have crossed this edit (a frame typed in the box)
             echo(slider)  # (not while paused: nothing else pushes, and echoes would tug at a drag)
 
-    h.typed = TypedFrame(go)
+    typed = h.typed = TypedFrame(go)
 
     @slider.on_update
     @from_user
     def _(_: Any) -> None:
         last = state.ctx.session.num_frames - 1 if state.ctx else 0
-        h.typed.sent(clamp_int(slider.value, 0, last), last)
+        typed.sent(clamp_int(slider.value, 0, last), last)
 
     play.on_click(lambda _: state.set(playing=not state.playing))
     prev.on_click(lambda _: state.step(-1))
