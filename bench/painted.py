@@ -32,6 +32,18 @@ def install(pg, image_hw: tuple[int, int]) -> None:  # noqa: ANN001
     pg.evaluate(_HOOK, [int(image_hw[1]), int(image_hw[0])])
 
 
+def install_early(pg, image_hw: tuple[int, int]) -> None:  # noqa: ANN001
+    """Stamp from the page's first script on (before ``goto``): the first paints count too."""
+    w, h = int(image_hw[1]), int(image_hw[0])
+    pg.add_init_script(f"({_HOOK})([{w}, {h}])")
+
+
+def wait_quiet(pg, quiet_ms: float = 400.0, timeout_ms: float = 60_000) -> None:  # noqa: ANN001
+    """Wait (on the page's own clock) until no camera image was painted for ``quiet_ms``."""
+    pg.wait_for_function("q => performance.now() - (window.__nv.painted.at(-1) ?? 0) > q", arg=quiet_ms,
+                         timeout=timeout_ms, polling=100)
+
+
 def _painted(pg) -> list[float]:  # noqa: ANN001
     return list(pg.evaluate("() => window.__nv.painted"))
 
