@@ -1,7 +1,7 @@
 """The web tool in a real browser (issue 21): the arrow keys step the timeline and leave the
 3D camera alone; the 3D polylines show their colours on a tab's first load; played frames
 carry their metrics; a frame typed in the frame box is reached without stopping at its
-first digits.
+first digits; a plain click on the 3D ground acts on no data.
 
 Each test drives one tab of Debian's Chromium (Playwright) on a drive written here.
 """
@@ -186,3 +186,31 @@ def test_a_frame_typed_in_the_box_is_reached_without_its_first_digits(tab) -> No
     page._push = real  # type: ignore[method-assign]
     assert 2 not in drawn, drawn
     assert box.input_value() == "25"
+
+
+def test_a_plain_click_on_the_ground_orbits_and_a_shift_click_selects(tab) -> None:  # noqa: ANN001
+    """Issue 21, item 4: any short click on the 3D ground while orbiting acted on the data
+    (the frame jumped; in pin mode a click made a pin). A plain click now reaches the
+    server and changes nothing; a shift+click selects the frame nearest the point."""
+    pg, page = tab
+    seen: list[bool] = []
+    page.h.scene.ground.on_click(lambda _: seen.append(False))
+    page.h.scene.ground.on_click(modifier="shift")(lambda _: seen.append(True))
+    frame0, pins0 = page.state.frame, page.state.edit.pins
+    x, y = canvas_point(pg)
+    y = int(y * 1.3)  # below the middle: the ground ahead of the car
+    for mode in ("select frame", "pin route point"):
+        choose(pg, "Shift+click on 3D map", mode)
+        wait_for(lambda mode=mode: page.state.click_mode == mode)
+        n = len(seen)
+        pg.mouse.click(x, y)
+        wait_for(lambda n=n: len(seen) > n)
+        assert page.refresher.wait_drawn(page.state.revision, 60)
+        assert (page.state.frame, page.state.edit.pins) == (frame0, pins0), f"a plain click acted ({mode})"
+    choose(pg, "Shift+click on 3D map", "select frame")
+    wait_for(lambda: page.state.click_mode == "select frame")
+    pg.keyboard.down("Shift")
+    pg.mouse.click(x, y)
+    pg.keyboard.up("Shift")
+    wait_for(lambda: True in seen and page.state.frame != frame0)
+    assert page.state.edit.pins == pins0
