@@ -351,7 +351,9 @@ def test_frame_typed_during_playback_survives_the_crossing(app, browser) -> None
         relay.release()
         wait_for(lambda: edits and not page.state.playing)
         assert edits[0] == typed, "the typed frame reached the server first and paused playback"
-        time.sleep(0.5)
+        # a frame that could still grow by a digit (1 of 40) waits for the next keystroke
+        # (timeline.TypedFrame): the server holds the last edit once none is waiting
+        wait_for(lambda: page.h.timeline.typed.waiting() is None and page.state.frame == edits[-1])
         wait_idle(page)
         held = page.state.frame
         # the box may send a pushed frame back as an edit of its own (the browser's number box,

@@ -176,6 +176,8 @@ def test_a_frame_typed_in_the_box_is_reached_without_its_first_digits(tab) -> No
         real(state, res, problem)
 
     page._push = spy  # type: ignore[method-assign]
+    assert page.h.timeline.typed is not None
+    page.h.timeline.typed.wait_s = 600.0  # only the digits decide (a loaded machine may space the keystrokes out)
     box = pg.locator("[role=slider]").first.locator(
         "xpath=ancestor::div[.//input[not(@type='hidden')]][1]//input[not(@type='hidden')]").first
     box.click()

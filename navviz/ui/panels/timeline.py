@@ -76,6 +76,7 @@ class Handles:
     fine_anchor: int = 0  # the frame the fine slider's 0 stands for
     fine_frame: int | None = None  # the frame it last set (moved elsewhere: it re-centres)
     typed: TypedFrame | None = None  # a frame number being typed in the frame box
+    crossed: bool = False  # a frame was typed during playback: its pushes may have crossed it
 
 
 def build(client: Any, state: AppState) -> Handles:
@@ -103,12 +104,12 @@ def build(client: Any, state: AppState) -> Handles:
 
     def go(frame: int) -> None:
         with state.lock:
-            was_playing = state.playing
+            crossed, h.crossed = h.crossed or state.playing, False
             moved = slider.value != frame  # a redraw pushed another frame while this one waited
             state.set(frame=frame, playing=False)
             if moved:
                 slider.value = frame
-        if was_playing or moved:  # playback's pushes may have crossed this edit (a frame typed in the box)
+        if crossed or moved:  # playback's pushes may have crossed this edit (a frame typed in the box)
             echo(slider)  # (not while paused: nothing else pushes, and echoes would tug at a drag)
 
     typed = h.typed = TypedFrame(go)
@@ -116,8 +117,13 @@ def build(client: Any, state: AppState) -> Handles:
     @slider.on_update
     @from_user
     def _(_: Any) -> None:
-        last = state.ctx.session.num_frames - 1 if state.ctx else 0
-        typed.sent(clamp_int(slider.value, 0, last), last)
+        with state.lock:
+            last = state.ctx.session.num_frames - 1 if state.ctx else 0
+            value = clamp_int(slider.value, 0, last)  # (read first: the pause's redraw pushes the shown frame)
+            if state.playing:  # a frame typed during playback pauses it at once (more digits may follow)
+                h.crossed = True
+                state.set(playing=False)
+        typed.sent(value, last)
 
     play.on_click(lambda _: state.set(playing=not state.playing))
     prev.on_click(lambda _: state.step(-1))
