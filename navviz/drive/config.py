@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
 from navviz.errors import NavvizError
+from navviz.route.instruction import STYLES
 from navviz.sim.config import LAYOUTS
 
 Localization = Literal["gps", "pose"]
@@ -25,7 +26,9 @@ class DriveConfig:
     world_seed: int = 0  # the campus
     layout: str = "grid-v1"  # navviz.sim.layout: grid-v1 (what the shipped weights know) or proc-v1
     route: str = "test"  # a named route of navviz.sim.routes, or nodes "i,j;i,j;..." of the road grid
-    model: str = "rand_navi"  # a shipped variant, or one of BASELINES
+    model: str = "rand_navi"  # a shipped variant (or a checkpoint in ``weights``), or one of BASELINES
+    weights: str | None = None  # a folder of <model>.safetensors instead of the shipped weights
+    style: str = "ahead"  # instruction style the model knows: ahead (the shipped weights) or whole (navviz.route)
     localization: Localization = "gps"  # where the instruction is centred: the GPS estimate, or the precise pose
     gps_bias_m: float = 2.5  # drifting GPS bias, stationary standard deviation per axis, metres
     gps_noise_m: float = 0.5  # GPS white noise per axis, metres
@@ -53,6 +56,8 @@ class DriveConfig:
     def __post_init__(self) -> None:
         if self.layout not in LAYOUTS:
             raise DriveError(f"layout: expected one of {', '.join(LAYOUTS)}, got {self.layout!r}")
+        if self.style not in STYLES:
+            raise DriveError(f"style: expected one of {', '.join(STYLES)}, got {self.style!r}")
         if self.localization not in ("gps", "pose"):
             raise DriveError(f"localization: expected gps or pose, got {self.localization!r}")
         for name in ("max_s", "rate_hz", "gps_rate_hz", "gps_tau_s", "cruise_mps", "lost_m", "stuck_s",

@@ -21,14 +21,16 @@ import torch
 
 from navviz.drive.config import DriveConfig, DriveError
 from navviz.drive.control import ControlConfig, command, move
-from navviz.drive.decide import Decider, StepView, check_model
+from navviz.drive.decide import check_model, drive_probe
+from navviz.drive.live import LiveSession, LiveStages, live_stages
 from navviz.drive.localization import OnlineGps, ProgressTracker
 from navviz.drive.record import RunRecorder
 from navviz.drive.routes import plan_route, road_graph
 from navviz.drive.score import DriveScore, StepTruth, contacts, footprint, left_of_centre, score_trace
-from navviz.drive.world import SimWorld
+from navviz.drive.world import Sensed, SimWorld
+from navviz.frame import FrameProducts, Predictors, run_frame
 from navviz.route.align import AlignSettings
-from navviz.route.instruction import InstructionRenderer
+from navviz.route.instruction import InstructionConfig
 from navviz.route.points import route_points
 from navviz.session import classes as C
 from navviz.sim.boxes import Boxes
@@ -71,10 +73,11 @@ class _Vehicle:
 
 
 class ClosedLoop:
-    """One run's parts: the world, localization, the decider, the controller."""
+    """One run's parts: the world, localization, the run's live session and its stages (the
+    per-frame pipeline), the controller. ``last`` holds the latest step's ``FrameProducts``."""
 
-    def __init__(self, config: DriveConfig) -> None:
-        check_model(config.model)  # before the world is built: a wrong name or route fails at once
+    def __init__(self, config: DriveConfig, predictors: Predictors | None = None) -> None:
+        check_model(config.model, config.weights)  # before the world is built: a wrong name or route fails at once
         self.path = plan_route(road_graph(config.world_seed, config.layout), config.route, config.world_seed)
         world = build_world(config.world_seed, config.layout)
         if self.path.length_m - config.end_margin_m <= config.start_m + 5.0:
@@ -82,8 +85,15 @@ class ClosedLoop:
         self.config = config
         self.sim = SimWorld(config, self.path, world)
         rp = route_points(self.sim.drawing.route, self.sim.georef, AlignSettings().spacing_m)
-        self.renderer = InstructionRenderer(self.sim.map_rgb, self.sim.georef, rp)
-        self.decider = Decider(config.model, self.sim.calibration, self.renderer, self.path.xy_m)
+        self.live: LiveStages = live_stages(
+            LiveSession(f"w{config.world_seed}", self.sim.calibration, self.sim.georef, self.sim.map_rgb,
+                        self.sim.drawing.route, {"camera": config.rate_hz, "laser": config.rate_hz,
+                                                 "gps": config.gps_rate_hz, "pose": config.rate_hz},
+                        int(round(config.max_s * config.rate_hz)) + 1),
+            rp, InstructionConfig(style=config.style), predictors or Predictors(),
+            self.path.xy_m if config.model == "oracle" else None)
+        self.probe = drive_probe(config)
+        self.last: FrameProducts | None = None
         self.gps = OnlineGps(config.gps_bias_m, config.gps_noise_m, config.gps_rate_hz, config.gps_tau_s,
                              config.max_s, np.random.default_rng([config.seed, 17]))
         self.tracker = ProgressTracker(rp)
@@ -136,8 +146,10 @@ class ClosedLoop:
     def localize(self, t_s: float, first: bool, recorder: RunRecorder | None) -> None:
         """GPS fix (or the precise pose) into the progress tracker."""
         fix = self.gps.fix(t_s, self.ego.xy_m)
-        if fix is not None and recorder is not None:
-            recorder.add_fix(t_s, fix)
+        if fix is not None:
+            self.live.session.add_fixes(t_s, fix)
+            if recorder is not None:
+                recorder.add_fix(t_s, fix)
         if self.config.localization == "pose":
             fix = self.ego.xy_m.copy()
         if fix is None:
@@ -147,11 +159,15 @@ class ClosedLoop:
         else:
             self.tracker.correct(fix)
 
-    def view(self, sensed) -> StepView:
+    def decide(self, t_s: float, sensed: Sensed) -> FrameProducts:
+        """The step's frame into the live session, then through the one per-frame pipeline:
+        instruction -> path -> cost map -> the planner's path."""
         e, tr = self.ego, self.tracker
         assert tr.position_xy_m is not None  # localize() ran first
-        return StepView(sensed.image, sensed.scan, tr.position_xy_m.copy(), tr.heading_rad, tr.s_m, e.yaw_rad,
-                        np.array([*e.xy_m, e.yaw_rad]), e.s_m)
+        i = self.live.add(t_s, sensed.image, sensed.scan, np.array([*e.xy_m, e.yaw_rad]), tr.position_xy_m,
+                          tr.s_m, tr.heading_rad, e.s_m)
+        self.last = run_frame(self.live.stages, i, self.probe)
+        return self.last
 
     def step(self, i: int, recorder: RunRecorder | None) -> StepTruth:
         """One control step: sense, localize, decide, record; then move (or intervene)."""
@@ -159,7 +175,8 @@ class ClosedLoop:
         t = i * c.dt_s
         self.localize(t, i == 0, recorder)
         sensed = self.sim.sense(e.xy_m, e.yaw_rad)
-        decision = self.decider.decide(self.view(sensed))
+        decision = self.decide(t, sensed)
+        assert decision.plan is not None  # run_frame plans by default
         cmd = command(decision.plan, e.v_mps, self.control)
         st = self.truth(t)
         if recorder is not None:

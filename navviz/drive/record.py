@@ -25,8 +25,8 @@ import numpy as np
 
 from navviz.drive.config import DriveConfig
 from navviz.drive.control import Command
-from navviz.drive.decide import Decision
 from navviz.drive.world import Sensed, SimWorld
+from navviz.frame import FrameProducts
 from navviz.session import Provenance, SessionWriter, atomic_write_bytes
 from navviz.session.writer import save_npy
 from navviz.sim.gps import enu_to_lat_lon
@@ -58,7 +58,7 @@ class RunRecorder:
         self.gps_xy.append(np.asarray(fix_xy_m, float))
 
     def add_step(self, step: int, t_s: float, pose: tuple[float, float, float], sensed: Sensed,
-                 estimate_xy_m: np.ndarray, route_s_m: float, truth_drawn_s_m: float, decision: Decision,
+                 estimate_xy_m: np.ndarray, route_s_m: float, truth_drawn_s_m: float, decision: FrameProducts,
                  cmd: Command) -> None:
         """One control step: its pose, what the vehicle saw (every ``write_every``-th step a
         session frame) and decided."""
@@ -74,11 +74,12 @@ class RunRecorder:
         self.estimate.append(np.asarray(estimate_xy_m, float))
         self.route_s.append(route_s_m)
         self.commands.append((cmd.v_mps, cmd.curvature_1pm))
+        p = decision.plan
+        assert p is not None  # the closed loop always plans
         plan = np.full((PLAN_POINTS, 2), np.nan, np.float32)
-        xy = decision.plan.xy_vehicle_m[:PLAN_POINTS]
+        xy = p.xy_vehicle_m[:PLAN_POINTS]
         plan[:len(xy)] = xy
         self.plans.append(plan)
-        p = decision.plan
         self.plan_info.append((p.cost, np.nan if p.stop_m is None else p.stop_m, float(p.clear)))
 
     def finish(self, summary: dict) -> None:

@@ -7,7 +7,17 @@ evaluation, the Rerun export and the ``costmap`` command all call it. Sits above
 evaluate, log and ui.
 """
 
-from navviz.frame.predictors import BASELINES, GEOMETRIC, ORACLES, WEAK_LABEL, Predictors, is_baseline
+from navviz.frame.predictors import (
+    BASELINES,
+    BLANK,
+    BOUNDS,
+    GEOMETRIC,
+    ORACLES,
+    WEAK_LABEL,
+    Predictors,
+    baseline_of,
+    is_baseline,
+)
 from navviz.frame.run import (
     METRICS,
     NLL_DISTANCES_M,
@@ -27,7 +37,7 @@ from navviz.frame.score import score_drive
 from navviz.frame.stages import FrameCache, FrameStages
 
 __all__ = [
-    "BASELINES", "GEOMETRIC", "METRICS", "NLL_DISTANCES_M", "ORACLES", "STAGES", "WEAK_LABEL", "FrameCache",
+    "BASELINES", "BLANK", "BOUNDS", "GEOMETRIC", "METRICS", "NLL_DISTANCES_M", "ORACLES", "STAGES", "WEAK_LABEL", "FrameCache",
     "FrameInputs", "FramePath", "FrameProducts", "FrameStages", "Predictors", "Probe", "ProbeError", "frame_inputs",
-    "frame_instruction_of", "frame_metrics", "is_baseline", "predict_paths", "run_frame", "score_drive",
+    "frame_instruction_of", "frame_metrics", "baseline_of", "is_baseline", "predict_paths", "run_frame", "score_drive",
 ]

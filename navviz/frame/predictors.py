@@ -11,6 +11,8 @@ plus the probe's heading error; under ``gps_only`` the GPS fix and track heading
 the vehicle width. It ignores a fake instruction
 (a localization system follows its route). ``weak_label`` is the oracle: the frame's weak
 label taken as the path (``navviz costmap --real-path``), not a predictor the tables compare.
+``blank`` says nothing: every pixel as likely path as an unseen cell (the closed loop's lower
+bound, ``navviz.drive``: a planner without a path).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ if TYPE_CHECKING:  # the model stage pulls in torch: imported when a model is lo
 
 GEOMETRIC = "geometric"
 WEAK_LABEL = "weak_label"
+BLANK = "blank"
 
 
 def geometric_prob(stages: FrameStages, frame: int, instruction: Instruction, probe: Probe) -> np.ndarray:
@@ -62,14 +65,26 @@ def weak_label_prob(stages: FrameStages, frame: int, instruction: Instruction, p
     return stages.label(frame).path_mask.astype(np.float32)
 
 
+def blank_prob(stages: FrameStages, frame: int, instruction: Instruction, probe: Probe) -> np.ndarray:
+    """(H, W) float32: the cost map's prior ``p_unknown`` everywhere (no path information)."""
+    h, w = stages.session.manifest.calibration.image_hw
+    return np.full((h, w), stages.costmaps.config.p_unknown, np.float32)
+
+
 Baseline = Callable[["FrameStages", int, "Instruction", "Probe"], np.ndarray]
 BASELINES: dict[str, Baseline] = {GEOMETRIC: geometric_prob}  # compared in the tables and offered in the page
 ORACLES: dict[str, Baseline] = {WEAK_LABEL: weak_label_prob}  # for looking at cost maps, not for the tables
+BOUNDS: dict[str, Baseline] = {BLANK: blank_prob}  # the closed loop's lower bound (navviz.drive)
+
+
+def baseline_of(name: str) -> Baseline | None:
+    """The baseline, oracle or bound called ``name``; None for a network."""
+    return BASELINES.get(name) or ORACLES.get(name) or BOUNDS.get(name)
 
 
 def is_baseline(name: str) -> bool:
-    """A predictor that is not a network (a baseline or an oracle)."""
-    return name in BASELINES or name in ORACLES
+    """A predictor that is not a network (a baseline, an oracle or a bound)."""
+    return baseline_of(name) is not None
 
 
 class Predictors:

@@ -29,7 +29,7 @@ from navviz.directions import DIRECTIONS, Direction
 from navviz.errors import NavvizError
 from navviz.evaluate.likelihood import step_nll  # leaf modules of pure functions: no cycle
 from navviz.evaluate.metrics import cover_misses, cover_rate, dyaw, iou, path_mask
-from navviz.frame.predictors import BASELINES, ORACLES
+from navviz.frame.predictors import baseline_of
 from navviz.frame.stages import FrameStages
 from navviz.labels import PathLabel, future_trajectory_vehicle
 from navviz.route import Instruction, Offset, frame_instruction
@@ -160,7 +160,7 @@ def predict_paths(stages: FrameStages, frame: int, probes: Sequence[Probe]) -> l
             todo.setdefault(p.variant, []).append(p)
     for name, group in todo.items():
         insts = [frame_instruction_of(stages, frame, p) for p in group]
-        baseline = BASELINES.get(name) or ORACLES.get(name)
+        baseline = baseline_of(name)
         if baseline is not None:
             probs = [baseline(stages, frame, inst, p) for inst, p in zip(insts, group, strict=True)]
         else:
