@@ -47,7 +47,9 @@ def child(model: str, steps: int) -> None:
 
 
 def run_child(tree: Path, model: str, steps: int) -> np.ndarray:
-    env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS="1")
+    # one thread everywhere: numba's parallel renderer otherwise resets OpenMP to every core, and
+    # torch then runs each forward on two spin-waiting threads (~7x its CPU time on a loaded machine)
+    env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS="1", NUMBA_NUM_THREADS="1")
     out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--child", "--model", model,
                           "--steps", str(steps)], env=env, cwd=tree, capture_output=True, text=True, check=True)
     return np.asarray(json.loads(out.stdout.strip().splitlines()[-1])["cpu_ms"])

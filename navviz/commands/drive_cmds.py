@@ -78,13 +78,25 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate-hz", type=float, default=DriveConfig.rate_hz, help="control and sensor rate (default 10)")
     p.add_argument("--laser-azimuth", type=int, default=DriveConfig.laser_azimuth_steps,
                    help="laser columns per turn (default 1800)")
+    p.add_argument("--weights", default=None, metavar="DIR",
+                   help="a folder of <model>.safetensors (e.g. artifacts/weights-proc) instead of the shipped weights")
+    p.add_argument("--style", choices=("ahead", "whole"), default=None,
+                   help="instruction style (default: the model's own, from the JSON beside its weights; else ahead)")
 
 
 def config_from(args: argparse.Namespace, **over) -> DriveConfig:
+    """The DriveConfig of the shared flags and ``over`` (model, route, bias ...); the style is
+    the model's own unless ``--style`` says otherwise."""
+    from navviz.drive.decide import check_model, model_style
+
     kw = dict(world_seed=args.world_seed, layout=args.layout, localization=args.localization, max_s=args.max_s,
               image_hw=tuple(args.image_hw), rate_hz=args.rate_hz, laser_azimuth_steps=args.laser_azimuth)
     kw |= over
-    return DriveConfig(**kw)
+    model = str(kw.get("model", DriveConfig.model))
+    weights = None if model in BASELINES else args.weights
+    check_model(model, weights)
+    style = args.style or model_style(model, weights)
+    return DriveConfig(**(kw | {"weights": weights, "style": style}))
 
 
 def run_drive_cmd(args: argparse.Namespace) -> int:
@@ -114,14 +126,9 @@ def run_drive_cmd(args: argparse.Namespace) -> int:
 
 def bench_configs(args: argparse.Namespace) -> list[DriveConfig]:
     """Every run of a bench: routes x models x biases (oracle once per route)."""
-    from navviz.drive.decide import check_model
-    from navviz.drive.routes import parse_nodes, route_legs
-
-    for m in args.models:
-        check_model(m)
     import itertools
 
-    from navviz.drive.routes import road_graph
+    from navviz.drive.routes import parse_nodes, road_graph, route_legs
 
     per_world = []
     for w in args.world_seeds:
@@ -135,10 +142,7 @@ def bench_configs(args: argparse.Namespace) -> list[DriveConfig]:
     for w, leg in routes:
         for m in args.models:
             for b in ([0.0] if m == "oracle" else args.gps_bias):
-                out.append(DriveConfig(world_seed=w, layout=args.layout, route=leg, model=m, gps_bias_m=b, seed=args.seed,
-                                       localization=args.localization, max_s=args.max_s,
-                                       image_hw=tuple(args.image_hw), rate_hz=args.rate_hz,
-                                       laser_azimuth_steps=args.laser_azimuth))
+                out.append(config_from(args, world_seed=w, route=leg, model=m, gps_bias_m=b, seed=args.seed))
     return out
 
 
@@ -166,7 +170,9 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
     notes = [f"GPS bias: the drifting bias of the low-cost GPS, standard deviation per axis (plus "
              f"{DriveConfig.gps_noise_m:g} m white noise, fixes at {DriveConfig.gps_rate_hz:g} Hz); camera "
              f"{args.image_hw[0]}x{args.image_hw[1]}, control at {args.rate_hz:g} Hz, localization "
-             f"`{args.localization}`, time limit {args.max_s:g} s per run."]
+             f"`{args.localization}`, time limit {args.max_s:g} s per run; weights "
+             f"{'`' + args.weights + '`' if args.weights else 'shipped (navviz/weights)'}, instruction style "
+             f"{args.style or 'each model its own'}."]
 
     def show(row: dict) -> None:
         done.append(row)

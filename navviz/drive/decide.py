@@ -14,11 +14,13 @@ only says which predictor and probe a ``DriveConfig`` asks for:
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from navviz import model as _model
 from navviz.drive.config import BASELINES, DriveConfig, DriveError
 from navviz.frame import BLANK, GEOMETRIC, Probe
+from navviz.route.instruction import STYLES
 
 
 def weights_path(name: str, weights: str | None) -> Path | None:
@@ -40,6 +42,23 @@ def check_model(name: str, weights: str | None = None) -> None:
         raise DriveError(f"--model {name!r} is not a shipped model; choose one of "
                          f"{', '.join((*_model.SHIPPED, *BASELINES))}")
     _model.shipped_weights(name)  # raises CheckpointError naming the missing file
+
+
+def model_style(name: str, weights: str | None) -> str:
+    """The instruction style network ``name`` was trained on: ``instruction_style`` of the JSON
+    beside its checkpoint (``navviz.model.ship`` writes it), else "ahead" (the shipped weights;
+    the baselines draw no instruction of their own)."""
+    if name in BASELINES:
+        return "ahead"
+    path = weights_path(name, weights) or (_model.WEIGHTS_DIR / f"{name}.safetensors")
+    meta = path.with_suffix(".json")
+    try:
+        style = json.loads(meta.read_text()).get("instruction_style", "ahead") if meta.is_file() else "ahead"
+    except (OSError, ValueError, AttributeError) as exc:
+        raise DriveError(f"{meta}: unreadable model description ({exc})") from None
+    if style not in STYLES:
+        raise DriveError(f"{meta}: unknown instruction_style {style!r}")
+    return str(style)
 
 
 def predictor_name(config: DriveConfig) -> str:

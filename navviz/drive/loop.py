@@ -208,11 +208,22 @@ def _events(steps: list[StepTruth]) -> list[dict]:
     return sorted(out, key=lambda ev: ev["step"])
 
 
+def one_thread() -> None:
+    """One thread for torch and numba: runs go one per core (parallel runs scale, a 64x128 forward
+    gains nothing from more), and numba's parallel renderer would otherwise reset OpenMP to every
+    core, so that each forward ran on threads spin-waiting for a busy core (measured: 127 ms of CPU
+    per forward on two threads against 18.5 ms on one, at a load average of 12 on 2 cores)."""
+    import numba
+
+    numba.set_num_threads(1)
+    torch.set_num_threads(1)
+
+
 def run_drive(config: DriveConfig, out: Path | str | None = None, overwrite: bool = False,
               progress: bool = False) -> DriveResult:
     """Drive ``config.route`` in closed loop until its end, ``max_s``, or a failure."""
     t0 = time.perf_counter()
-    torch.set_num_threads(1)  # one run per core: parallel runs scale, and a 64x128 forward gains nothing from more
+    one_thread()
     loop = ClosedLoop(config)
     recorder = RunRecorder(Path(out), loop.sim, config, overwrite) if out is not None else None
     steps: list[StepTruth] = []

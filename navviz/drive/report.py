@@ -14,6 +14,12 @@ FIGURES = ("completion_pct", "wrong_turns", "collisions_vehicle", "collisions_pe
            "off_road_s", "left_of_centre_s", "mean_speed_mps", "interventions", "driven_km")
 
 
+def model_label(config: dict) -> str:
+    """A run's model as the report names it: with its weights folder when not the shipped weights."""
+    w = config.get("weights")
+    return config["model"] if not w else f"{config['model']} ({Path(w).name})"
+
+
 def aggregate(rows: list[dict]) -> dict[tuple[str, float], dict]:
     """Per (model, GPS bias): runs, failed runs, routes completed (no intervention) %, mean
     completion %, sums of wrong turns and collisions, means of the times and speed, and
@@ -21,7 +27,7 @@ def aggregate(rows: list[dict]) -> dict[tuple[str, float], dict]:
     groups: dict[tuple[str, float], list[dict]] = {}
     for r in rows:
         c = r["config"]
-        groups.setdefault((c["model"], float(c["gps_bias_m"])), []).append(r)
+        groups.setdefault((model_label(c), float(c["gps_bias_m"])), []).append(r)
     out = {}
     for key, rs in sorted(groups.items()):
         ok = [r["score"] for r in rs if r["score"] is not None]

@@ -39,6 +39,7 @@ from navviz.ui import study as study_core
 from navviz.ui.labelcache import LabelCache
 from navviz.ui.mapview import MapCanvas
 from navviz.ui.meter import Meter
+from navviz.ui.panels import drive as drive_panel
 from navviz.ui.panels import editor as editor_panel
 from navviz.ui.panels import probing, record, scene, sessions, study, timeline, views
 from navviz.ui.panels import route_editor as route_panel
@@ -104,6 +105,7 @@ class Page:
         )
         self.h.route_editor = route_panel.build(client, self.state, route_panel.Hooks(lambda: self.route_draft,
                                                 self.reopen_after_route_save), self.on_ground_click)
+        self.drive = drive_panel.build(client, self.state, predictors)  # Drive mode: the closed loop, live
         scene.chase_view(client)
         self.refresher = Refresher(self.state, self.draw, self.meter)
         self.player = Player(self.state, self.refresher, self.camera_rate_hz)
@@ -365,6 +367,7 @@ class Page:
         self.player.stop()
         self.refresher.stop()
         self._prefetcher.shutdown(wait=False, cancel_futures=True)
+        drive_panel.stop(self.drive)
         study.stop(self.h.study)
         if self.labels is not None:
             self.labels.stop()
