@@ -63,8 +63,8 @@ def future_trajectory_from_poses(
     yaw CCW). The first point is (0, 0); the polyline is cut at ``max_distance_m`` of arc
     length and, when ``spacing_m`` is given, resampled evenly along it.
     """
-    ps = np.asarray(pose_stamp_s, dtype=np.float64)
-    P = np.asarray(poses_xyz_yaw, dtype=np.float64)
+    ps, P = _window(np.asarray(pose_stamp_s), np.asarray(poses_xyz_yaw), t0_s, max_distance_m)
+    ps, P = np.asarray(ps, dtype=np.float64), np.asarray(P, dtype=np.float64)
     yaw = np.unwrap(P[:, 3])
     x0, y0, yaw0 = np.interp(t0_s, ps, P[:, 0]), np.interp(t0_s, ps, P[:, 1]), np.interp(t0_s, ps, yaw)
     later = ps > t0_s
@@ -72,6 +72,21 @@ def future_trajectory_from_poses(
     xy = world_to_vehicle_2d(world, np.array([x0, y0, yaw0]))
     xy = cut_polyline(xy, max_distance_m)
     return resample_polyline(xy, spacing_m) if spacing_m else xy
+
+
+def _window(ps: np.ndarray, P: np.ndarray, t0_s: float, max_distance_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The poses that a future from ``t0_s`` over ``max_distance_m`` reads: from the one at or
+    before ``t0_s`` until the path behind them is longer than ``max_distance_m`` (the cost of a
+    frame then does not grow with the drive; the yaw is unwrapped over the window only, which
+    changes it by whole turns)."""
+    k = int(np.searchsorted(ps, t0_s, side="right"))
+    lo, n, m = max(k - 1, 0), len(ps), 64
+    while True:
+        hi = min(n, k + m)
+        d = np.linalg.norm(np.diff(np.asarray(P[lo:hi, :2], np.float64), axis=0), axis=1).sum() if hi - lo > 1 else 0.0
+        if hi == n or d > max_distance_m + 1.0:
+            return ps[lo:hi], P[lo:hi]
+        m *= 4
 
 
 def future_trajectory_vehicle(

@@ -39,6 +39,8 @@ def test_drive_mode_steps_the_closed_loop(app, browser) -> None:  # noqa: F811
     w = page.drive.image.image.shape[1]
     assert w > 300  # the view of the step, not the placeholder, and the page shows it
     pg.wait_for_function(f"() => [...document.images].some(i => i.naturalWidth === {w})")
+    index = pg.evaluate(f"() => [...document.images].findIndex(i => i.naturalWidth === {w})")
+    pg.locator("img").nth(index).scroll_into_view_if_needed()
     DOCS.mkdir(exist_ok=True)
     pg.screenshot(path=str(DOCS / "drive-mode.png"))
     pg.close()
