@@ -7,10 +7,12 @@ The bias is the simulator's own OU process (``navviz.sim.gps.ou_bias``), drawn o
 
 from __future__ import annotations
 
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
 
+from navviz.drive.config import DriveConfig
 from navviz.labels.geometric import nearest_on_polyline
 from navviz.route.points import RoutePoints
 from navviz.sim.gps import ou_bias
@@ -34,6 +36,15 @@ class OnlineGps:
         k = self.count
         self.count += 1
         return np.asarray(true_xy_m, float) + self.bias_m[k] + self.noise_m[k]
+
+
+def run_gps(config: DriveConfig) -> OnlineGps:
+    """The GPS of a run, its bias and noise drawn for this (seed, world, route): the runs of a
+    benchmark each draw their own bias from the stated distribution. (Drawn from the seed
+    alone, every route of a bench had the same bias vector: at seed 0 and 5 m, 12.5 m west,
+    a 2.5-sigma draw, for every run.)"""
+    rng = np.random.default_rng([config.seed, config.world_seed, zlib.crc32(config.route.encode()), 17])
+    return OnlineGps(config.gps_bias_m, config.gps_noise_m, config.gps_rate_hz, config.gps_tau_s, config.max_s, rng)
 
 
 @dataclass

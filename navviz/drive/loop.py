@@ -23,7 +23,7 @@ from navviz.drive.config import DriveConfig, DriveError
 from navviz.drive.control import ControlConfig, command, move
 from navviz.drive.decide import check_model, drive_probe
 from navviz.drive.live import LiveSession, LiveStages, live_stages
-from navviz.drive.localization import OnlineGps, ProgressTracker
+from navviz.drive.localization import ProgressTracker, run_gps
 from navviz.drive.record import RunRecorder
 from navviz.drive.routes import plan_route, road_graph
 from navviz.drive.score import DriveScore, StepTruth, contacts, footprint, left_of_centre, score_trace
@@ -94,8 +94,7 @@ class ClosedLoop:
             self.path.xy_m if config.model == "oracle" else None)
         self.probe = drive_probe(config)
         self.last: FrameProducts | None = None
-        self.gps = OnlineGps(config.gps_bias_m, config.gps_noise_m, config.gps_rate_hz, config.gps_tau_s,
-                             config.max_s, np.random.default_rng([config.seed, 17]))
+        self.gps = run_gps(config)
         self.tracker = ProgressTracker(rp)
         self.control = ControlConfig(cruise_mps=config.cruise_mps)
         xy, yaw = self.path.at(config.start_m)
