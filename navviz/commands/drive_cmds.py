@@ -54,6 +54,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="GPS bias levels, standard deviation per axis, metres (default 0 2.5 5)")
     p.add_argument("--seed", type=int, default=0, help="traffic, GPS noise, route drawing (default 0)")
     p.add_argument("--max-routes", type=int, default=None, help="drive only the first N routes")
+    p.add_argument("--around-junction", type=float, nargs=2, default=None, metavar=("BEFORE", "AFTER"),
+                   help="drive each leg only from BEFORE metres before its junction decision to AFTER metres "
+                        "after it (default: the whole leg)")
     p.add_argument("--jobs", type=int, default=2, help="parallel runs (default 2)")
     p.add_argument("--engine", choices=("process", "dask"), default="process", help="where the runs go (default process)")
     p.add_argument("--address", default=None, help="with --engine dask: a running scheduler (default: a local cluster)")
@@ -128,7 +131,7 @@ def bench_configs(args: argparse.Namespace) -> list[DriveConfig]:
     """Every run of a bench: routes x models x biases (oracle once per route)."""
     import itertools
 
-    from navviz.drive.routes import parse_nodes, road_graph, route_legs
+    from navviz.drive.routes import around_decision, parse_nodes, plan_route, road_graph, route_legs
 
     per_world = []
     for w in args.world_seeds:
@@ -140,9 +143,14 @@ def bench_configs(args: argparse.Namespace) -> list[DriveConfig]:
     routes = [r for legs in mixed for r in legs if r is not None][:args.max_routes]
     out = []
     for w, leg in routes:
+        span = {}
+        if args.around_junction:
+            graph = road_graph(w, args.layout)
+            start, margin = around_decision(plan_route(graph, leg, w), graph, leg, w, *args.around_junction)
+            span = {"start_m": round(start, 1), "end_margin_m": round(margin, 1)}
         for m in args.models:
             for b in ([0.0] if m == "oracle" else args.gps_bias):
-                out.append(config_from(args, world_seed=w, route=leg, model=m, gps_bias_m=b, seed=args.seed))
+                out.append(config_from(args, world_seed=w, route=leg, model=m, gps_bias_m=b, seed=args.seed, **span))
     return out
 
 

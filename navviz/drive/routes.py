@@ -8,6 +8,8 @@ be planned in that world: ``DriveError`` names the missing road.
 
 from __future__ import annotations
 
+import numpy as np
+
 from navviz.drive.config import DriveError
 from navviz.errors import NavvizError
 from navviz.sim.layout import DEFAULT_LAYOUT, build_procedural_graph
@@ -67,3 +69,23 @@ def route_legs(name: str, nodes_per_leg: int, graph: RoadGraph | None = None, wo
     nodes = parse_nodes(name, graph, world_seed)
     step = nodes_per_leg - 1
     return [";".join(f"{i},{j}" for i, j in nodes[k:k + nodes_per_leg]) for k in range(0, len(nodes) - step, step)]
+
+
+def decision_s_m(path: LanePath, graph: RoadGraph, route: str, world_seed: int) -> float:
+    """Arc length on ``path`` of the route's first junction decision; a leg without one (a bend
+    through a node of two roads) gives its middle node's."""
+    if path.junctions:
+        return float(path.junctions[0].s_m)
+    nodes = parse_nodes(route, graph, world_seed)
+    mid = np.asarray(graph.nodes[nodes[len(nodes) // 2]], float)
+    return float(path.s_m[int(np.argmin(np.linalg.norm(path.xy_m - mid, axis=1)))])
+
+
+def around_decision(path: LanePath, graph: RoadGraph, route: str, world_seed: int, before_m: float,
+                    after_m: float) -> tuple[float, float]:
+    """(start_m, end_margin_m) of a run that drives from ``before_m`` before the route's junction
+    decision to ``after_m`` after it (within the path: 15 m from its start, 25 m from its end)."""
+    s = decision_s_m(path, graph, route, world_seed)
+    start = max(15.0, s - before_m)
+    end = min(path.length_m - 25.0, s + after_m)
+    return start, path.length_m - end
