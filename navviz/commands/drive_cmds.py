@@ -62,6 +62,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--address", default=None, help="with --engine dask: a running scheduler (default: a local cluster)")
     p.add_argument("--sessions", default=None, help="also write every run as a session under this folder")
     p.add_argument("--out", required=True, help="report file, e.g. reports/closed_loop.md")
+    p.add_argument("--notes-file", default=None, metavar="MD",
+                   help="a Markdown file whose text goes into the report (what the figures mean, findings)")
     p.add_argument("--resume", action="store_true",
                    help="keep the runs already in the report's .json that match a run of this bench, do the rest")
     p.set_defaults(func=run_bench_cmd)
@@ -181,6 +183,12 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
              f"`{args.localization}`, time limit {args.max_s:g} s per run; weights "
              f"{'`' + args.weights + '`' if args.weights else 'shipped (navviz/weights)'}, instruction style "
              f"{args.style or 'each model its own'}."]
+
+    if args.notes_file:
+        try:
+            notes.append(Path(args.notes_file).read_text().strip())
+        except OSError as exc:
+            raise DriveError(f"{args.notes_file}: cannot read the notes ({exc.strerror})") from None
 
     def show(row: dict) -> None:
         done.append(row)
