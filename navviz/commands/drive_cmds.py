@@ -65,7 +65,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--notes-file", default=None, metavar="MD",
                    help="a Markdown file whose text goes into the report (what the figures mean, findings)")
     p.add_argument("--resume", action="store_true",
-                   help="keep the runs already in the report's .json that match a run of this bench, do the rest")
+                   help="keep every finished run already in the report's .json, do this bench's runs not among them")
     p.set_defaults(func=run_bench_cmd)
 
 
@@ -171,10 +171,11 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
         import json
 
         old = json.loads(Path(args.out).with_suffix(".json").read_text())
-        done = [r for r in old if r["score"] is not None and DriveConfig.from_dict(r["config"]) in configs]
+        done = [r for r in old if r["score"] is not None]  # every finished run stays in the report
         kept = [DriveConfig.from_dict(r["config"]) for r in done]
+        mine = sum(c in kept for c in configs)
         configs = [c for c in configs if c not in kept]
-        print(f"resuming: {len(done)} runs kept, {len(configs)} to do")
+        print(f"resuming: {len(done)} runs kept ({mine} of this bench), {len(configs)} to do")
     total = len(configs) + len(done)
     cmd = "navviz " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     notes = [f"GPS bias: the drifting bias of the low-cost GPS, standard deviation per axis (plus "
