@@ -197,11 +197,16 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
         figure = f"completion {s['completion_pct']:.0f} %" if s else ""
         print(f"[{len(done)}/{total}] {c['model']} w{c['world_seed']} {c['route']} b{c['gps_bias_m']:g}: "
               f"{row['status']} {figure} ({row['wall_s']:.0f} s)", flush=True)
+        report()  # kept as it goes
+
+    def report() -> None:
         todo = [] if len(done) == total else [f"**Incomplete**: {len(done)} of {total} runs so far."]
-        write_report(done, Path(args.out), cmd, time.perf_counter() - t0, notes + todo, args.jobs)  # kept as it goes
+        write_report(done, Path(args.out), cmd, time.perf_counter() - t0, notes + todo, args.jobs)
 
     run_many(jobs_for(configs, Path(args.sessions) if args.sessions else None), args.jobs, args.engine,
              args.address, show)
+    if not configs:  # a resumed bench with nothing left to run: the report with these notes
+        report()
     print(f"{args.out}: {len(done)} runs in {(time.perf_counter() - t0) / 60:.1f} min")
     return 0
 

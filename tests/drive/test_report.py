@@ -44,3 +44,23 @@ def test_write_report_files(tmp_path) -> None:
     img = cv2.imread(str(tmp_path / "closed_loop.png"))
     assert img is not None and img.shape[0] > 200
     assert len(json.loads((tmp_path / "closed_loop.json").read_text())) == 4
+
+
+def test_resume_keeps_every_finished_run_and_runs_none_twice(tmp_path, capsys) -> None:
+    from navviz.cli import build_parser, main
+    from navviz.commands.drive_cmds import bench_configs
+
+    out = tmp_path / "closed_loop.md"
+    notes = tmp_path / "notes.md"
+    notes.write_text("Notes from a file.")
+    argv = ["drive-bench", "--world-seeds", "0", "--route", "test", "--max-routes", "1", "--models", "geometric",
+            "--gps-bias", "5", "--jobs", "1", "--notes-file", str(notes), "--resume", "--out", str(out)]
+    (cfg,) = bench_configs(build_parser().parse_args(argv))
+    mine = row("geometric", 5.0, 80.0, False, 1, 0.2) | {"config": cfg.to_dict()}
+    other = row("rand_navi", 2.5, 100.0, True, 0, 0.2)  # a run of another bench (another model and bias)
+    out.with_suffix(".json").write_text(json.dumps([mine, other]))
+    assert main(argv) == 0
+    assert "resuming: 2 runs kept (1 of this bench), 0 to do" in capsys.readouterr().out
+    rows = json.loads(out.with_suffix(".json").read_text())
+    assert [r["config"]["model"] for r in rows] == ["geometric", "rand_navi"]
+    assert "Notes from a file." in out.read_text()
