@@ -15,7 +15,7 @@ DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 
 def test_drive_mode_steps_the_closed_loop(app, browser) -> None:  # noqa: F811
-    pg, page = open_page(browser, app, 1280, 900)
+    pg, page = open_page(browser, app, 1280, 1500)
     pg.get_by_text("Drive (closed loop)", exact=True).click()
     choose(pg, "Drive model", "oracle")
     pg.get_by_role("button", name="Start drive", exact=True).click()
@@ -40,7 +40,8 @@ def test_drive_mode_steps_the_closed_loop(app, browser) -> None:  # noqa: F811
     assert w > 300  # the view of the step, not the placeholder, and the page shows it
     pg.wait_for_function(f"() => [...document.images].some(i => i.naturalWidth === {w})")
     index = pg.evaluate(f"() => [...document.images].findIndex(i => i.naturalWidth === {w})")
-    pg.locator("img").nth(index).scroll_into_view_if_needed()
+    pg.locator("img").nth(index).evaluate("i => i.scrollIntoView({block: 'end'})")  # the whole view in the panel
+    pg.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     DOCS.mkdir(exist_ok=True)
     pg.screenshot(path=str(DOCS / "drive-mode.png"))
     pg.close()
