@@ -54,13 +54,18 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="GPS bias levels, standard deviation per axis, metres (default 0 2.5 5)")
     p.add_argument("--seed", type=int, default=0, help="traffic, GPS noise, route drawing (default 0)")
     p.add_argument("--max-routes", type=int, default=None, help="drive only the first N routes")
+    p.add_argument("--around-junction", type=float, nargs=2, default=None, metavar=("BEFORE", "AFTER"),
+                   help="drive each leg only from BEFORE metres before its junction decision to AFTER metres "
+                        "after it (default: the whole leg)")
     p.add_argument("--jobs", type=int, default=2, help="parallel runs (default 2)")
     p.add_argument("--engine", choices=("process", "dask"), default="process", help="where the runs go (default process)")
     p.add_argument("--address", default=None, help="with --engine dask: a running scheduler (default: a local cluster)")
     p.add_argument("--sessions", default=None, help="also write every run as a session under this folder")
     p.add_argument("--out", required=True, help="report file, e.g. reports/closed_loop.md")
+    p.add_argument("--notes-file", default=None, metavar="MD",
+                   help="a Markdown file whose text goes into the report (what the figures mean, findings)")
     p.add_argument("--resume", action="store_true",
-                   help="keep the runs already in the report's .json that match a run of this bench, do the rest")
+                   help="keep every finished run already in the report's .json, do this bench's runs not among them")
     p.set_defaults(func=run_bench_cmd)
 
 
@@ -78,13 +83,25 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate-hz", type=float, default=DriveConfig.rate_hz, help="control and sensor rate (default 10)")
     p.add_argument("--laser-azimuth", type=int, default=DriveConfig.laser_azimuth_steps,
                    help="laser columns per turn (default 1800)")
+    p.add_argument("--weights", default=None, metavar="DIR",
+                   help="a folder of <model>.safetensors (e.g. artifacts/weights-proc) instead of the shipped weights")
+    p.add_argument("--style", choices=("ahead", "whole"), default=None,
+                   help="instruction style (default: the model's own, from the JSON beside its weights; else ahead)")
 
 
 def config_from(args: argparse.Namespace, **over) -> DriveConfig:
+    """The DriveConfig of the shared flags and ``over`` (model, route, bias ...); the style is
+    the model's own unless ``--style`` says otherwise."""
+    from navviz.drive.decide import check_model, model_style
+
     kw = dict(world_seed=args.world_seed, layout=args.layout, localization=args.localization, max_s=args.max_s,
               image_hw=tuple(args.image_hw), rate_hz=args.rate_hz, laser_azimuth_steps=args.laser_azimuth)
     kw |= over
-    return DriveConfig(**kw)
+    model = str(kw.get("model", DriveConfig.model))
+    weights = None if model in BASELINES else args.weights
+    check_model(model, weights)
+    style = args.style or model_style(model, weights)
+    return DriveConfig(**(kw | {"weights": weights, "style": style}))
 
 
 def run_drive_cmd(args: argparse.Namespace) -> int:
@@ -114,14 +131,9 @@ def run_drive_cmd(args: argparse.Namespace) -> int:
 
 def bench_configs(args: argparse.Namespace) -> list[DriveConfig]:
     """Every run of a bench: routes x models x biases (oracle once per route)."""
-    from navviz.drive.decide import check_model
-    from navviz.drive.routes import parse_nodes, route_legs
-
-    for m in args.models:
-        check_model(m)
     import itertools
 
-    from navviz.drive.routes import road_graph
+    from navviz.drive.routes import around_decision, parse_nodes, plan_route, road_graph, route_legs
 
     per_world = []
     for w in args.world_seeds:
@@ -133,12 +145,14 @@ def bench_configs(args: argparse.Namespace) -> list[DriveConfig]:
     routes = [r for legs in mixed for r in legs if r is not None][:args.max_routes]
     out = []
     for w, leg in routes:
+        span = {}
+        if args.around_junction:
+            graph = road_graph(w, args.layout)
+            start, margin = around_decision(plan_route(graph, leg, w), graph, leg, w, *args.around_junction)
+            span = {"start_m": round(start, 1), "end_margin_m": round(margin, 1)}
         for m in args.models:
             for b in ([0.0] if m == "oracle" else args.gps_bias):
-                out.append(DriveConfig(world_seed=w, layout=args.layout, route=leg, model=m, gps_bias_m=b, seed=args.seed,
-                                       localization=args.localization, max_s=args.max_s,
-                                       image_hw=tuple(args.image_hw), rate_hz=args.rate_hz,
-                                       laser_azimuth_steps=args.laser_azimuth))
+                out.append(config_from(args, world_seed=w, route=leg, model=m, gps_bias_m=b, seed=args.seed, **span))
     return out
 
 
@@ -157,16 +171,25 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
         import json
 
         old = json.loads(Path(args.out).with_suffix(".json").read_text())
-        done = [r for r in old if r["score"] is not None and DriveConfig.from_dict(r["config"]) in configs]
+        done = [r for r in old if r["score"] is not None]  # every finished run stays in the report
         kept = [DriveConfig.from_dict(r["config"]) for r in done]
+        mine = sum(c in kept for c in configs)
         configs = [c for c in configs if c not in kept]
-        print(f"resuming: {len(done)} runs kept, {len(configs)} to do")
+        print(f"resuming: {len(done)} runs kept ({mine} of this bench), {len(configs)} to do")
     total = len(configs) + len(done)
     cmd = "navviz " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     notes = [f"GPS bias: the drifting bias of the low-cost GPS, standard deviation per axis (plus "
              f"{DriveConfig.gps_noise_m:g} m white noise, fixes at {DriveConfig.gps_rate_hz:g} Hz); camera "
              f"{args.image_hw[0]}x{args.image_hw[1]}, control at {args.rate_hz:g} Hz, localization "
-             f"`{args.localization}`, time limit {args.max_s:g} s per run."]
+             f"`{args.localization}`, time limit {args.max_s:g} s per run; weights "
+             f"{'`' + args.weights + '`' if args.weights else 'shipped (navviz/weights)'}, instruction style "
+             f"{args.style or 'each model its own'}."]
+
+    if args.notes_file:
+        try:
+            notes.append(Path(args.notes_file).read_text().strip())
+        except OSError as exc:
+            raise DriveError(f"{args.notes_file}: cannot read the notes ({exc.strerror})") from None
 
     def show(row: dict) -> None:
         done.append(row)
@@ -174,11 +197,16 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
         figure = f"completion {s['completion_pct']:.0f} %" if s else ""
         print(f"[{len(done)}/{total}] {c['model']} w{c['world_seed']} {c['route']} b{c['gps_bias_m']:g}: "
               f"{row['status']} {figure} ({row['wall_s']:.0f} s)", flush=True)
+        report()  # kept as it goes
+
+    def report() -> None:
         todo = [] if len(done) == total else [f"**Incomplete**: {len(done)} of {total} runs so far."]
-        write_report(done, Path(args.out), cmd, time.perf_counter() - t0, notes + todo, args.jobs)  # kept as it goes
+        write_report(done, Path(args.out), cmd, time.perf_counter() - t0, notes + todo, args.jobs)
 
     run_many(jobs_for(configs, Path(args.sessions) if args.sessions else None), args.jobs, args.engine,
              args.address, show)
+    if not configs:  # a resumed bench with nothing left to run: the report with these notes
+        report()
     print(f"{args.out}: {len(done)} runs in {(time.perf_counter() - t0) / 60:.1f} min")
     return 0
 
