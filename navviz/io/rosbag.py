@@ -224,8 +224,9 @@ def _camera_laser_pass(st: _Pass2, reader: AnyReader, wr: SessionWriter, opts: R
     lo = -np.inf if opts.start_s is None else t0 + opts.start_s
     hi = np.inf if opts.end_s is None else t0 + opts.end_s
     k, last_cam, topic = -1, -np.inf, cam
+    messages = chunk_messages(reader, conns)
     try:
-        for conn, _, raw in chunk_messages(reader, conns):
+        for conn, _, raw in messages:
             topic = conn.topic
             msg: RosMsg = _deserialize(st, reader, conn, raw)
             t = stamp_s(msg)
@@ -260,6 +261,8 @@ def _camera_laser_pass(st: _Pass2, reader: AnyReader, wr: SessionWriter, opts: R
         if isinstance(exc, ImportInputError):
             raise
         raise ImportInputError(st.path, topic, f"truncated or corrupt bag while reading ({exc!r})") from None
+    finally:
+        messages.close()  # now, not when the collector finds it: its read-ahead thread ends with it
     return k + 1
 
 

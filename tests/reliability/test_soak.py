@@ -42,6 +42,8 @@ MARGIN = {"rss_mib": 120.0, "navviz_threads": 0, "pool_threads": VISER_POOL, "fd
 # behind (~24 MiB) is caught exactly by the page, thread and session-file checks
 HALF_GROWTH_OBJECTS = 500  # the second 10 clients may leave at most this many more Python objects
 # than the first 10 did (measured +8..+28; about 4 pages in flight held ~6,800 more objects)
+PAGE_THREADS = ("navviz-prefetch", "navviz-scan", "navviz-drive", "navviz-refresh", "navviz-player", "navviz-free-page",
+                "navviz-labels")  # the web tool's own threads (not those of other navviz parts earlier tests ran)
 SETTLE_S = 60.0  # how long the server may take to finish the pages' last draws and give everything back
 
 
@@ -49,7 +51,7 @@ def _usage() -> dict[str, float]:
     p = psutil.Process()
     names = [t.name for t in threading.enumerate()]
     pool = sum(n.startswith("ThreadPoolExecutor-") for n in names)
-    return {"rss_mib": round(p.memory_info().rss / 2**20, 1), "navviz_threads": sum(n.startswith("navviz-") for n in names),
+    return {"rss_mib": round(p.memory_info().rss / 2**20, 1), "navviz_threads": sum(n.startswith(PAGE_THREADS) for n in names),
             "pool_threads": pool, "threads": len(names), "fds": p.num_fds(), "session_fds": _session_fds(),
             "py_objects": _py_objects()}
 
@@ -123,9 +125,15 @@ def _pages_alive() -> int:
 
 def _settled(app: App) -> bool:
     """No page registered, no page thread running, the reclaimer done, no Page object left."""
-    if app.pages or not app.reclaimer.idle() or any(t.name.startswith("navviz-") for t in threading.enumerate()):
+    if app.pages or not app.reclaimer.idle() or any(t.name.startswith(PAGE_THREADS) for t in threading.enumerate()):
         return False
     return _pages_alive() == 0
+
+
+def _left(app: App) -> dict:
+    """What keeps the server from settling (for the failure message)."""
+    return {"pages": len(app.pages), "reclaimer_idle": app.reclaimer.idle(), "page_objects": _pages_alive(),
+            "threads": sorted(t.name for t in threading.enumerate() if t.name.startswith("navviz-"))}
 
 
 def _wait(cond, timeout_s: float) -> bool:  # noqa: ANN001
@@ -148,7 +156,7 @@ def test_twenty_clients_leave_nothing_behind(tmp_path: Path) -> None:
     port = app.server.get_port()
     try:
         _run_clients(port, app, 4, 2.0)  # warm-up burst: model, caches, viser's threads
-        assert _wait(lambda: _settled(app), SETTLE_S), "the warm-up pages were not freed"
+        assert _wait(lambda: _settled(app), SETTLE_S), f"the warm-up pages were not freed: {_left(app)}"
         base, warm_pages = _usage(), app.pages_closed
         t0, peak_pages, settled, halves = time.monotonic(), 0, True, []
         for _ in range(2):  # two halves: what one half leaves, the other must not add to
