@@ -112,7 +112,7 @@ def _chunks_ahead(r1: Reader1, order: list[int], ahead: int = 3) -> Generator[by
         reader.join()
 
 
-def chunk_messages(reader: AnyReader, conns: Collection[Connection]) -> Iterator[tuple[Connection, int, bytes | memoryview]]:
+def chunk_messages(reader: AnyReader, conns: Collection[Connection]) -> Generator[tuple[Connection, int, bytes | memoryview], None, None]:
     """``(connection, time_ns, raw)`` of ``conns`` in time order, like ``AnyReader.messages``;
     ``raw`` is a zero-copy view into its chunk's data (read once, kept alive by the views)."""
     r1 = _ros1(reader)
