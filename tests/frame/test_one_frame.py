@@ -54,7 +54,9 @@ def test_web_tool_rerun_and_evaluation_agree(drive: tuple[Path, Path], tmp_path:
     (row,) = [r for r in rec.rows if r["frame"] == frame and r["model"] == name and r["condition"] == "precise"]
     # the web tool, with the instruction centred on the precise pose
     ctx = DriveContext.open(session)
-    label = LabelCache(session, lambda f: None).compute_now(frame)
+    labels = LabelCache(session, lambda f: None)
+    label = labels.compute_now(frame)
+    labels.stop()  # its worker thread ends (left running, it outlived the test)
     page = compute_frame(ctx, frame, PageProbe(variant=name, centre="pose"), label).metrics
     # the export, read back from the .rrd
     out = tmp_path / "one.rrd"
