@@ -22,23 +22,14 @@ from uihelpers import (  # noqa: F401
     choose,
     open_page,
     sessions_root,
+    wait_for,
     wait_for_new_page,
+    wait_idle,
 )
 
 pytestmark = pytest.mark.slow
 
 
-def wait_for(cond, timeout_s: float = 60.0) -> None:  # noqa: ANN001
-    t0 = time.time()
-    while not cond():
-        if time.time() - t0 > timeout_s:
-            raise AssertionError("condition not reached in time")
-        time.sleep(0.05)
-
-
-def wait_idle(page, timeout_s: float = 60.0) -> None:  # noqa: ANN001
-    """Until the refresher has drawn the newest state."""
-    assert page.refresher.wait_drawn(page.state.revision, timeout_s)
 
 
 def shot(locator) -> np.ndarray:  # noqa: ANN001

@@ -9,25 +9,17 @@ Each test drives one tab of Debian's Chromium (Playwright) on a drive written he
 from __future__ import annotations
 
 import io
-import time
 from collections.abc import Iterator
 
 import numpy as np
 import pytest
 from PIL import Image
-from uihelpers import ARTIFACTS, app, browser, choose, open_page, sessions_root  # noqa: F401
+from uihelpers import ARTIFACTS, app, browser, choose, open_page, sessions_root, wait_for  # noqa: F401
 
 from navviz.ui.panels import scene
 
 pytestmark = pytest.mark.slow
 
-
-def wait_for(cond, timeout_s: float = 60.0) -> None:  # noqa: ANN001
-    t0 = time.time()
-    while not cond():
-        if time.time() - t0 > timeout_s:
-            raise AssertionError("condition not reached in time")
-        time.sleep(0.05)
 
 
 def animation_frames(pg, n: int) -> None:  # noqa: ANN001

@@ -8,7 +8,6 @@ Each test drives one tab of Debian's Chromium (Playwright) on sessions written h
 from __future__ import annotations
 
 import io
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -17,7 +16,7 @@ import numpy as np
 import pytest
 from factories import tiny_calibration, write_tiny_session
 from PIL import Image
-from uihelpers import ARTIFACTS, browser, choose, free_port, open_page, wait_for_new_page  # noqa: F401
+from uihelpers import ARTIFACTS, browser, choose, free_port, open_page, wait_for, wait_for_new_page, wait_idle  # noqa: F401
 
 from navviz.ui.app import App, build_app
 
@@ -25,16 +24,6 @@ pytestmark = pytest.mark.slow
 GREEN, MAGENTA = (0, 160, 0), (200, 0, 200)
 
 
-def wait_for(cond, timeout_s: float = 60.0) -> None:  # noqa: ANN001
-    t0 = time.time()
-    while not cond():
-        if time.time() - t0 > timeout_s:
-            raise AssertionError("condition not reached in time")
-        time.sleep(0.05)
-
-
-def wait_idle(page, timeout_s: float = 60.0) -> None:  # noqa: ANN001
-    assert page.refresher.wait_drawn(page.state.revision, timeout_s), "the tab stopped drawing"
 
 
 def edge_point_vehicle_m(h: int = 314, w: int = 648) -> np.ndarray:

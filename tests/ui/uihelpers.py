@@ -153,3 +153,17 @@ class HoldingRelay:
     def close(self) -> None:
         self._closed = True
         self.listener.close()
+
+
+def wait_for(cond, timeout_s: float = 60.0) -> None:  # noqa: ANN001
+    """Poll ``cond()`` until it is true; fail after ``timeout_s``."""
+    t0 = time.time()
+    while not cond():
+        if time.time() - t0 > timeout_s:
+            raise AssertionError("condition not reached in time")
+        time.sleep(0.05)
+
+
+def wait_idle(page, timeout_s: float = 60.0) -> None:  # noqa: ANN001
+    """Until the refresher has drawn the newest state."""
+    assert page.refresher.wait_drawn(page.state.revision, timeout_s), "the tab stopped drawing"
