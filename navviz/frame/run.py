@@ -176,6 +176,20 @@ def predict_paths(stages: FrameStages, frame: int, probes: Sequence[Probe]) -> l
     return [got[_prob_key(frame, p)] for p in probes]
 
 
+class CpuLaps:
+    """Thread-CPU milliseconds per named part: ``lap(part)`` charges the time since the last lap
+    (or creation) to ``part``; ``ms`` holds them (the per-stage figures of FrameProducts and the page)."""
+
+    def __init__(self) -> None:
+        self.ms: dict[str, float] = {}
+        self._c = time.thread_time()
+
+    def lap(self, part: str) -> None:
+        now = time.thread_time()
+        self.ms[part] = 1000.0 * (now - self._c)
+        self._c = now
+
+
 def frame_metrics(region: np.ndarray, label: PathLabel | None, cost_map: CostMap | None,
                   nll_futures: Mapping[float, np.ndarray], calibration: Calibration,
                   seen: np.ndarray | None = None) -> dict[str, float]:
@@ -206,14 +220,8 @@ def run_frame(stages: FrameStages, frame: int, probe: Probe, label: PathLabel | 
     """``frame`` through every stage for ``probe``; ``label`` is the frame's weak label when
     the caller has it (``stages.label(frame)``; the web tool computes it off the redraw),
     for the label metrics; ``plan=False`` skips the planner (the evaluation does not plan)."""
-    cpu: dict[str, float] = {}
-    c = time.thread_time()
-
-    def lap(part: str) -> None:
-        nonlocal c
-        now = time.thread_time()
-        cpu[part] = 1000.0 * (now - c)
-        c = now
+    laps = CpuLaps()
+    cpu, lap = laps.ms, laps.lap
 
     inputs = frame_inputs(stages, frame)
     lap("read")

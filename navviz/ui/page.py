@@ -33,6 +33,7 @@ import numpy as np
 
 from navviz.errors import NavvizError
 from navviz.frame import Predictors
+from navviz.frame.run import CpuLaps
 from navviz.labels import PathLabel
 from navviz.session import Session
 from navviz.ui import editor, route_edit
@@ -332,14 +333,8 @@ class Page:
         if res is not None and state.playing:
             self._prefetch(state)
         t_push = time.perf_counter()
-        cpu: dict[str, float] = {}
-        c = time.thread_time()
-
-        def lap(part: str) -> None:
-            nonlocal c
-            now = time.thread_time()
-            cpu[part] = 1000.0 * (now - c)
-            c = now
+        laps = CpuLaps()
+        cpu, lap = laps.ms, laps.lap
 
         with self.client.atomic():
             sessions.update(self.h.sessions, state)
