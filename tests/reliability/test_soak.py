@@ -5,7 +5,8 @@ right after its handshake, often before its page is built (a tab closed while lo
 others stay until a new page exists and a little longer. The 20 come in two halves of 10; after
 each, no page, page thread or session file is left, RSS, threads and open files are back within a
 stated margin of the baseline (measured after a warm-up burst, when the model, caches and viser's
-pool are loaded), and the second half adds (almost) nothing to what the first left.
+pool are loaded), and the second half adds (almost) nothing to what the first left. The server
+runs in a fresh interpreter, so what is measured is the web tool's alone, not earlier tests' heap.
 Real viser handshakes with the page's own Origin.
 """
 
@@ -14,6 +15,8 @@ from __future__ import annotations
 import gc
 import json
 import os
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -149,14 +152,15 @@ def _within(now: dict, base: dict) -> bool:
     return all(now[k] - base[k] <= MARGIN[k] for k in MARGIN) and now["session_fds"] == 0
 
 
-def test_twenty_clients_leave_nothing_behind(tmp_path: Path) -> None:
-    root = tmp_path / "sessions"
+def soak(root: Path) -> dict:
+    """The soak itself, on a tiny session under ``root``: what it measured, as a JSON-able dict."""
     write_tiny_session(root / "drive", frames=20, h=96, w=192)
     app = build_app(root, "drive", port=0)
     port = app.server.get_port()
     try:
         _run_clients(port, app, 4, 2.0)  # warm-up burst: model, caches, viser's threads
-        assert _wait(lambda: _settled(app), SETTLE_S), f"the warm-up pages were not freed: {_left(app)}"
+        if not _wait(lambda: _settled(app), SETTLE_S):
+            return {"warm_up_left": _left(app)}
         base, warm_pages = _usage(), app.pages_closed
         t0, peak_pages, settled, halves = time.monotonic(), 0, True, []
         for _ in range(2):  # two halves: what one half leaves, the other must not add to
@@ -165,17 +169,36 @@ def test_twenty_clients_leave_nothing_behind(tmp_path: Path) -> None:
             settled = _wait(lambda: _settled(app), SETTLE_S) and settled
             halves.append(_usage())
         (mid, after), soak_s = halves, time.monotonic() - t0
+        left = _left(app)
     finally:
         app.stop()
-    result = {"clients": CLIENTS, "over_s": OVER_S, "soak_s": round(soak_s, 1), "peak_pages": peak_pages,
-              "baseline": base, "peak": peak, "mid": mid, "after": after, "margin": MARGIN,
-              "half_growth_objects": HALF_GROWTH_OBJECTS,
-              "pages_closed": app.pages_closed - warm_pages,
-              "reclaimer_passes": app.reclaimer.passes, "load_avg": os.getloadavg()}
+    return {"clients": CLIENTS, "over_s": OVER_S, "soak_s": round(soak_s, 1), "peak_pages": peak_pages,
+            "baseline": base, "peak": peak, "mid": mid, "after": after, "margin": MARGIN,
+            "half_growth_objects": HALF_GROWTH_OBJECTS, "settled": settled, "left": left,
+            "pages_closed": app.pages_closed - warm_pages,
+            "reclaimer_passes": app.reclaimer.passes, "load_avg": os.getloadavg()}
+
+
+def test_twenty_clients_leave_nothing_behind(tmp_path: Path) -> None:
+    # A fresh interpreter runs the server and its clients, so RSS, threads and open files are
+    # the web tool's alone: inside the whole suite the process already holds ~1.3 GB from earlier
+    # tests, and the allocator's reuse of that heap swamped the margin (+195 MiB measured).
+    tests_dir = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tests_dir), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, __file__, str(tmp_path / "sessions")], env=env, capture_output=True,
+                          text=True, timeout=SETTLE_S * 3 + OVER_S + 300)
+    assert proc.returncode == 0, f"the soak process failed (exit {proc.returncode}):\n{proc.stderr[-4000:]}"
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
     print(json.dumps(result))
+    assert "warm_up_left" not in result, f"the warm-up pages were not freed: {result}"
     if os.environ.get("NAVVIZ_RELIABILITY_OUT"):
         Path(os.environ["NAVVIZ_RELIABILITY_OUT"]).with_name("soak.json").write_text(json.dumps(result, indent=1))
     assert result["pages_closed"] >= CLIENTS // 2, result  # pages were really built (and freed)
-    assert settled, result  # every page closed, its threads ended, nothing keeps it alive
+    assert result["settled"], result  # every page closed, its threads ended, nothing keeps it alive
+    mid, after, base = result["mid"], result["after"], result["baseline"]
     assert _within(mid, base) and _within(after, base), result
     assert after["py_objects"] - mid["py_objects"] <= HALF_GROWTH_OBJECTS, result  # no growth per client
+
+
+if __name__ == "__main__":  # the child process of the test above
+    print(json.dumps(soak(Path(sys.argv[1]))))
