@@ -47,6 +47,7 @@ from uihelpers import CHROMIUM, CHROMIUM_ARGS, choose, free_port, open_page  # n
 from navviz.frame import FrameCache  # noqa: E402
 from navviz.ui.app import build_app  # noqa: E402
 from navviz.ui.pipeline import compute_frame  # noqa: E402
+from navviz.ui.state import MAX_PUSH_HZ  # noqa: E402
 
 
 def pct(v: list[float], q: float) -> float:
@@ -194,6 +195,8 @@ def main() -> int:
         print(f"drawing + sending the views (part of each redraw): wall p50 {pct(push, 50):.1f} ms")
         print(f"predictor forward: {forward_baseline(page)}")
         choose(pg, "Speed", "8x")
+        page.player.max_push_hz = float("inf")  # every frame pushed: how fast the server draws (the
+        # browser's playback skips frames above navviz.ui.state.MAX_PUSH_HZ; measured in the page below)
         n0, t0, c0 = page.meter.frames_played, time.time(), len(page.meter.redraw_cpu_ms)
         comp0, push0, hits0, proc0 = len(page.meter.compute_cpu_ms), len(page.meter.push_cpu_ms), page.meter.prefetch_hits, time.process_time()
         pg.get_by_role("button", name="Play").click()
@@ -210,6 +213,7 @@ def main() -> int:
               f"load average {os.getloadavg()[0]:.1f}")
         print(f"playback stage split, CPU ms p50 -- compute: {stage_split(list(page.meter.compute_cpu_ms)[comp0:])}")
         print(f"playback stage split, CPU ms p50 -- drawing + sending: {stage_split(list(page.meter.push_cpu_ms)[push0:])}")
+        page.player.max_push_hz = MAX_PUSH_HZ
         # what the user sees: measured in the page (bench/painted.py), every view on
         pg.get_by_text("Overlays", exact=True).click()
         pg.get_by_label("Laser points projected", exact=True).check()

@@ -70,7 +70,8 @@ def click_to_paint(pg, page, n: int, timeout_s: float = 30.0) -> list[float]:  #
 
 
 def playback_rates(pg, page, speed: str, seconds: float) -> tuple[float, float]:  # noqa: ANN001
-    """(camera images painted per second, frames the server drew per second) while playing at ``speed``."""
+    """(camera images painted per second, frames the server drew per second) while playing at ``speed``
+    (above navviz.ui.state.MAX_PUSH_HZ frames a second, playback draws every k-th frame)."""
     from uihelpers import choose
 
     choose(pg, "Speed", speed)

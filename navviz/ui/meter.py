@@ -34,6 +34,7 @@ class Meter:
     compute_cpu_ms: deque[dict[str, float]] = field(default_factory=_splits)  # stage CPU times per computed result
     prefetch_hits: int = 0  # results playback found computed ahead
     frames_played: int = 0  # frames the player stepped to and saw drawn
+    frames_advanced: int = 0  # frames of drive playback moved through (skipped ones too)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def redraw(self, wall_ms: float, latency_ms: float, cpu_ms: float) -> None:
@@ -55,6 +56,9 @@ class Meter:
         with self._lock:
             self.prefetch_hits += 1
 
-    def played(self) -> None:
+    def played(self, frames: int = 1) -> None:
+        """Playback drew one frame, ``frames`` frames on from the last (more than 1 when fast
+        playback skips frames)."""
         with self._lock:
             self.frames_played += 1
+            self.frames_advanced += frames

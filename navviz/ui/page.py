@@ -226,7 +226,8 @@ class Page:
             label = self.labels.peek(frame)
             ctx = self.state.ctx
             if ctx is not None:
-                self.labels.want(min(frame + self.LABEL_LEAD_FRAMES, ctx.session.num_frames - 1))
+                ahead = self.LABEL_LEAD_FRAMES * self.player.step(recording=False)  # (in frames shown)
+                self.labels.want(min(frame + ahead, ctx.session.num_frames - 1))
         else:
             label = self.labels.get(frame)
         error = self.labels.error(frame)
@@ -272,8 +273,8 @@ class Page:
         return self._compute(ctx, state.frame, state.probe, label, error, key)
 
     def _prefetch(self, state: AppState) -> None:
-        """While playing: compute the next frame on the worker while this one is pushed."""
-        ctx, nxt = state.ctx, state.frame + 1
+        """While playing: compute the next frame shown on the worker while this one is pushed."""
+        ctx, nxt = state.ctx, state.frame + self.player.step(state.speed, state.recording)
         if ctx is None or nxt >= ctx.session.num_frames:
             return
         if state.recording and self.labels is not None and not self.labels.has(nxt):

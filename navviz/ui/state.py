@@ -180,15 +180,38 @@ class Refresher:
         self.state.wake.set()
 
 
+# Playback pushes at most this many frames a second. Faster playback (4x, 8x of a 10 Hz camera)
+# skips frames instead: the browser cannot paint 40 camera images a second (headless Chromium on
+# 2 cores painted 0.8 a second while the server pushed 37.5, and queued the rest), and the time
+# shown still runs at the chosen speed. A recording never skips (it carries every frame).
+MAX_PUSH_HZ = 10.0
+
+
+def play_step(rate_hz: float, speed: float, recording: bool = False, max_push_hz: float = MAX_PUSH_HZ) -> int:
+    """Frames playback advances per push: 1 up to ``max_push_hz`` frames a second, more above."""
+    if recording or not np.isfinite(max_push_hz):
+        return 1
+    return max(1, int(np.ceil(rate_hz * speed / max_push_hz - 1e-9)))
+
+
 class Player:
-    """Playback: while ``state.playing``, steps one frame per 1 / (rate * speed) seconds,
-    never faster than the page can draw (it waits for each frame to be drawn)."""
+    """Playback: while ``state.playing``, advances ``play_step`` frames per push and pushes
+    every ``step / (rate * speed)`` seconds, never faster than the page can draw (it waits
+    for each pushed frame to be drawn)."""
 
     def __init__(self, state: AppState, refresher: Refresher, rate_hz: Callable[[], float]) -> None:
         self.state, self.refresher, self.rate_hz = state, refresher, rate_hz
+        self.max_push_hz = MAX_PUSH_HZ  # (inf: push every frame; bench_ui.py measures drawing so)
         self._stop = False
         self.thread = threading.Thread(target=self._run, name="navviz-player", daemon=True)
         self.thread.start()
+
+    def step(self, speed: float | None = None, recording: bool | None = None) -> int:
+        """The frames a push advances at ``speed`` (default: the state's; the page prefetches
+        the frame that far on)."""
+        speed = self.state.speed if speed is None else speed
+        recording = self.state.recording if recording is None else recording
+        return play_step(self.rate_hz(), speed, recording, self.max_push_hz)
 
     def _run(self) -> None:
         while not self._stop:
@@ -201,11 +224,12 @@ class Player:
                 if self.state.frame >= last:
                     self.state.set(playing=False)
                     continue
-                self.state.set(frame=self.state.frame + 1)
+                step = min(self.step(), last - self.state.frame)
+                self.state.set(frame=self.state.frame + step)
                 rev = self.state.revision
             self.refresher.wait_drawn(rev, timeout_s=5.0)
-            self.refresher.meter.played()
-            period = 1.0 / max(self.rate_hz() * self.state.speed, 1e-3)
+            self.refresher.meter.played(step)
+            period = step / max(self.rate_hz() * self.state.speed, 1e-3)
             time.sleep(max(0.0, period - (time.perf_counter() - t0)))
 
     def stop(self) -> None:

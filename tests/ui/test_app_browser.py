@@ -333,12 +333,16 @@ def test_frame_typed_during_playback_survives_the_crossing(app, browser) -> None
         wait_for(lambda: frame_slider_value(pg) == 0)
         typed = 1
         relay.hold()
+        time.sleep(0.3)  # what the browser sent before the hold (its echo of the first push of the
+        wait_idle(page)  # slider, once seen in CI) reaches the server now, and is not this test's edit
+        edits.clear()
         box.fill(str(typed))
         box.press("Enter")
         wait_for(lambda: relay.held_bytes() > 0)
         page.state.set(speed=0.5, playing=True)  # 5 frames/s: the next frames' pushes ...
         wait_for(lambda: frame_slider_value(pg) >= 2)  # ... reach the browser after the typed frame left it
-        assert page.state.playing and not edits, "the typed frame is held, the server has not seen it"
+        assert page.state.playing and not edits, ("the typed frame is held, the server has not seen it",
+                                                  page.state.playing, edits)
         relay.release()
         wait_for(lambda: edits and not page.state.playing)
         assert edits[0] == typed, "the typed frame reached the server first and paused playback"
