@@ -70,10 +70,11 @@ def tables(rec: Records, cfg: EvalConfig) -> dict[str, Any]:
                        "misses": [{k: r[k] for k in ("session", "frame", "told", "went")} for r in rows if not r["ok"]]}
     sizes = list(dict.fromkeys(r["input_hw"] for r in rec.ceiling))
     ceiling = {hw: _path_row([r for r in rec.ceiling if r["input_hw"] == hw]) for hw in sizes}
-    frames = len({(r["frame"]) for r in rec.rows})
+    frames = len({(r["session"], r["frame"]) for r in rec.rows})  # (frame numbers repeat across drives)
     out = {"frames": frames, "models": models, "table_I": t1, "ceiling": ceiling, "cover_misses": misses,
            "table_II": t2, "table_III": t3, "table_III_gps": t3_gps, "iou_vs_gps_error": curve, "compliance": comp,
-           "config": {"stride": cfg.stride, "seed": cfg.seed, "threshold": cfg.threshold}}
+           "config": {"stride": cfg.stride, "seed": cfg.seed, "threshold": cfg.threshold},
+           "sessions": list(dict.fromkeys(r["session"] for r in rec.rows))}
     if cfg.honest:
         out.update(honest_tables(models, sel, rec.default_model, cfg))
     return out

@@ -104,3 +104,14 @@ def test_honest_evaluation_runs_every_predictor_through_run_frame(tiny_drive: Pa
     precise = {r["model"]: r for r in rec.rows if r["condition"] == "precise" and r["frame"] == gps_only[0]["frame"]}
     geo_gps = next(r for r in gps_only if r["model"] == GEOMETRIC and r["frame"] == gps_only[0]["frame"])
     assert geo_gps["iou"] != precise[GEOMETRIC]["iou"]  # placed with the GPS fix, not the precise pose
+
+
+def test_frames_of_two_drives_are_counted_apart(tiny_drive: Path, tmp_path: Path) -> None:
+    """Frame numbers repeat across drives: the report counts (drive, frame) pairs and names the drives."""
+    other = simulate(SimConfig(route="demo", frames=60, image_hw=(96, 192), laser_azimuth_steps=360, cars=1,
+                               cyclists=0, pedestrians=1, drive_seed=4), tmp_path / "other_demo")
+    cfg = EvalConfig(stride=20, gps_errors_m=(0.0,), curve_errors_m=(0.0,))
+    one = tables(evaluate_sessions([tiny_drive], {"tiny": _tiny_model()}, cfg), cfg)
+    both = tables(evaluate_sessions([tiny_drive, other], {"tiny": _tiny_model()}, cfg), cfg)
+    assert one["frames"] == 5 and both["frames"] == 5 + 3, (one["frames"], both["frames"])
+    assert both["sessions"] == ["tiny_demo", "other_demo"]
