@@ -70,7 +70,7 @@ sessions/proc_test_%/manifest.json: | $(STAMP)
 STYLE ?= ahead
 WEIGHTS ?=
 evaluate-proc: $(STAMP) $(addsuffix /manifest.json,$(PROC_TEST))
-	$(BIN)/navviz evaluate --sessions $(PROC_TEST) --stride 10 --honest --style $(STYLE) \
+	$(BIN)/navviz evaluate --sessions $(PROC_TEST) --stride 40 --honest --style $(STYLE) \
 		$(if $(WEIGHTS),--weights $(WEIGHTS)) --out reports/proc_test_$(STYLE).md
 
 bench: $(STAMP)

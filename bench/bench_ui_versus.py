@@ -64,11 +64,11 @@ def readout_frame(pg) -> int:  # noqa: ANN001
     return int(got)
 
 
-def open_tab(browser, port: int, image_hw: tuple[int, int], laser_overlay: bool):  # noqa: ANN001, ANN201
+def open_tab(browser, port: int, image_hw: tuple[int, int], laser_overlay: bool, query: str = ""):  # noqa: ANN001, ANN201
     pg = browser.new_page(viewport={"width": 1600, "height": 1000})
     pg.set_default_timeout(120_000)
     painted.install_early(pg, image_hw)
-    pg.goto(f"http://127.0.0.1:{port}")
+    pg.goto(f"http://127.0.0.1:{port}" + (f"/?{query}" if query else ""))
     pg.wait_for_function("() => window.__nv && window.__nv.painted.length > 0", timeout=180_000)
     close = pg.locator("button.mantine-Notification-closeButton")
     if close.count():
@@ -111,7 +111,7 @@ def play(pg, speed: str, seconds: float) -> tuple[float, float]:  # noqa: ANN001
 
 def measure(browser, port: int, image_hw: tuple[int, int], args: argparse.Namespace) -> dict:  # noqa: ANN001
     start, steps, seconds = args.frame, args.steps, args.play_s
-    pg = open_tab(browser, port, image_hw, args.laser_overlay)
+    pg = open_tab(browser, port, image_hw, args.laser_overlay, args.query)
     slider_box = pg.locator("[role=slider]").first.locator(
         "xpath=ancestor::div[.//input[not(@type='hidden')]][1]//input[not(@type='hidden')]").first
     slider_box.fill(str(start))
@@ -137,6 +137,7 @@ def main() -> int:
     ap.add_argument("--play-s", type=float, default=8.0)
     ap.add_argument("--frame", type=int, default=100, help="frame each round starts at")
     ap.add_argument("--laser-overlay", action="store_true", help="also project the laser into the camera view")
+    ap.add_argument("--query", default="", help="URL query for both pages, e.g. fixedDpr=0.5 (viser's render resolution)")
     args = ap.parse_args()
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # stopped: the finally below stops both servers
     sys.path.insert(0, str(ROOT))

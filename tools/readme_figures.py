@@ -152,6 +152,28 @@ def render_headline(rep: dict[str, Any], src: str) -> str:
     return "\n".join([head, "", *_table(rep, src, columns)]) + "\n"
 
 
+def render_honest(rep: dict[str, Any], src: str) -> str:
+    """The honest evaluation's table (``navviz evaluate --honest``): every model beside the
+    trivial baselines, precise pose and GPS-only, the normalised likelihood with its chance."""
+    columns = [
+        Column("IOU % precise", _field("table_I", "iou_pct")),
+        Column("IOU % GPS-only", _field("gps_only", "iou_pct")),
+        Column("cover_rate %", _field("table_I", "cover_rate_pct")),
+        Column("nll_norm 5 m", _field("table_III_norm", "precise", "nll_norm_5m", nd=2)),
+        Column("junctions followed % (probes; 95 % interval)", _compliance),
+    ]
+    stride = (rep.get("config") or {}).get("stride")
+    chance = rep.get("chance_nll_norm") or {}
+    ceiling = next(iter((rep.get("ceiling") or {}).values()), {})
+    md = Path(src).with_suffix(".md").as_posix()
+    drives = ", ".join(f"`{d}`" for d in rep.get("sessions") or [Path(src).stem])  # (the drives it read)
+    head = (f"[`{md}`]({md}): {rep.get('frames', '?')} frames (every {stride}th) of {drives}, "
+            f"`{rep.get('instruction_style', '?')}` instructions. nll_norm at 5 m (lower is better): chance "
+            f"{_num(chance.get('5m', float('nan')), 2)}. "
+            f"Ceiling at the network's input: IOU {_num(ceiling.get('iou_pct', float('nan')), 1)} %.")
+    return "\n".join([head, "", *_table(rep, src, columns)]) + "\n"
+
+
 def render_bench(rep: dict[str, Any], src: str) -> str:
     """The benchmark table from a list of measured rows (``reports/benchmarks.json``)."""
     rows = rep.get("rows")
@@ -168,7 +190,8 @@ def render_bench(rep: dict[str, Any], src: str) -> str:
     return "\n".join(([note, ""] if note else []) + lines) + "\n"
 
 
-RENDERERS: dict[str, Callable[[dict[str, Any], str], str]] = {"headline": render_headline, "bench": render_bench}
+RENDERERS: dict[str, Callable[[dict[str, Any], str], str]] = {"headline": render_headline, "honest": render_honest,
+                                                               "bench": render_bench}
 
 
 def _load(src: str, root: Path) -> dict[str, Any]:

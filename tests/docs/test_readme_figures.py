@@ -34,6 +34,20 @@ def test_every_report_number_in_the_headline_is_the_reports(tmp_path: Path) -> N
             assert line.split("|")[-2].strip().startswith(f"{rep['compliance'][m]['pct']:.1f} (")
 
 
+def test_every_number_in_the_honest_block_is_the_reports() -> None:
+    """The README's honest table (procedural test worlds): precise and GPS-only IOU, nll_norm
+    and compliance of each model, read independently from the JSON."""
+    rep = json.loads((ROOT / "reports/proc_test_ahead.json").read_text())
+    block = rf.render_honest(rep, "reports/proc_test_ahead.json")
+    assert f"chance {rep['chance_nll_norm']['5m']:.2f}." in block
+    for m in rep["models"]:
+        cells = [c.strip() for c in next(ln for ln in block.splitlines() if ln.startswith(f"| `{m}` |")).split("|")]
+        assert cells[2] == f"{rep['table_I'][m]['iou_pct']:.1f}" and cells[3] == f"{rep['gps_only'][m]['iou_pct']:.1f}"
+        assert cells[5] == f"{rep['table_III_norm'][m]['precise']['nll_norm_5m']:.2f}"
+        if m in rep["compliance"]:
+            assert cells[6].startswith(f"{rep['compliance'][m]['pct']:.1f} ({rep['compliance'][m]['probes']};")
+
+
 def _repo_with_report(tmp_path: Path, rep: dict) -> Path:
     (tmp_path / "reports").mkdir()
     (tmp_path / "reports/r.json").write_text(json.dumps(rep))
