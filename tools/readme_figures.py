@@ -164,7 +164,7 @@ def render_honest(rep: dict[str, Any], src: str) -> str:
     ]
     stride = (rep.get("config") or {}).get("stride")
     chance = rep.get("chance_nll_norm") or {}
-    ceiling = next(iter((rep.get("ceiling") or {}).values()), {})
+    ceiling: dict[str, Any] = next(iter((rep.get("ceiling") or {}).values()), {})
     md = Path(src).with_suffix(".md").as_posix()
     drives = ", ".join(f"`{d}`" for d in rep.get("sessions") or [Path(src).stem])  # (the drives it read)
     head = (f"[`{md}`]({md}): {rep.get('frames', '?')} frames (every {stride}th) of {drives}, "
