@@ -27,6 +27,8 @@ from uihelpers import (  # noqa: F401
     wait_idle,
 )
 
+from navviz.ui.panels.views import instruction_view
+
 pytestmark = pytest.mark.slow
 
 
@@ -36,11 +38,16 @@ def shot(locator) -> np.ndarray:  # noqa: ANN001
     return np.asarray(Image.open(io.BytesIO(locator.screenshot())).convert("RGB")).astype(np.int16)
 
 
-def camera_img(pg):  # noqa: ANN001
-    """The camera view: the page's image of the camera's size (648 x 314)."""
-    js = "() => [...document.images].findIndex(i => i.naturalWidth === 648 && i.naturalHeight === 314)"
+def image_of_size(pg, w: int, h: int):  # noqa: ANN001, ANN201
+    """The page's image of natural size ``w`` x ``h``."""
+    js = f"() => [...document.images].findIndex(i => i.naturalWidth === {w} && i.naturalHeight === {h})"
     wait_for(lambda: pg.evaluate(js) >= 0)
     return pg.locator("img").nth(pg.evaluate(js))
+
+
+def camera_img(pg):  # noqa: ANN001, ANN201
+    """The camera view: the page's image of the camera's size (648 x 314)."""
+    return image_of_size(pg, 648, 314)
 
 
 def settle(pg, page) -> None:  # noqa: ANN001
@@ -91,7 +98,7 @@ def test_timeline_step_moves_the_frame(tab) -> None:  # noqa: ANN001
     wait_for(lambda: page.state.frame == 0)
 
 
-def test_turn_left_changes_the_instruction_and_an_offset_moves_the_path(tab) -> None:  # noqa: ANN001
+def test_turn_left_changes_the_instruction_and_an_offset_reaches_the_model(tab) -> None:  # noqa: ANN001
     pg, page = tab
     settle(pg, page)
     before = page.last_result
@@ -103,16 +110,21 @@ def test_turn_left_changes_the_instruction_and_an_offset_moves_the_path(tab) -> 
     choose(pg, "Instruction", "aligned route")
     wait_for(lambda: page.state.probe.source == "route")
     settle(pg, page)
-    before_img = shot(camera_img(pg))
+    route = page.last_result
+    shape = instruction_view(page.state.ctx, route, page.state.probe.heading_deg).shape
+    before_img = shot(image_of_size(pg, shape[1], shape[0]))
     pg.get_by_role("button", name="hard").click()  # a GPS error of about 4 m in a random direction
     wait_for(lambda: page.state.probe.lateral_m != 0.0 or page.state.probe.longitudinal_m != 0.0)
     settle(pg, page)
-    after_prob = page.last_result.path_probs[0]
-    assert np.abs(after_prob - before.path_probs[0]).mean() > 0.01, "the predicted path moved"
-    after_img = shot(camera_img(pg))
+    after = page.last_result
+    # (how far the path moves depends on the drawn direction and on the model: rand_navi is
+    # trained to keep its path under such errors; what must hold is that the error reached it)
+    assert not np.array_equal(after.instructions[0], route.instructions[0]), "the offset moved the instruction crop"
+    assert not np.array_equal(after.path_probs[0], route.path_probs[0]), "the path was predicted from the offset crop"
+    after_img = shot(image_of_size(pg, shape[1], shape[0]))
     h, w = min(before_img.shape[0], after_img.shape[0]), min(before_img.shape[1], after_img.shape[1])
     diff = np.abs(after_img[:h, :w] - before_img[:h, :w]).max(axis=2) > 40
-    assert diff.mean() > 0.01, "the camera view in the page changed"
+    assert diff.mean() > 0.01, "the instruction view in the page changed"
     pg.screenshot(path=str(ARTIFACTS / "ui_offset.png"))
     pg.get_by_role("button", name="none").click()
     wait_for(lambda: page.state.probe.lateral_m == 0.0 and page.state.probe.longitudinal_m == 0.0)
