@@ -55,14 +55,16 @@ def _frames_in(rrd: Path) -> int:
 def test_kill_during_export_rrd_keeps_old_or_new(forkserver: ForkServer, base_session: Path, tmp_path: Path) -> None:
     out = tmp_path / "x.rrd"
     old = ["export-rrd", str(base_session), "--frames", "0:2", "--sensors-only", "--out", str(out)]
-    new = ["export-rrd", str(base_session), "--frames", "0:8", "--laser-stride", "4", "--out", str(out)]
+    # the new file: every frame, every laser point, so that writing it lasts long enough for the
+    # 5 ms polls to catch each kill point (8 frames at stride 4 ended before 2 of 4 on an idle machine)
+    new = ["export-rrd", str(base_session), "--frames", "0:20", "--laser-stride", "1", "--out", str(out)]
     _run(forkserver, new, tmp_path)  # the complete new file: the kill points are fractions of its size
-    assert _frames_in(out) == 8
+    assert _frames_in(out) == 20
     new_size = out.stat().st_size
     _run(forkserver, old, tmp_path)
     assert _frames_in(out) == 2
     outcomes, killed_at = {"old": 0, "new": 0, "lost": 0}, []
-    for frac in (0.0, 0.3, 0.6, 0.9):  # partial just created, a third, two thirds, nearly all written
+    for frac in (0.0, 0.25, 0.5, 0.75):  # partial just created, a quarter, half, three quarters written
         n_bytes = max(1, int(frac * new_size))
         if _kill_at(forkserver, new, tmp_path, f".{out.name}.partial*", min_bytes=n_bytes):
             killed_at.append(n_bytes)
@@ -71,7 +73,7 @@ def test_kill_during_export_rrd_keeps_old_or_new(forkserver: ForkServer, base_se
             outcomes["old" if _frames_in(out) == 2 else "new"] += 1
         except (AssertionError, NavvizError, KeyError, FileNotFoundError):
             outcomes["lost"] += 1
-        if out.exists() and has_footer(out) and _frames_in(out) == 8:
+        if out.exists() and has_footer(out) and _frames_in(out) == 20:
             _run(forkserver, old, tmp_path)  # the run ended before its kill point: the next starts from the old file
     _report("export_rrd", {"runs": 4, "killed": len(killed_at), "killed_at_bytes": killed_at,
                            "new_bytes": new_size, **outcomes})
