@@ -112,7 +112,7 @@ def test_turn_left_changes_the_instruction_and_an_offset_reaches_the_model(tab) 
     settle(pg, page)
     route = page.last_result
     shape = instruction_view(page.state.ctx, route, page.state.probe.heading_deg).shape
-    before_img = shot(image_of_size(pg, shape[1], shape[0]))
+    before_src = image_of_size(pg, shape[1], shape[0]).get_attribute("src")
     pg.get_by_role("button", name="hard").click()  # a GPS error of about 4 m in a random direction
     wait_for(lambda: page.state.probe.lateral_m != 0.0 or page.state.probe.longitudinal_m != 0.0)
     settle(pg, page)
@@ -121,10 +121,9 @@ def test_turn_left_changes_the_instruction_and_an_offset_reaches_the_model(tab) 
     # trained to keep its path under such errors; what must hold is that the error reached it)
     assert not np.array_equal(after.instructions[0], route.instructions[0]), "the offset moved the instruction crop"
     assert not np.array_equal(after.path_probs[0], route.path_probs[0]), "the path was predicted from the offset crop"
-    after_img = shot(image_of_size(pg, shape[1], shape[0]))
-    h, w = min(before_img.shape[0], after_img.shape[0]), min(before_img.shape[1], after_img.shape[1])
-    diff = np.abs(after_img[:h, :w] - before_img[:h, :w]).max(axis=2) > 40
-    assert diff.mean() > 0.01, "the instruction view in the page changed"
+    # the page was sent the new instruction view (a new image; how different it looks depends on
+    # the drawn direction: along the road the crop barely changes)
+    wait_for(lambda: image_of_size(pg, shape[1], shape[0]).get_attribute("src") != before_src)
     pg.screenshot(path=str(ARTIFACTS / "ui_offset.png"))
     pg.get_by_role("button", name="none").click()
     wait_for(lambda: page.state.probe.lateral_m == 0.0 and page.state.probe.longitudinal_m == 0.0)
