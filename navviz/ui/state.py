@@ -9,6 +9,7 @@ Widgets are never the source of truth.
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -191,7 +192,7 @@ def play_step(rate_hz: float, speed: float, recording: bool = False, max_push_hz
     """Frames playback advances per push: 1 up to ``max_push_hz`` frames a second, more above."""
     if recording or not np.isfinite(max_push_hz):
         return 1
-    return max(1, int(np.ceil(rate_hz * speed / max_push_hz - 1e-9)))
+    return max(1, math.ceil(rate_hz * speed / max_push_hz - 1e-9))
 
 
 class Player:
@@ -224,12 +225,13 @@ class Player:
                 if self.state.frame >= last:
                     self.state.set(playing=False)
                     continue
-                step = min(self.step(), last - self.state.frame)
+                speed = self.state.speed  # one reading: the step and its period agree
+                step = min(self.step(speed), last - self.state.frame)
                 self.state.set(frame=self.state.frame + step)
                 rev = self.state.revision
             self.refresher.wait_drawn(rev, timeout_s=5.0)
             self.refresher.meter.played(step)
-            period = step / max(self.rate_hz() * self.state.speed, 1e-3)
+            period = step / max(self.rate_hz() * speed, 1e-3)
             time.sleep(max(0.0, period - (time.perf_counter() - t0)))
 
     def stop(self) -> None:

@@ -184,7 +184,7 @@ def test_twenty_clients_leave_nothing_behind(tmp_path: Path) -> None:
     # the web tool's alone: inside the whole suite the process already holds ~1.3 GB from earlier
     # tests, and the allocator's reuse of that heap swamped the margin (+195 MiB measured).
     tests_dir = Path(__file__).resolve().parents[1]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tests_dir), os.environ.get("PYTHONPATH", "")])}
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(tests_dir), os.environ.get("PYTHONPATH")]))}
     proc = subprocess.run([sys.executable, __file__, str(tmp_path / "sessions")], env=env, capture_output=True,
                           text=True, timeout=SETTLE_S * 3 + OVER_S + 300)
     assert proc.returncode == 0, f"the soak process failed (exit {proc.returncode}):\n{proc.stderr[-4000:]}"
