@@ -53,6 +53,27 @@ from navviz.ui.state import AppState, Player, Refresher
 log = logging.getLogger(__name__)
 
 
+def send_now(client: Any, timeout_s: float = 0.03) -> bool:
+    """Flush what was queued for ``client`` and wait (at most ``timeout_s``) until viser's
+    sender has taken it as a window of its own, so what is queued next goes in a later one.
+    Reads viser's message buffer (pinned viser 1.1.1); where that is not there, only flushes.
+    True when the window was taken."""
+    client.flush()
+    try:
+        server = client._viser_server._websock_server
+        buf = server._client_state_from_id[client.client_id].message_buffer
+        target = buf.message_counter - 1
+        cursors = buf.generator_cursors
+    except (AttributeError, KeyError):
+        return False
+    deadline = time.perf_counter() + timeout_s
+    while cursors.get(client.client_id, target) < target:
+        if time.perf_counter() > deadline:
+            return False
+        time.sleep(0.0005)
+    return True
+
+
 @dataclass
 class PanelHandles:
     sessions: sessions.Handles
@@ -337,25 +358,22 @@ class Page:
         laps = CpuLaps()
         cpu, lap = laps.ms, laps.lap
 
+        # Two groups, the panels and 2D views first, flushed on their own: the browser applies a
+        # batch of GUI messages at once, where a batch that touches the 3D scene waits for the
+        # next animation frame and its render (tens of ms in software WebGL), so the camera
+        # image is painted without waiting for the scene (docs/web-tool.md).
         with self.client.atomic():
             sessions.update(self.h.sessions, state)
             timeline.update(self.h.timeline, state)
             probing.update(self.h.probing, state)
             editor_panel.update(self.h.editor, state)
-            if self.h.route_editor is not None:
-                route_panel.update(self.client, self.h.route_editor, state, self.route_draft)
             self._show_problem(problem)
             lap("panels")
             if res is not None and self.canvas is not None:
                 views.update(self.h.views, state, res, self.canvas, self.shown)
                 lap("views")
-                scene.update(self.client, self.h.scene, state, res, self.canvas, self.shown)
-                self._drive_shown = True
-                lap("scene")
             elif state.ctx is None and self._drive_shown:  # a broken session: clear the old drive
                 views.clear(self.h.views, self.shown)
-                scene.clear(self.h.scene, self.shown)
-                self._drive_shown = False
             elif problem is not None:
                 self.h.views.metrics.content = f"**⚠ {problem}**"
             if state.ctx is not None:
@@ -364,6 +382,17 @@ class Page:
             if state.ctx is None and not state.recording and self.state.recording:
                 self.state.set(recording=False)
             lap("record")
+        send_now(self.client)
+        with self.client.atomic():
+            if self.h.route_editor is not None:
+                route_panel.update(self.client, self.h.route_editor, state, self.route_draft)
+            if res is not None and self.canvas is not None:
+                scene.update(self.client, self.h.scene, state, res, self.canvas, self.shown)
+                self._drive_shown = True
+                lap("scene")
+            elif state.ctx is None and self._drive_shown:
+                scene.clear(self.h.scene, self.shown)
+                self._drive_shown = False
         lap("send")  # leaving atomic(): the messages are handed to the websocket thread
         self.last_result = res
         self.meter.push(1000.0 * (time.perf_counter() - t_push), cpu)

@@ -29,6 +29,7 @@ class Toggles:
     laser: bool = False
     centre_line: bool = True
     laser_colour: str = "height"  # "height" or "intensity" (3D scene)
+    relief: bool = False  # 3D scene: the cost map as a height field (else painted on the ground)
 
 
 def turbo(values: np.ndarray, lo: float, hi: float) -> np.ndarray:

@@ -215,8 +215,10 @@ class Player:
         return play_step(self.rate_hz(), speed, recording, self.max_push_hz)
 
     def _run(self) -> None:
+        deadline: float | None = None  # when the next push is due: pushes keep to the drive's clock
         while not self._stop:
             if not self.state.playing or self.state.ctx is None:
+                deadline = None
                 time.sleep(0.05)
                 continue
             t0 = time.perf_counter()
@@ -232,7 +234,11 @@ class Player:
             self.refresher.wait_drawn(rev, timeout_s=5.0)
             self.refresher.meter.played(step)
             period = step / max(self.rate_hz() * speed, 1e-3)
-            time.sleep(max(0.0, period - (time.perf_counter() - t0)))
+            # due one period after the last push was due (no drift from the loop's own time);
+            # when the page fell behind by more than a period, one period from now
+            now = time.perf_counter()
+            deadline = (t0 if deadline is None or now - deadline > period else deadline) + period
+            time.sleep(max(0.0, deadline - now))
 
     def stop(self) -> None:
         self._stop = True

@@ -98,9 +98,14 @@ def test_polylines_show_their_colours_on_first_load(tab) -> None:  # noqa: ANN00
     """Issue 21, item 7: the route, the human's future and the planned path sometimes drew
     white-grey (per-point colours set after creation were lost on a page's first load).
     In a fresh tab, seen from above with everything else hidden (the ground map paints the
-    route too), each line alone shows in its own colour."""
+    route too), each line alone shows in its own colour. (The 3D lines are drawn with the
+    cost map's relief on; by default they are painted on the ground.)"""
     pg, page = tab
     h = page.h.scene
+    pg.get_by_text("3D view", exact=True).click()
+    pg.get_by_label("Cost map relief", exact=True).check()
+    wait_for(lambda: page.state.toggles.relief)
+    assert page.refresher.wait_drawn(page.state.revision, 60)
     assert h.costmap is not None
     lines = {"future": (h.future, scene.FUTURE_RGB), "planned": (h.planned, scene.PLANNED_RGB),
              "route": (h.route, scene.ROUTE_RGB)}

@@ -268,7 +268,8 @@ def test_a_broken_session_clears_the_previous_drive_and_record_says_why(tab) -> 
     wait_for(lambda: pg.evaluate(camera) == 0)  # the old drive's camera view is gone from the page
     assert page.h.timeline.slider.disabled and page.h.timeline.slider.max == 1
     assert len(page.h.scene.laser.points) <= 1
-    pg.get_by_label("Record to .rrd", exact=True).check(force=True)
+    # (a click, not check(): the server unticks it at once, before check() could see it ticked)
+    pg.get_by_label("Record to .rrd", exact=True).click(force=True)
     pg.get_by_text("Nothing to record", exact=False).first.wait_for()
     wait_for(lambda: not page.state.recording)
     assert page.h.record.recorder is None

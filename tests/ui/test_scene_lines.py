@@ -36,3 +36,32 @@ def test_segments_carry_per_point_heights() -> None:
     np.testing.assert_allclose(seg[0], [[0, 0, 0.1], [1, 0, 0.5]], atol=1e-6)
     np.testing.assert_allclose(seg[1], [[1, 0, 0.5], [2, 0, 0.9]], atol=1e-6)
     np.testing.assert_allclose(seg[3], [[2, 0, 0.9], [2, 0, 0.9]], atol=1e-6)  # padding: zero length at the end
+
+
+def test_cost_map_is_painted_where_its_cells_lie_on_the_ground() -> None:
+    """The default 3D view paints the cost map on the ground texture (column -> +x, row down
+    -> +y, centred on the car): a costly cell at x 6..7 m, y 2..3 m lands on those pixels, the
+    ground outside the grid keeps the map, and the cell colours are the cost-map stage's."""
+    from navviz.costmap.export import cell_colours
+
+    grid = GridConfig(x_min_m=0.0, x_max_m=10.0, y_min_m=-5.0, y_max_m=5.0, cell_m=1.0)
+    cost = np.zeros(grid.shape)
+    cost[6, 7] = 6.0  # x 6..7, y 2..3
+    cm = cost_map(cost, grid)
+    ground = np.full((40, 40, 3), 200, np.uint8)  # 20 m a side, 0.5 m a pixel
+    out = scene.paint_cost_map(ground, cm, extent_m=20.0)
+    colours = cell_colours(cm)
+    # x 6..7 m -> columns (6 + 10) / 0.5 = 32..34; y 2..3 m -> rows 24..26
+    assert (out[24:26, 32:34] == colours[6, 7]).all()
+    assert (out[24:26, 30:32] == colours[5, 7]).all() and not (colours[5, 7] == colours[6, 7]).all()
+    assert (out[:10] == 200).all() and (out[:, :20] == 200).all(), "behind the car and right of the grid: the map"
+    assert (ground == 200).all(), "the map texture itself is left as it was"
+
+
+def test_lines_are_painted_in_their_colour_along_their_points() -> None:
+    ground = np.zeros((40, 40, 3), np.uint8)  # 20 m a side
+    xy = np.array([[0.0, 4.0], [8.0, 4.0]])  # 8 m ahead, 4 m to the left
+    out = scene.paint_lines(ground.copy(), [(xy, (255, 0, 0), 0.5), (None, (0, 255, 0), 0.5)], extent_m=20.0)
+    row = int((4.0 + 10.0) / 0.5)
+    assert (out[row, 22:34] == (255, 0, 0)).all(), "along the line, in its colour"
+    assert out[row - 4].max() == 0 and out[:, :18].max() == 0, "nowhere else"

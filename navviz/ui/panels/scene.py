@@ -1,6 +1,13 @@
-"""The 3D scene in the vehicle frame: the cost map as a coloured height field (one square point per cell), the laser
-points, the vehicle, the human's future trajectory, the planned path, the route nearby,
-and the map under it all as a ground plane: shift+click selects a frame or chooses a route point.
+"""The 3D scene in the vehicle frame: the map as a ground plane with the cost map painted on
+it (or, with "Cost map relief", the cost map as a coloured height field: one square point per
+cell), the laser points, the vehicle, the human's future trajectory, the planned path and the
+route nearby: shift+click on the ground selects a frame or chooses a route point.
+
+The painted cost map is the default because of what a browser without a GPU pays for each
+frame it renders (software WebGL, 1600 x 1000 tab, docs/web-tool.md): the height field's
+22,500 square points cost about 35 ms of a frame's 85, the cost map on the ground texture
+nothing beyond the ground itself; the default lights cast no shadows (the car's box was the
+only thing casting one).
 
 Nodes are added once and then updated through their handles, and only when what they
 show changed (``Shown``): the laser points, the ground map and the human's future follow
@@ -15,17 +22,19 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
+import cv2
 import numpy as np
 
 from navviz.costmap import CostMap, GridConfig
 from navviz.ui import render, seams
 from navviz.ui.mapview import MapCanvas
-from navviz.ui.panels.common import Shown
+from navviz.ui.panels.common import Shown, from_user
 from navviz.ui.pipeline import FrameResult
 from navviz.ui.state import AppState
 
 GROUND_EXTENT_M = 80.0
-GROUND_PX = (256, 512)  # texture side: the map's own resolution within these (simulated maps: 0.5 m/px -> 256)
+GROUND_PX = (256, 512)  # texture side: the map's own resolution within these (simulated maps: 0.5 m/px -> 256),
+# or the cost map's cells when it is painted on the ground (0.2 m cells -> 400)
 GROUND_Z = -0.05
 EMPTY3 = np.zeros((1, 3), np.float32)
 LASER_VOXEL_M = 0.15  # the 3D view keeps one laser return per cube of this side
@@ -123,10 +132,16 @@ def build(client: Any, state: AppState, on_ground_click: Callable[[float, float,
     """Add the nodes; a click on the ground map calls ``on_ground_click(x, y, shift)`` (vehicle m)."""
     with client.gui.add_folder("3D view", order=5, expand_by_default=False):
         reset = client.gui.add_button("Reset 3D view (chase)", hint="R: behind and above the car, looking ahead")
+        relief = client.gui.add_checkbox(
+            "Cost map relief", initial_value=state.toggles.relief,
+            hint="The 3D cost map as a height field (height = cost) instead of painted on the ground. Slower "
+                 "in a browser without a GPU: about 35 ms more per rendered frame in software WebGL.")
     reset.on_click(lambda _: chase_view(client))
+    relief.on_update(from_user(lambda _: state.set_toggles(relief=bool(relief.value))))
     client.gui.add_command("3D view: reset to the chase view", hotkey="R").on_trigger(lambda _: chase_view(client))
     sc = client.scene
     sc.set_up_direction("+z")
+    sc.configure_default_lights(enabled=True, cast_shadow=False)
     ground = sc.add_image("/ground_map", np.full((8, 8, 3), 240, np.uint8), GROUND_EXTENT_M, GROUND_EXTENT_M,
                           position=(0.0, 0.0, GROUND_Z), receive_shadow=False, cast_shadow=False)
     laser = sc.add_point_cloud("/laser", EMPTY3, (200, 200, 200), point_size=LASER_POINT_M)
@@ -172,18 +187,38 @@ def _update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: 
     pose = ctx.pose_xyzyaw[res.frame]
     frame_key = (ctx.serial, res.frame)
     result_key = (ctx.serial, ctx.version, res.frame, replace(state.probe, compare=False))
-    if shown.changed("ground", frame_key):
-        side = int(np.clip(round(GROUND_EXTENT_M / canvas.mpp), *GROUND_PX))
-        h.ground.image = canvas.ground_texture(pose[[0, 1, 3]], GROUND_EXTENT_M, side)
+    relief = state.toggles.relief
+    painted = None if relief else res.cost_map
+    if shown.changed("ground", (frame_key, None if relief else result_key)):
+        mpp = canvas.mpp if painted is None else float(painted.grid.cell_m)
+        side = int(np.clip(round(GROUND_EXTENT_M / mpp), *GROUND_PX))
+        ground = canvas.ground_texture(pose[[0, 1, 3]], GROUND_EXTENT_M, side)
+        if not relief:  # the cost map and the lines painted on the ground (one textured plane)
+            if painted is not None:
+                ground = paint_cost_map(ground, painted, GROUND_EXTENT_M)
+            ground = paint_lines(ground, [(res.route_vehicle_xy_m, ROUTE_RGB, 0.3),
+                                          (res.future_vehicle_xy_m, FUTURE_RGB, 0.4),
+                                          (res.planned_vehicle_xy_m, PLANNED_RGB, 0.4)], GROUND_EXTENT_M)
+        h.ground.image = ground
     pts = res.scan.points_vehicle_m
     if len(pts) and shown.changed("laser", (frame_key, state.toggles.laser_colour, state.playing)):
         keep = thin_laser(pts)
-        if state.playing and len(keep) > PLAYBACK_LASER_MAX:
+        if len(keep) > PLAYBACK_LASER_MAX:
             keep = keep[:: -(-len(keep) // PLAYBACK_LASER_MAX)]
         pts = pts[keep]
         cols = (render.intensity_colours(res.scan.intensity[keep]) if state.toggles.laser_colour == "intensity"
                 else render.height_colours(pts))
         h.laser.points, h.laser.colors = pts.astype(np.float32), cols
+    if shown.changed("relief", relief):
+        for line in (h.future, h.planned, h.route):
+            line.visible = relief
+        if not relief and h.costmap is not None:
+            h.costmap.remove()
+            h.costmap, h.cells_xy = None, None
+    if not relief:
+        for name in ("future", "route", "planned", "costmap"):
+            shown.forget(name)  # (drawn again when relief is turned back on)
+        return
     # the lines lie on the cost map's surface (so they follow the probe too)
     if shown.changed("future", result_key):
         h.future.points = _segments(res.future_vehicle_xy_m, surface_z(res.future_vehicle_xy_m, res.cost_map, 0.1))
@@ -193,6 +228,44 @@ def _update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: 
         h.planned.points = _segments(res.planned_vehicle_xy_m, surface_z(res.planned_vehicle_xy_m, res.cost_map, 0.14))
     if shown.changed("costmap", result_key):
         _update_costmap(client, h, res)
+
+
+def paint_lines(ground: np.ndarray, lines: list[tuple[np.ndarray | None, tuple[int, int, int], float]],
+                extent_m: float) -> np.ndarray:
+    """The ground texture with polylines ``(xy: (m, 2) vehicle metres or None, rgb, width m)``
+    painted on it, in order (anti-aliased, at least 2 px wide)."""
+    side = ground.shape[0]
+    mpp = extent_m / side
+    for xy, rgb, width_m in lines:
+        if xy is None or len(xy) < 2:
+            continue
+        px = np.round((np.asarray(xy, np.float64) + extent_m / 2) / mpp * 16).astype(np.int32)  # (col, row), 4 bits
+        cv2.polylines(ground, [px.reshape(-1, 1, 2)], False, tuple(int(v) for v in rgb),
+                      max(2, int(round(width_m / mpp))), cv2.LINE_AA, shift=4)
+    return ground
+
+
+def paint_cost_map(ground: np.ndarray, cm: CostMap, extent_m: float) -> np.ndarray:
+    """The ground texture (``MapCanvas.ground_texture``: column -> +x, row down -> +y, centred
+    on the vehicle, ``extent_m`` a side) with the cost map's cell colours painted over its grid
+    (nearest cell per pixel; the part of the grid outside the texture is left out)."""
+    out = ground.copy()
+    side = out.shape[0]
+    mpp = extent_m / side
+    g = cm.grid
+    c0, c1 = (np.array([g.x_min_m, g.x_max_m]) + extent_m / 2) / mpp
+    r0, r1 = (np.array([g.y_min_m, g.y_max_m]) + extent_m / 2) / mpp
+    c0, c1, r0, r1 = (int(round(v)) for v in (c0, c1, r0, r1))
+    if c1 <= c0 or r1 <= r0:
+        return out
+    from navviz.costmap.export import cell_colours
+
+    cells = np.ascontiguousarray(cell_colours(cm).transpose(1, 0, 2))  # rows: y (left) up, columns: x forward
+    cells = cv2.resize(cells, (c1 - c0, r1 - r0), interpolation=cv2.INTER_NEAREST)
+    cc0, cc1, rr0, rr1 = max(c0, 0), min(c1, side), max(r0, 0), min(r1, side)
+    if cc1 > cc0 and rr1 > rr0:
+        out[rr0:rr1, cc0:cc1] = cells[rr0 - r0:rr1 - r0, cc0 - c0:cc1 - c0]
+    return out
 
 
 def _update_costmap(client: Any, h: Handles, res: FrameResult) -> None:
@@ -228,5 +301,5 @@ def clear(h: Handles, shown: Shown) -> None:
     if h.costmap is not None:
         h.costmap.remove()
         h.costmap, h.cells_xy = None, None
-    for name in ("ground", "laser", "future", "route", "planned", "costmap"):
+    for name in ("ground", "laser", "future", "route", "planned", "costmap", "relief"):
         shown.forget(name)

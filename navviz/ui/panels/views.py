@@ -69,10 +69,11 @@ def build(client: Any, state: AppState) -> Handles:
 
 
 LEGEND = (
-    "**Legend** · *3D view:* the cost map is a height field, one square per 0.5 m cell: colour = potential "
-    "(yellow = the predicted path, dark violet = costly), faded grey-teal = unseen cells, red = laser obstacles; "
-    "height = cost. Lines: red = route nearby, green = the human's next 15 m, orange = the planned path; grey box = "
-    "the car; the ground is the map (north is wherever the map's north lies, the car faces +x). "
+    "**Legend** · *3D view:* the ground is the map with the cost map painted on it, one colour per cell: "
+    "colour = potential (yellow = the predicted path, dark violet = costly), faded grey-teal = unseen cells, red = "
+    "laser obstacles; lines: red = route nearby, green = the human's next 15 m, orange = the planned path. With "
+    "*Cost map relief* (3D view folder) the cost map is a height field instead (height = cost) and the lines ride "
+    "on it. Grey box = the car; north is wherever the map's north lies, the car faces +x. "
     "*Map panel:* red = route, blue = driven trajectory, orange dots / ring = GPS fixes / this frame's GPS, grey = "
     "DTW links frame → route point, magenta ring = the aligned route point, green / purple = pins / breaks, yellow "
     "dot + arrow = the car and its heading. *Instruction:* heading-up, with a scale bar and a north arrow."

@@ -1,0 +1,89 @@
+"""The 3D view is light for a browser without a GPU (issue 21, speed): the cost map is painted
+on the ground by default, its height field is one tick away ("Cost map relief"), and a step
+reaches the page as two batches, the panels and 2D views first, so the camera image is
+painted without waiting for the 3D scene's render.
+
+Each test drives one tab of Debian's Chromium (Playwright) on a drive written here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+from uihelpers import app, browser, choose, sessions_root, wait_for, wait_for_new_page  # noqa: F401
+
+pytestmark = pytest.mark.slow
+
+# every batch of messages the page's websocket worker hands to the page: its message types
+_BATCHES = """(() => {
+  window.__batches = [];
+  const W0 = window.Worker;
+  window.Worker = function (...a) {
+    const w = new W0(...a);
+    w.addEventListener('message', (ev) => {
+      const d = ev.data;
+      if (d && d.type === 'message_batch') window.__batches.push(d.messages.map((m) => m.type));
+    });
+    return w;
+  };
+  window.Worker.prototype = W0.prototype;
+})();"""
+
+
+@pytest.fixture()
+def tab(app, browser) -> Iterator[tuple]:  # noqa: ANN001, F811
+    with app.lock:
+        before = set(app.pages)
+    pg = browser.new_page(viewport={"width": 1280, "height": 800})
+    pg.set_default_timeout(120_000)
+    pg.add_init_script(_BATCHES)
+    pg.goto(f"http://127.0.0.1:{app.server.get_port()}")
+    page = wait_for_new_page(app, before)
+    assert page.refresher.wait_drawn(1, timeout_s=60)
+    pg.get_by_text("Views", exact=True).first.wait_for()
+    choose(pg, "Model variant", "geometric")
+    wait_for(lambda: page.state.probe.variant == "geometric")
+    assert page.refresher.wait_drawn(page.state.revision, 60)
+    yield pg, page
+    assert page.refresher.wait_drawn(page.state.revision, 60)
+    pg.close()
+
+
+def test_a_step_sends_the_2d_views_before_the_3d_scene(tab) -> None:  # noqa: ANN001
+    """After a step the page receives a batch of GUI updates only (the camera image among
+    them), and the 3D scene's updates in a later batch."""
+    pg, page = tab
+    for _ in range(3):  # three steps: each one split
+        k = pg.evaluate("() => window.__batches.length")
+        frame = page.state.frame
+        pg.get_by_role("button", name="step ▶").click()
+        wait_for(lambda frame=frame: page.state.frame == frame + 1)
+        assert page.refresher.wait_drawn(page.state.revision, 60)
+        pg.wait_for_function(f"() => window.__batches.slice({k}).some(b => b.includes('SceneNodeUpdateMessage'))",
+                             timeout=30_000)
+        batches = pg.evaluate(f"() => window.__batches.slice({k})")
+        first_scene = next(i for i, b in enumerate(batches) if "SceneNodeUpdateMessage" in b)
+        gui_before = [b for b in batches[:first_scene] if "GuiUpdateMessage" in b]
+        assert gui_before, f"the GUI updates came with or after the scene's: {batches}"
+        assert all(set(b) <= {"GuiUpdateMessage", "CommandUpdateMessage"} for b in gui_before), batches
+
+
+def test_cost_map_relief_is_a_tick_away(tab) -> None:  # noqa: ANN001
+    """By default the cost map is painted on the ground: no height-field node, and the route,
+    future and planned lines are painted there too (their 3D nodes hidden). Ticking "Cost map
+    relief" in the page adds the height field and shows the 3D lines; unticking removes it."""
+    pg, page = tab
+    h = page.h.scene
+    assert h.costmap is None
+    assert not any(n.visible for n in (h.future, h.planned, h.route))
+    pg.get_by_text("3D view", exact=True).click()
+    pg.get_by_label("Cost map relief", exact=True).check()
+    wait_for(lambda: page.state.toggles.relief)
+    assert page.refresher.wait_drawn(page.state.revision, 60)
+    assert h.costmap is not None and len(h.costmap.points) == page.last_result.cost_map.cost.size
+    assert all(n.visible for n in (h.future, h.planned, h.route))
+    pg.get_by_label("Cost map relief", exact=True).uncheck()
+    wait_for(lambda: not page.state.toggles.relief)
+    assert page.refresher.wait_drawn(page.state.revision, 60)
+    assert h.costmap is None and not h.future.visible
