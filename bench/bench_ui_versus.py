@@ -10,7 +10,8 @@ so that both see the same machine load. Every view is on except the projected la
 (``--laser-overlay`` adds it: the baseline 4d1c37a freezes with it, issue 21 item 1).
 Prints per round and as medians, with ratios (this / baseline) and the load average:
 
-- click "step ▶" -> new camera image painted, p50 / p90 ms (target p50 <= 150 ms);
+- click "step ▶" -> new camera image painted, p50 / p90 ms (target p50 <= 150 ms), and
+  -> the 3D scene drawn (the end of the animation frame that renders its update), p50;
 - camera images painted per second during playback at 1x and 4x (target >= 10 at 1x), and
   the frames the page's readout advanced per second (what the server drew).
 """
@@ -80,8 +81,9 @@ def open_tab(browser, port: int, image_hw: tuple[int, int], laser_overlay: bool,
     return pg
 
 
-def clicks(pg, n: int) -> list[float]:  # noqa: ANN001
-    out = []
+def clicks(pg, n: int) -> tuple[list[float], list[float]]:  # noqa: ANN001
+    """ms from each press on "step ▶" to the new camera image painted, and to the 3D scene drawn."""
+    out, scene = [], []
     button = pg.get_by_role("button", name="step ▶")
     for _ in range(n):
         k = pg.evaluate("() => window.__nv.presses.length")
@@ -91,7 +93,9 @@ def clicks(pg, n: int) -> list[float]:  # noqa: ANN001
         out.append(pg.evaluate("k => window.__nv.painted.find(t => t > window.__nv.presses[k])"
                                " - window.__nv.presses[k]", k))
         painted.wait_quiet(pg)
-    return out
+        scene.append(pg.evaluate("k => (window.__nv.scene.find(t => t > window.__nv.presses[k]) ?? NaN)"
+                                 " - window.__nv.presses[k]", k))
+    return out, scene
 
 
 def play(pg, speed: str, seconds: float) -> tuple[float, float]:  # noqa: ANN001
@@ -118,8 +122,9 @@ def measure(browser, port: int, image_hw: tuple[int, int], args: argparse.Namesp
     slider_box.press("Enter")
     pg.wait_for_function("f => document.body.innerText.includes('frame ' + f + ' /')", arg=start)
     painted.wait_quiet(pg)
-    lat = clicks(pg, steps)
-    got = {"p50": float(np.percentile(lat, 50)), "p90": float(np.percentile(lat, 90))}
+    lat, scene = clicks(pg, steps)
+    got = {"p50": float(np.percentile(lat, 50)), "p90": float(np.percentile(lat, 90)),
+           "3D p50": float(np.nanpercentile(scene, 50)) if not np.isnan(scene).all() else float("nan")}
     for speed in ("1x", "4x"):
         got[f"painted {speed}"], got[f"server {speed}"] = play(pg, speed, seconds)
     got["load"] = os.getloadavg()[0]
@@ -164,7 +169,7 @@ def main() -> int:
             proc.terminate()
             proc.wait(30)
     med = {n: {k: float(np.median([g[k] for g in rs])) for k in rs[0]} for n, rs in rows.items()}
-    for key, unit in (("p50", "ms"), ("p90", "ms"), ("painted 1x", "/s"), ("painted 4x", "/s"),
+    for key, unit in (("p50", "ms"), ("p90", "ms"), ("3D p50", "ms"), ("painted 1x", "/s"), ("painted 4x", "/s"),
                       ("server 1x", "/s"), ("server 4x", "/s")):
         a, b = med["this"][key], med["baseline"][key]
         print(f"{key:10s}: this {a:7.1f} {unit}, baseline {b:7.1f} {unit}, ratio this/baseline {a / max(b, 1e-9):.2f}")

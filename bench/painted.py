@@ -6,6 +6,8 @@ image (the page's image of the camera's size) that finishes loading, the next an
 frame after it: the frame in which the browser paints it. From these:
 
 - click -> new image painted: a press on "step ▶" to the first camera image painted after it;
+- click -> 3D scene drawn (``install_early`` only): to the end of the first animation frame
+  after the first batch of 3D scene updates that reached the page after the press;
 - painted images per second during playback, beside the frames the server drew.
 """
 
@@ -17,8 +19,22 @@ import numpy as np
 
 _HOOK = """([w, h]) => {
   if (window.__nv) return;
-  window.__nv = {presses: [], painted: []};
+  window.__nv = {presses: [], painted: [], scene: []};
   document.addEventListener('pointerdown', () => window.__nv.presses.push(performance.now()), true);
+  // a batch of messages that updates the 3D scene: stamp the end of the animation frame that
+  // renders it (the task after that frame's callbacks). Only when installed before the page
+  // made its websocket worker (install_early).
+  const W0 = window.Worker;
+  window.Worker = function (...a) {
+    const wk = new W0(...a);
+    wk.addEventListener('message', (ev) => {
+      const d = ev.data;
+      if (d && d.type === 'message_batch' && d.messages.some((m) => m.type === 'SceneNodeUpdateMessage'))
+        requestAnimationFrame(() => setTimeout(() => window.__nv.scene.push(performance.now()), 0));
+    });
+    return wk;
+  };
+  window.Worker.prototype = W0.prototype;
   document.addEventListener('load', (e) => {
     const t = e.target;
     if (t.tagName === 'IMG' && t.naturalWidth === w && t.naturalHeight === h)
