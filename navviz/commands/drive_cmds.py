@@ -87,6 +87,9 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
                    help="a folder of <model>.safetensors (e.g. artifacts/weights-proc) instead of the shipped weights")
     p.add_argument("--style", choices=("ahead", "whole"), default=None,
                    help="instruction style (default: the model's own, from the JSON beside its weights; else ahead)")
+    p.add_argument("--unseen-p", type=float, default=DriveConfig.unseen_p, metavar="P",
+                   help=f"the planner's prior for cost-map cells nobody has seen (default {DriveConfig.unseen_p}; "
+                        "the frame-by-frame evaluation's cost map uses 0.5)")
 
 
 def config_from(args: argparse.Namespace, **over) -> DriveConfig:
@@ -95,7 +98,8 @@ def config_from(args: argparse.Namespace, **over) -> DriveConfig:
     from navviz.drive.decide import check_model, model_style
 
     kw = dict(world_seed=args.world_seed, layout=args.layout, localization=args.localization, max_s=args.max_s,
-              image_hw=tuple(args.image_hw), rate_hz=args.rate_hz, laser_azimuth_steps=args.laser_azimuth)
+              image_hw=tuple(args.image_hw), rate_hz=args.rate_hz, laser_azimuth_steps=args.laser_azimuth,
+              unseen_p=args.unseen_p)
     kw |= over
     model = str(kw.get("model", DriveConfig.model))
     weights = None if model in BASELINES else args.weights

@@ -42,6 +42,11 @@ class DriveConfig:
     start_m: float = 15.0  # where on the route's lane path the vehicle starts
     end_margin_m: float = 25.0  # the route is completed this far before its lane path ends
     cruise_mps: float = 8.0  # the controller's top speed
+    # the planner's prior for cost-map cells nobody has seen (the cost map's p_unknown, 0.5 in
+    # the frame-by-frame evaluation). At 0.5 an unseen cell costs 0.69 against up to 6.9 for a
+    # seen cell off the path, and the planner cut sharp turns through their unseen inside, off
+    # the road (validation worlds 2000-2002, 30 runs: 21 completed at 0.5, 24 at 0.2 and at 0.05)
+    unseen_p: float = 0.2
     route_error_m: float = 2.0  # RMS lateral error of the hand-drawn route
     cars: int = 8  # moving traffic, as in the simulator
     cyclists: int = 3
@@ -68,6 +73,8 @@ class DriveConfig:
                      "pedestrians", "crossers"):
             if getattr(self, name) < 0:
                 raise DriveError(f"{name}: must not be negative, got {getattr(self, name)}")
+        if not 0.0 <= self.unseen_p <= 1.0:
+            raise DriveError(f"unseen_p: must be in [0, 1], got {self.unseen_p}")
         h, w = self.image_hw
         if h < 16 or w < 32:
             raise DriveError(f"image_hw: at least 16 x 32 pixels, got {self.image_hw}")
@@ -87,6 +94,7 @@ class DriveConfig:
         if unknown:
             raise DriveError(f"drive config: unknown keys {sorted(unknown)}")
         d = dict(d)
+        d.setdefault("unseen_p", 0.5)  # runs recorded before the field existed used the evaluation's prior
         if "image_hw" in d:
             d["image_hw"] = tuple(d["image_hw"])
         return cls(**d)

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from navviz.costmap import CostMapBuilder
+from navviz.costmap import CostMapBuilder, CostMapConfig
 from navviz.frame import FrameCache, FrameStages, Predictors
 from navviz.route import Alignment, InstructionConfig, InstructionRenderer, RoutePoints
 from navviz.session import Calibration, Georef, LaserScan, Session
@@ -132,15 +132,17 @@ class LiveStages:
 
 
 def live_stages(session: LiveSession, route: RoutePoints, instruction: InstructionConfig,
-                predictors: Predictors, lane_xy_m: np.ndarray | None = None) -> LiveStages:
+                predictors: Predictors, lane_xy_m: np.ndarray | None = None,
+                costmap: CostMapConfig | None = None) -> LiveStages:
     """``FrameStages`` over ``session``: the drawn ``route``'s points, instructions of the given
-    style, the default cost map and planner; ``lane_xy_m`` (the true lane path) is the route the
+    style, the cost map of ``costmap`` (default: the evaluation's) and the default planner; ``lane_xy_m`` (the true lane path) is the route the
     geometric predictor places when given (the oracle), else the drawn route."""
     n = session.capacity
     alignment = Alignment(np.zeros(n, np.int64), np.zeros(n), np.zeros(n), np.zeros((n, 2)))
     renderer = InstructionRenderer(session.map_image, session.manifest.georef, route, instruction)
     truth_s = np.zeros(n)
-    stages = FrameStages(session, alignment, route, renderer, CostMapBuilder(session.manifest.calibration),
+    builder = CostMapBuilder(session.manifest.calibration, costmap or CostMapConfig())
+    stages = FrameStages(session, alignment, route, renderer, builder,
                          predictors, pose_xyzyaw=session.pose_buffer, gps_xy_m=session.estimate_buffer,
                          cache=FrameCache(capacity=4),
                          geometric_route=None if lane_xy_m is None else (np.asarray(lane_xy_m, float), truth_s))

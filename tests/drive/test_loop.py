@@ -97,9 +97,12 @@ def test_cli_one_line_errors(capsys) -> None:
 
 def test_leaving_the_map_keeps_the_partial_run_marked(tmp_path) -> None:
     # west along (1,0) -> (0,0), where the road bends north; with no path information and nobody
-    # to take over, the vehicle drives straight on, over the grass, off the map
+    # to take over, the vehicle drives straight on, over the grass, off the map (with the
+    # evaluation's prior for unseen cells, 0.5: at the drive's 0.2 a blank cost map costs more
+    # per metre than stopping, and the vehicle stops)
     out = tmp_path / "lost"
-    r = run_drive(tiny(model="blank", route="1,0;0,0;0,1", start_m=95.0, interventions=False, max_s=30.0), out)
+    r = run_drive(tiny(model="blank", route="1,0;0,0;0,1", start_m=95.0, interventions=False, max_s=30.0,
+                       unseen_p=0.5), out)
     assert r.status == "left_map" and r.partial
     assert r.score.off_road_s > 2.0 and not r.score.completed
     summary = json.loads((out / "drive/summary.json").read_text())
@@ -114,3 +117,25 @@ def test_the_web_tool_core_replays_the_run(oracle_run) -> None:
     res = pipeline.compute_frame(ctx, 5, pipeline.Probe(variant="geometric"))
     assert res.image.shape == (48, 96, 3) and res.cost_map is not None
     assert np.isfinite(res.metrics["gps_error_m"])
+
+
+def test_the_planner_prior_for_unseen_cells_is_the_runs_own() -> None:
+    """``unseen_p`` is the cost map's prior for cells nobody has seen, in the run's own stages
+    (the evaluation keeps 0.5): a step's cost map gives its unseen cells -log(p + eps) (more
+    near a laser obstacle, whose kernel lowers the potential around it)."""
+    loop = ClosedLoop(tiny(model="oracle", unseen_p=0.2))
+    assert loop.live.stages.costmaps.config.p_unknown == 0.2
+    loop.step(0, None)
+    cm = loop.last.cost_map
+    assert cm is not None and (~cm.known).any()
+    unseen = cm.cost[~cm.known]
+    assert np.median(unseen) == pytest.approx(-np.log(0.2 + cm.config.eps), rel=1e-5)
+    assert (unseen >= -np.log(0.2 + cm.config.eps) - 1e-5).all()
+    with pytest.raises(DriveError, match="unseen_p"):
+        tiny(unseen_p=1.5)
+
+
+def test_runs_recorded_before_the_prior_existed_read_back_with_the_old_prior() -> None:
+    old = tiny().to_dict()
+    del old["unseen_p"]
+    assert type(tiny()).from_dict(old).unseen_p == 0.5
