@@ -185,7 +185,10 @@ class Refresher:
 # skips frames instead: the browser cannot paint 40 camera images a second (headless Chromium on
 # 2 cores painted 0.8 a second while the server pushed 37.5, and queued the rest), and the time
 # shown still runs at the chosen speed. A recording never skips (it carries every frame).
-MAX_PUSH_HZ = 10.0
+# 15 since the page paints its 2D views without waiting for the 3D scene (docs/web-tool.md):
+# at 4x it then paints 12.0 of the 13.3 frames a second pushed (9.9 at 10; at 20 it paints
+# 12.7 of 20, dropping a third).
+MAX_PUSH_HZ = 15.0
 
 
 def play_step(rate_hz: float, speed: float, recording: bool = False, max_push_hz: float = MAX_PUSH_HZ) -> int:

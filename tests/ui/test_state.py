@@ -69,7 +69,8 @@ def test_fast_playback_skips_frames_but_a_recording_does_not(tmp_path: Path) -> 
     """At 100 frames/s the player pushes every 10th frame (the browser could not paint them
     all) and still advances 100 frames a second of drive; a recording draws every frame."""
     st, meter, drawn = _play(tmp_path / "fast", 60, 10 * MAX_PUSH_HZ)
-    assert play_step(10 * MAX_PUSH_HZ, 1.0) == 10 and play_step(10.0, 4.0) == 4 and play_step(10.0, 0.5) == 1
+    assert play_step(10 * MAX_PUSH_HZ, 1.0) == 10 and play_step(10.0, 0.5) == 1
+    assert play_step(10.0, 4.0, max_push_hz=10.0) == 4 and play_step(10.0, 4.0, max_push_hz=15.0) == 3
     assert not st.playing and st.frame == 59 and meter.frames_advanced == 59 and meter.frames_played == 6
     assert drawn == [10, 20, 30, 40, 50, 59], drawn
     st, meter, drawn = _play(tmp_path / "rec", 30, 10 * MAX_PUSH_HZ, recording=True)
