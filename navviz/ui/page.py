@@ -53,7 +53,7 @@ from navviz.ui.state import AppState, Player, Refresher
 log = logging.getLogger(__name__)
 
 
-def send_now(client: Any, timeout_s: float = 0.03) -> bool:
+def send_now(client: Any, timeout_s: float = 0.1) -> bool:
     """Flush what was queued for ``client`` and wait (at most ``timeout_s``) until viser's
     sender has taken it as a window of its own, so what is queued next goes in a later one.
     Reads viser's message buffer (pinned viser 1.1.1); where that is not there, only flushes.

@@ -23,7 +23,7 @@ _BATCHES = """(() => {
     const w = new W0(...a);
     w.addEventListener('message', (ev) => {
       const d = ev.data;
-      if (d && d.type === 'message_batch') window.__batches.push(d.messages.map((m) => m.type));
+      if (d && d.type === 'message_batch') window.__batches.push(d.messages.map((m) => [m.type, m.uuid || '']));
     });
     return w;
   };
@@ -51,22 +51,27 @@ def tab(app, browser) -> Iterator[tuple]:  # noqa: ANN001, F811
 
 
 def test_a_step_sends_the_2d_views_before_the_3d_scene(tab) -> None:  # noqa: ANN001
-    """After a step the page receives a batch of GUI updates only (the camera image among
-    them), and the 3D scene's updates in a later batch."""
+    """After a step the page receives the new camera image in a batch of GUI updates only, and
+    the 3D scene's updates in a later batch. (Other batches may come between or before: a late
+    weak label redraws the metrics, the route editor updates its own panel.)"""
     pg, page = tab
+    camera = page.h.views.camera._impl.uuid
     for _ in range(3):  # three steps: each one split
         k = pg.evaluate("() => window.__batches.length")
         frame = page.state.frame
         pg.get_by_role("button", name="step ▶").click()
         wait_for(lambda frame=frame: page.state.frame == frame + 1)
         assert page.refresher.wait_drawn(page.state.revision, 60)
-        pg.wait_for_function(f"() => window.__batches.slice({k}).some(b => b.includes('SceneNodeUpdateMessage'))",
-                             timeout=30_000)
+        pg.wait_for_function(
+            f"c => window.__batches.slice({k}).some(b => b.some(m => m[1] === c))"
+            f" && window.__batches.slice({k}).some(b => b.some(m => m[0] === 'SceneNodeUpdateMessage'))",
+            arg=camera, timeout=30_000)
         batches = pg.evaluate(f"() => window.__batches.slice({k})")
-        first_scene = next(i for i, b in enumerate(batches) if "SceneNodeUpdateMessage" in b)
-        gui_before = [b for b in batches[:first_scene] if "GuiUpdateMessage" in b]
-        assert gui_before, f"the GUI updates came with or after the scene's: {batches}"
-        assert all(set(b) <= {"GuiUpdateMessage", "CommandUpdateMessage"} for b in gui_before), batches
+        with_camera = next(i for i, b in enumerate(batches) if any(m[1] == camera for m in b))
+        assert all(m[0] == "GuiUpdateMessage" for m in batches[with_camera]), \
+            f"the camera image came with other messages: {[m[0] for m in batches[with_camera]]}"
+        assert any(m[0] == "SceneNodeUpdateMessage" for b in batches[with_camera + 1:] for m in b), \
+            f"no scene update after the camera image: {[[m[0] for m in b] for b in batches]}"
 
 
 def test_cost_map_relief_is_a_tick_away(tab) -> None:  # noqa: ANN001

@@ -12,7 +12,8 @@ only thing casting one).
 Nodes are added once and then updated through their handles, and only when what they
 show changed (``Shown``): the laser points, the ground map and the human's future follow
 the frame, the cost map and the planned path the frame and the probe. The laser scan is
-thinned to one return per 15 cm cube (``thin_laser``) and drawn with slightly larger points.
+thinned to one return per 15 cm cube (``thin_laser``), at most ``LASER_MAX`` of them, and
+drawn with slightly larger points.
 """
 
 from __future__ import annotations
@@ -167,13 +168,13 @@ def build(client: Any, state: AppState, on_ground_click: Callable[[float, float,
 
 
 PLAYBACK_3D_PERIOD_S = 0.2  # during playback the 3D scene follows at most 5 times a second
-PLAYBACK_LASER_MAX = 6000  # and draws at most this many laser returns
+LASER_MAX = 6000  # the 3D view draws at most this many laser returns (thinned evenly)
 
 
 def update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: MapCanvas, shown: Shown) -> None:
     """Push what changed; during playback at most every ``PLAYBACK_3D_PERIOD_S`` (the browser
     rebuilds the scene in software WebGL: skipping to the newest frame keeps it from falling
-    behind, while the camera view follows every frame), with the laser capped."""
+    behind, while the camera view follows every frame)."""
     now = time.monotonic()
     if state.playing and now - h.last_push_s < PLAYBACK_3D_PERIOD_S:
         return
@@ -201,10 +202,10 @@ def _update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: 
                                           (res.planned_vehicle_xy_m, PLANNED_RGB, 0.4)], GROUND_EXTENT_M)
         h.ground.image = ground
     pts = res.scan.points_vehicle_m
-    if len(pts) and shown.changed("laser", (frame_key, state.toggles.laser_colour, state.playing)):
+    if len(pts) and shown.changed("laser", (frame_key, state.toggles.laser_colour)):
         keep = thin_laser(pts)
-        if len(keep) > PLAYBACK_LASER_MAX:
-            keep = keep[:: -(-len(keep) // PLAYBACK_LASER_MAX)]
+        if len(keep) > LASER_MAX:
+            keep = keep[:: -(-len(keep) // LASER_MAX)]
         pts = pts[keep]
         cols = (render.intensity_colours(res.scan.intensity[keep]) if state.toggles.laser_colour == "intensity"
                 else render.height_colours(pts))
