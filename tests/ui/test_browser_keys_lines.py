@@ -14,7 +14,7 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 from PIL import Image
-from uihelpers import ARTIFACTS, app, browser, choose, open_page, sessions_root, wait_for  # noqa: F401
+from uihelpers import ARTIFACTS, app, browser, choose, geometric_tab, sessions_root, wait_for  # noqa: F401
 
 from navviz.ui.panels import scene
 
@@ -29,13 +29,8 @@ def animation_frames(pg, n: int) -> None:  # noqa: ANN001
 
 @pytest.fixture()
 def tab(app, browser) -> Iterator[tuple]:  # noqa: ANN001, F811
-    pg, page = open_page(browser, app)
-    choose(pg, "Model variant", "geometric")
-    wait_for(lambda: page.state.probe.variant == "geometric")
-    assert page.refresher.wait_drawn(page.state.revision, 60)
-    yield pg, page
-    assert page.refresher.wait_drawn(page.state.revision, 60)
-    pg.close()
+    with geometric_tab(browser, app) as t:
+        yield t
 
 
 def canvas_point(pg) -> tuple[int, int]:  # noqa: ANN001

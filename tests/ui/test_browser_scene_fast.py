@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import pytest
-from uihelpers import app, browser, choose, sessions_root, wait_for, wait_for_new_page  # noqa: F401
+from uihelpers import app, browser, geometric_tab, sessions_root, wait_for  # noqa: F401
 
 pytestmark = pytest.mark.slow
 
@@ -33,21 +33,8 @@ _BATCHES = """(() => {
 
 @pytest.fixture()
 def tab(app, browser) -> Iterator[tuple]:  # noqa: ANN001, F811
-    with app.lock:
-        before = set(app.pages)
-    pg = browser.new_page(viewport={"width": 1280, "height": 800})
-    pg.set_default_timeout(120_000)
-    pg.add_init_script(_BATCHES)
-    pg.goto(f"http://127.0.0.1:{app.server.get_port()}")
-    page = wait_for_new_page(app, before)
-    assert page.refresher.wait_drawn(1, timeout_s=60)
-    pg.get_by_text("Views", exact=True).first.wait_for()
-    choose(pg, "Model variant", "geometric")
-    wait_for(lambda: page.state.probe.variant == "geometric")
-    assert page.refresher.wait_drawn(page.state.revision, 60)
-    yield pg, page
-    assert page.refresher.wait_drawn(page.state.revision, 60)
-    pg.close()
+    with geometric_tab(browser, app, init_script=_BATCHES) as t:
+        yield t
 
 
 def test_a_step_sends_the_2d_views_before_the_3d_scene(tab) -> None:  # noqa: ANN001

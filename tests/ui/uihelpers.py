@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import time
 from collections.abc import Iterator
@@ -71,12 +72,15 @@ def wait_for_new_page(app: App, known: set[int], timeout_s: float = 120.0) -> Pa
     raise TimeoutError(f"no new page connected within {timeout_s} s")
 
 
-def open_page(browser: object, app: App, width: int = 1280, height: int = 800) -> tuple:
-    """A new tab on the app: (playwright page, the server's Page made for it), first drawn."""
+def open_page(browser: object, app: App, width: int = 1280, height: int = 800, init_script: str | None = None) -> tuple:
+    """A new tab on the app: (playwright page, the server's Page made for it), first drawn.
+    ``init_script`` runs in the tab before the page's own scripts."""
     with app.lock:
         before = set(app.pages)
     pg = browser.new_page(viewport={"width": width, "height": height})
     pg.set_default_timeout(120_000)  # software WebGL on a busy 2-core machine is slow
+    if init_script is not None:
+        pg.add_init_script(init_script)
     pg.goto(f"http://127.0.0.1:{app.server.get_port()}")
     page = wait_for_new_page(app, before)
     assert page.refresher.wait_drawn(1, timeout_s=60)
@@ -84,6 +88,21 @@ def open_page(browser: object, app: App, width: int = 1280, height: int = 800) -
     # the first frames compile the scene's shaders (seconds with software WebGL): wait for them
     pg.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
     return pg, page
+
+
+@contextlib.contextmanager
+def geometric_tab(browser: object, app: App, init_script: str | None = None) -> Iterator[tuple]:
+    """``open_page`` with the geometric baseline chosen in the page (no network), drawn; the
+    tab is closed once its last redraw is done."""
+    pg, page = open_page(browser, app, init_script=init_script)
+    choose(pg, "Model variant", "geometric")
+    wait_for(lambda: page.state.probe.variant == "geometric")
+    assert page.refresher.wait_drawn(page.state.revision, 60)
+    try:
+        yield pg, page
+    finally:
+        assert page.refresher.wait_drawn(page.state.revision, 60)
+        pg.close()
 
 
 class HoldingRelay:
