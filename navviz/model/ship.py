@@ -188,13 +188,16 @@ def simulate_missing(sessions_dir: Path, drives: tuple[Drive, ...] = TRAIN_DRIVE
 
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
              epochs_decay: int | None = None, seed: int = 0, style: str = "ahead", max_steps: int = 0,
-             layout: str = "grid-v1", drive_frames: int = 0) -> Path:
+             layout: str = "grid-v1", drive_frames: int = 0, max_offset_rate: float | None = None) -> Path:
     """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given; instructions in
-    ``style``; ``max_steps`` > 0 stops early, for a smoke test), then export it."""
+    ``style``; ``max_steps`` > 0 stops early, for a smoke test; ``max_offset_rate``: the largest
+    random instruction offset of the ``rand_*`` recipes, as a share of the input width, instead
+    of the recipe's 0.15), then export it."""
     from dataclasses import replace
 
     cfg = model_config(name, epochs, epochs_decay, () if name in PAPER_RECIPES else row_weight(folders), seed)
     cfg = replace(cfg, max_steps=max_steps) if max_steps else cfg
+    cfg = cfg if max_offset_rate is None else replace(cfg, max_offset_rate=max_offset_rate)
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP, style=style), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
              "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads(), "instruction_style": style,
@@ -208,6 +211,7 @@ def _command(name: str, cfg: TrainConfig, extra: dict) -> str:
     """The ``ship`` command line that trains model ``name`` again the same way."""
     cmd = f"python -m navviz.model.ship --only {name} --epochs {cfg.epochs} --epochs-decay {cfg.epochs_decay}"
     cmd += f" --seed {cfg.seed}" if cfg.seed else ""
+    cmd += f" --max-offset-rate {cfg.max_offset_rate:g}" if cfg.max_offset_rate != TrainConfig().max_offset_rate else ""
     if extra.get("layout", "grid-v1") != "grid-v1":
         cmd += f" --layout {extra['layout']} --sessions-dir sessions/proc"
     cmd += f" --style {extra['instruction_style']}" if extra.get("instruction_style", "ahead") != "ahead" else ""
@@ -266,6 +270,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0,
                     help="training seed (data order, offsets, flips, init, dropout); the shipped models use 0. "
                          "Another seed retrains the same recipe: the spread between seeds is the training noise")
+    ap.add_argument("--max-offset-rate", type=float, default=None, metavar="R",
+                    help="largest random instruction offset of the rand_* recipes, as a share of the input width "
+                         "(default: the recipe's 0.15)")
     ap.add_argument("--export-only", action="store_true",
                     help="no training: export the checkpoints already in --work-dir")
     args = ap.parse_args(argv)
@@ -282,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
         return _parallel(args)
     for name in args.only:
         ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay, args.seed,
-                 args.style, args.max_steps, args.layout, args.drive_frames)
+                 args.style, args.max_steps, args.layout, args.drive_frames, args.max_offset_rate)
     return 0
 
 
@@ -297,6 +304,7 @@ def _parallel(args: argparse.Namespace) -> int:
             cmd += [] if args.epochs is None else ["--epochs", str(args.epochs)]
             cmd += [] if args.epochs_decay is None else ["--epochs-decay", str(args.epochs_decay)]
             cmd += ["--seed", str(args.seed)] if args.seed else []
+            cmd += [] if args.max_offset_rate is None else ["--max-offset-rate", str(args.max_offset_rate)]
             cmd += ["--layout", args.layout, "--style", args.style, "--max-steps", str(args.max_steps),
                     "--drives", str(args.drives), "--drive-frames", str(args.drive_frames)]
             running.append((name, subprocess.Popen(cmd)))

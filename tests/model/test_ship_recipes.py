@@ -29,3 +29,16 @@ def test_the_procedural_training_drives_never_visit_validation_or_test_worlds() 
     assert len(smoke) == 1 and smoke[0].frames == 60
     assert "--layout" in smoke[0].command(__import__("pathlib").Path("s"))
     assert training_drives("grid-v1")[0].layout == "grid-v1"
+
+
+def test_a_larger_instruction_offset_is_written_into_the_reproduce_command() -> None:
+    from dataclasses import replace
+
+    from navviz.model.ship import _command
+
+    cfg = model_config("rand_navi")
+    assert cfg.max_offset_rate == 0.15
+    extra = {"layout": "proc-v1", "instruction_style": "ahead"}
+    assert "--max-offset-rate" not in _command("rand_navi", cfg, extra)
+    wide = replace(cfg, max_offset_rate=0.3)
+    assert "--max-offset-rate 0.3" in _command("rand_navi", wide, extra)
