@@ -135,8 +135,9 @@ def live_stages(session: LiveSession, route: RoutePoints, instruction: Instructi
                 predictors: Predictors, lane_xy_m: np.ndarray | None = None,
                 costmap: CostMapConfig | None = None) -> LiveStages:
     """``FrameStages`` over ``session``: the drawn ``route``'s points, instructions of the given
-    style, the cost map of ``costmap`` (default: the evaluation's) and the default planner; ``lane_xy_m`` (the true lane path) is the route the
-    geometric predictor places when given (the oracle), else the drawn route."""
+    style, the cost map of ``costmap`` (default: the evaluation's) and the default planner;
+    ``lane_xy_m`` (the true lane path) is the route the geometric predictor places when given
+    (the oracle), else the drawn route."""
     n = session.capacity
     alignment = Alignment(np.zeros(n, np.int64), np.zeros(n), np.zeros(n), np.zeros((n, 2)))
     renderer = InstructionRenderer(session.map_image, session.manifest.georef, route, instruction)

@@ -45,33 +45,12 @@ from navviz.ui.panels import drive as drive_panel
 from navviz.ui.panels import editor as editor_panel
 from navviz.ui.panels import probing, record, scene, sessions, study, timeline, views
 from navviz.ui.panels import route_editor as route_panel
-from navviz.ui.panels.common import Shown
+from navviz.ui.panels.common import Shown, send_now
 from navviz.ui.pipeline import DriveContext, FrameResult, Probe, compute_frame
 from navviz.ui.sessions import resolve_session
 from navviz.ui.state import AppState, Player, Refresher
 
 log = logging.getLogger(__name__)
-
-
-def send_now(client: Any, timeout_s: float = 0.1) -> bool:
-    """Flush what was queued for ``client`` and wait (at most ``timeout_s``) until viser's
-    sender has taken it as a window of its own, so what is queued next goes in a later one.
-    Reads viser's message buffer (pinned viser 1.1.1); where that is not there, only flushes.
-    True when the window was taken."""
-    client.flush()
-    try:
-        server = client._viser_server._websock_server
-        buf = server._client_state_from_id[client.client_id].message_buffer
-        target = buf.message_counter - 1
-        cursors = buf.generator_cursors
-    except (AttributeError, KeyError):
-        return False
-    deadline = time.perf_counter() + timeout_s
-    while cursors.get(client.client_id, target) < target:
-        if time.perf_counter() > deadline:
-            return False
-        time.sleep(0.0005)
-    return True
 
 
 @dataclass

@@ -1,7 +1,9 @@
-"""The one private viser call navviz makes (``panels.common.echo`` -> ``_queue_update``)
-still does what navviz relies on: it queues one update message carrying the handle's
-value to the browsers. A viser upgrade that renames or changes it fails here, not in a
-user's page (the browser tests of the crossing edits cover the effect end to end)."""
+"""navviz reaches into viser's internals in two places, both in ``navviz.ui.panels.common``.
+``echo`` -> ``_queue_update``: checked here, it still queues one update message carrying the
+handle's value to the browsers; a viser upgrade that renames or changes it fails here, not in
+a user's page (the browser tests of the crossing edits cover the effect end to end).
+``send_now`` reads the client's message buffer; without it, it only flushes, and
+``tests/ui/test_browser_scene_fast.py`` covers its effect (the split batches) in the page."""
 
 from __future__ import annotations
 

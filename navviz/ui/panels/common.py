@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -29,6 +30,27 @@ def echo(handle: Any) -> None:
     it back. ``_queue_update`` is viser's own send of one property (pinned viser 1.1.1; the
     browser tests of the crossing, for the route point and the frame box, cover it)."""
     handle._queue_update("value", handle.value)
+
+
+def send_now(client: Any, timeout_s: float = 0.1) -> bool:
+    """Flush what was queued for ``client`` and wait (at most ``timeout_s``) until viser's
+    sender has taken it as a window of its own, so what is queued next goes in a later one.
+    Reads viser's message buffer (pinned viser 1.1.1); where that is not there, only flushes.
+    True when the window was taken."""
+    client.flush()
+    try:
+        server = client._viser_server._websock_server
+        buf = server._client_state_from_id[client.client_id].message_buffer
+        target = buf.message_counter - 1
+        cursors = buf.generator_cursors
+    except (AttributeError, KeyError):
+        return False
+    deadline = time.perf_counter() + timeout_s
+    while cursors.get(client.client_id, target) < target:
+        if time.perf_counter() > deadline:
+            return False
+        time.sleep(0.0005)
+    return True
 
 
 def fmt(v: float, unit: str = "", digits: int = 3) -> str:

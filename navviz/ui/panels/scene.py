@@ -213,12 +213,13 @@ def _update(client: Any, h: Handles, state: AppState, res: FrameResult, canvas: 
     if shown.changed("relief", relief):
         for line in (h.future, h.planned, h.route):
             line.visible = relief
-        if not relief and h.costmap is not None:
-            h.costmap.remove()
-            h.costmap, h.cells_xy = None, None
+        if not relief:
+            if h.costmap is not None:
+                h.costmap.remove()
+                h.costmap, h.cells_xy = None, None
+            for name in ("future", "route", "planned", "costmap"):
+                shown.forget(name)  # (drawn again when relief is turned back on)
     if not relief:
-        for name in ("future", "route", "planned", "costmap"):
-            shown.forget(name)  # (drawn again when relief is turned back on)
         return
     # the lines lie on the cost map's surface (so they follow the probe too)
     if shown.changed("future", result_key):
