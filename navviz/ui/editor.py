@@ -118,10 +118,13 @@ def save(state: AppState) -> tuple[bool, str]:
             state.edit.message = f"NOT saved, conflict: {exc}"
             state.set()
             return False, str(exc)
-        state.edit.dirty = False
+        # the new revision first, then "clean": a reader that sees the edits saved (other
+        # threads read without the lock) must also see the revision they were saved as
+        state.set(ctx=ctx.with_alignment(ctx.alignment, rev))
         state.edit.saved_pins = tuple(ctx.alignment.pins)
         state.edit.message = f"saved revision {rev}"
-        state.set(ctx=ctx.with_alignment(ctx.alignment, rev))
+        state.edit.dirty = False
+        state.set()
         return True, state.edit.message
 
 

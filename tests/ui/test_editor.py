@@ -76,3 +76,30 @@ def test_undoing_back_to_the_saved_pins_leaves_nothing_unsaved(tmp_path: Path) -
     assert not st.edit.dirty, "back at the pins just saved"
     editor.undo(st)
     assert st.edit.dirty, "before the save: not what is on disk"
+
+
+def test_a_save_shows_its_revision_before_it_shows_clean(tmp_path: Path) -> None:
+    """Other threads (the page's readers, the tests) read the state without its lock: the
+    moment the edits read as saved, the context must already carry the saved revision. The
+    suite's browser test saw "clean" with the old revision once on CI."""
+    from dataclasses import dataclass
+
+    from navviz.ui.state import EditState
+
+    write_tiny_session(tmp_path / "drive", frames=40)
+    st = open_state(tmp_path)
+    seen: list[int] = []
+
+    @dataclass
+    class Watched(EditState):
+        def __setattr__(self, name: str, value: object) -> None:
+            if name == "dirty" and value is False and getattr(self, "dirty", False):
+                seen.append(st.ctx.revision)
+            super().__setattr__(name, value)
+
+    st.edit = Watched(**vars(editor.fresh_edit(st.ctx)))
+    editor.pin(st, 10, int(st.ctx.alignment.route_index[10]) + 2)
+    assert st.edit.dirty
+    assert editor.save(st)[0]
+    _, rev = read_alignment(tmp_path / "drive")
+    assert seen == [rev], "edits read as saved while the context still had the old revision"
