@@ -42,25 +42,29 @@ def _apply(state: AppState, new_pins: tuple, message: str) -> None:
     old = ctx.alignment
     aligner.set_pins(new_pins)
     new = aligner.solve()
-    _swap(state, new, message, resolved=aligner.resolved_frames)
     state.edit.undo.append(old)
     state.edit.redo.clear()
+    _swap(state, new, message, resolved=aligner.resolved_frames)
 
 
 def _swap(state: AppState, new: Alignment, message: str, resolved: int | None = None) -> None:
-    """Make ``new`` the current alignment and compute which frames moved and how far."""
+    """Make ``new`` the current alignment and compute which frames moved and how far.
+
+    The alignment goes in before the edit's fields: readers without the lock (the page's
+    handlers, the tests) that see the new pins then also see the alignment made from them."""
     ctx, edit = state.ctx, state.edit
     assert ctx is not None  # drawn and edited only while a session is open
     old = ctx.alignment
     shift_m = np.abs(np.asarray(new.s_m) - np.asarray(old.s_m))
     moved = np.flatnonzero((np.asarray(old.route_index) != np.asarray(new.route_index)) | (shift_m > 0.01))
+    state.set(ctx=ctx.with_alignment(new, ctx.revision))
     edit.moved_frames = moved
     edit.moved_m = shift_m[moved]
-    edit.pins = tuple(new.pins)
-    edit.dirty = edit.pins != tuple(edit.saved_pins)  # undone back to the saved pins: nothing unsaved
     extra = f", re-solved {resolved} frames" if resolved is not None else ""
     edit.message = f"{message}: {len(moved)} frames moved{extra}"
-    state.set(ctx=ctx.with_alignment(new, ctx.revision))
+    edit.dirty = tuple(new.pins) != tuple(edit.saved_pins)  # undone back to the saved pins: nothing unsaved
+    edit.pins = tuple(new.pins)
+    state.set()
 
 
 def pin(state: AppState, frame: int, route_index: int, kind: PinKind = "pin") -> None:

@@ -78,28 +78,37 @@ def test_undoing_back_to_the_saved_pins_leaves_nothing_unsaved(tmp_path: Path) -
     assert st.edit.dirty, "before the save: not what is on disk"
 
 
-def test_a_save_shows_its_revision_before_it_shows_clean(tmp_path: Path) -> None:
-    """Other threads (the page's readers, the tests) read the state without its lock: the
-    moment the edits read as saved, the context must already carry the saved revision. The
-    suite's browser test saw "clean" with the old revision once on CI."""
+def test_an_edit_shows_its_alignment_before_its_pins_and_a_save_its_revision_before_clean(
+        tmp_path: Path) -> None:
+    """Other threads (the page's handlers, the tests) read the state without its lock: the
+    moment the edit shows new pins, the context must already hold the alignment solved from
+    them; the moment the edits read as saved, it must carry the saved revision. The suite's
+    browser test saw "clean" with the old revision once on CI."""
     from dataclasses import dataclass
 
     from navviz.ui.state import EditState
 
     write_tiny_session(tmp_path / "drive", frames=40)
     st = open_state(tmp_path)
-    seen: list[int] = []
+    cleaned_at: list[int] = []
+    pins_then: list[tuple[tuple, tuple]] = []
 
     @dataclass
     class Watched(EditState):
         def __setattr__(self, name: str, value: object) -> None:
-            if name == "dirty" and value is False and getattr(self, "dirty", False):
-                seen.append(st.ctx.revision)
+            if name == "dirty" and value is False and self.__dict__.get("dirty", False):
+                cleaned_at.append(st.ctx.revision)
+            if name == "pins" and "pins" in self.__dict__:
+                pins_then.append((tuple(value), tuple(st.ctx.alignment.pins)))  # type: ignore[arg-type]
             super().__setattr__(name, value)
 
     st.edit = Watched(**vars(editor.fresh_edit(st.ctx)))
     editor.pin(st, 10, int(st.ctx.alignment.route_index[10]) + 2)
-    assert st.edit.dirty
+    editor.pin(st, 30, int(st.ctx.alignment.route_index[30]) + 1)
+    editor.undo(st)
+    assert st.edit.dirty and len(pins_then) == 3
+    for shown, held in pins_then:
+        assert shown == held, "the edit showed pins the context's alignment did not hold yet"
     assert editor.save(st)[0]
     _, rev = read_alignment(tmp_path / "drive")
-    assert seen == [rev], "edits read as saved while the context still had the old revision"
+    assert cleaned_at == [rev], "edits read as saved while the context still had the old revision"
