@@ -34,6 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="reconstruction term: pix2pix's L1, or BCE on (G+1)/2 (does not collapse on binary masks)")
     p.add_argument("--l1-only", action="store_true", help="same as --gan-weight 0")
     p.add_argument("--max-offset-rate", type=float, default=0.15, help="largest random offset / input width")
+    p.add_argument("--along-offset-rate", type=float, default=0.0,
+                   help="largest random instruction offset along the route (vertical) / input height (0: off)")
     p.add_argument("--flip-prob", type=float, default=0.5, help="probability of mirroring a sample left-right")
     p.add_argument("--max-steps", type=int, default=0, help="stop after this many steps (0: all epochs)")
     p.add_argument("--seed", type=int, default=0)
@@ -82,7 +84,7 @@ def run_train(args: argparse.Namespace) -> int:
     gen = GeneratorConfig(tuple(args.input_hw), ngf=args.ngf, depth=args.depth,
                           dropout_blocks=min(3, args.depth - 2) if args.dropout_blocks is None else args.dropout_blocks)
     disc = DiscriminatorConfig(in_channels=gen.in_channels + gen.out_channels, ndf=args.ndf, n_layers=args.n_layers)
-    cfg = TrainConfig(recipe=args.recipe, max_offset_rate=args.max_offset_rate,
+    cfg = TrainConfig(recipe=args.recipe, max_offset_rate=args.max_offset_rate, along_offset_rate=args.along_offset_rate,
                       flip_prob=args.flip_prob, epochs=args.epochs,
                       epochs_decay=args.epochs_decay, batch_size=args.batch_size, lr=args.lr,
                       lambda_l1=args.lambda_l1, recon_loss=args.recon_loss, gan_weight=0.0 if args.l1_only else args.gan_weight,

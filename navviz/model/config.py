@@ -128,6 +128,10 @@ class TrainConfig:
 
     recipe: str = "basic"  # one of RECIPES, the paper's training variants: which inputs get a random horizontal offset
     max_offset_rate: float = 0.15  # largest random horizontal offset, as a share of the input width
+    # largest random offset of the instruction along the route (vertical in the instruction: a
+    # GPS error along the road shows the turn early or late), as a share of the input height;
+    # 0: horizontal offsets only, as in the paper
+    along_offset_rate: float = 0.0
     flip_prob: float = 0.5  # mirror a whole sample left-right with this probability (pix2pix flips by default)
     epochs: int = 100  # epochs at the initial learning rate (pix2pix n_epochs)
     epochs_decay: int = 100  # epochs over which the rate decays linearly to 0 (pix2pix n_epochs_decay)
@@ -147,6 +151,8 @@ class TrainConfig:
             raise ModelConfigError(f"TrainConfig.recipe must be one of {RECIPES}, got {self.recipe!r}")
         if not 0.0 <= self.max_offset_rate < 0.5:
             raise ModelConfigError(f"TrainConfig.max_offset_rate must be in [0, 0.5), got {self.max_offset_rate}")
+        if not 0.0 <= self.along_offset_rate < 0.5:
+            raise ModelConfigError(f"TrainConfig.along_offset_rate must be in [0, 0.5), got {self.along_offset_rate}")
         if not 0.0 <= self.flip_prob <= 1.0:
             raise ModelConfigError(f"TrainConfig.flip_prob must be in [0, 1], got {self.flip_prob}")
         if self.epochs < 0 or self.epochs_decay < 0 or self.epochs + self.epochs_decay < 1:

@@ -9,7 +9,10 @@ the recipe's random horizontal offsets (the paper's "random cropping strategy"):
 - ``rand_per``: the image (with its path mask) and the instruction are both shifted, each
   by its own random offset.
 
-Offsets are uniform integers in [-r W, r W] pixels, r = ``max_offset_rate``. Like pix2pix
+Offsets are uniform integers in [-r W, r W] pixels, r = ``max_offset_rate``. With
+``along_offset_rate`` a > 0 (beyond the paper), the instruction of ``rand_navi`` and
+``rand_per`` is also shifted vertically, along the route, by a uniform integer in [-a H, a H]:
+a GPS error has a component along the road too, which shows the turn early or late. Like pix2pix
 (which flips by default), every recipe also mirrors the whole sample left-right with
 probability ``flip_prob``: a drive that only turns left then also teaches right turns.
 The randomness
@@ -27,7 +30,7 @@ import torch
 from torch.utils.data import Dataset
 
 from navviz.model.config import RECIPES, ModelConfigError
-from navviz.model.preprocess import InputError, network_input, shift_horizontal
+from navviz.model.preprocess import InputError, network_input, shift_horizontal, shift_vertical
 
 
 @dataclass(frozen=True)
@@ -107,23 +110,28 @@ class Sample:
     image_offset_px: int
     instruction_offset_px: int
     flipped: bool  # image, instruction and mask mirrored left-right (before the offsets)
+    instruction_along_px: int = 0  # the instruction's vertical shift (down +), along the route
 
 
 class PathDataset(Dataset):
     """Tensors for training: x (6, H, W) float32 in [-1, 1], y (1, H, W) float32 in {-1, 1}."""
 
     def __init__(self, samples: SampleArrays, recipe: str = "basic", max_offset_rate: float = 0.15,
-                 seed: int = 0, flip_prob: float = 0.0) -> None:
+                 seed: int = 0, flip_prob: float = 0.0, along_offset_rate: float = 0.0) -> None:
         if recipe not in RECIPE_OFFSETS:
             raise ModelConfigError(f"unknown training recipe {recipe!r}; choose one of {RECIPES}")
         if not 0.0 <= max_offset_rate < 0.5:
             raise ModelConfigError(f"max_offset_rate must be in [0, 0.5), got {max_offset_rate}")
+        if not 0.0 <= along_offset_rate < 0.5:
+            raise ModelConfigError(f"along_offset_rate must be in [0, 0.5), got {along_offset_rate}")
         if not 0.0 <= flip_prob <= 1.0:
             raise ModelConfigError(f"flip_prob must be in [0, 1], got {flip_prob}")
         self.flip_prob = flip_prob
         self.samples = samples
         self.recipe = recipe
         self.max_offset_px = int(round(max_offset_rate * samples.input_hw[1]))
+        # only recipes that move the instruction move it along the route too
+        self.max_along_px = int(round(along_offset_rate * samples.input_hw[0])) if recipe != "basic" else 0
         self.seed = seed
         self.epoch = 0
 
@@ -139,14 +147,16 @@ class PathDataset(Dataset):
         rng = np.random.default_rng([self.seed, self.epoch, int(i)])
         d_img, d_ins = RECIPE_OFFSETS[self.recipe](rng, self.max_offset_px)
         flip = bool(rng.random() < self.flip_prob)
+        # drawn last, and only when asked for: runs without it draw what they always drew
+        d_along = int(rng.integers(-self.max_along_px, self.max_along_px + 1)) if self.max_along_px else 0
         s = self.samples
         image, mask, instruction = np.asarray(s.images[i]), np.asarray(s.masks[i]), np.asarray(s.instructions[i])
         if flip:
             image, mask, instruction = image[:, ::-1], mask[:, ::-1], instruction[:, ::-1]
         image = np.ascontiguousarray(shift_horizontal(image, d_img))
         mask = np.ascontiguousarray(shift_horizontal(mask, d_img, replicate=False))
-        instruction = np.ascontiguousarray(shift_horizontal(instruction, d_ins))
-        return Sample(image, instruction, mask, d_img, d_ins, flip)
+        instruction = np.ascontiguousarray(shift_vertical(shift_horizontal(instruction, d_ins), d_along))
+        return Sample(image, instruction, mask, d_img, d_ins, flip, d_along)
 
     def __getitem__(self, i: int) -> tuple[torch.Tensor, torch.Tensor]:
         s = self.sample(i)

@@ -60,6 +60,12 @@ def network_input(image_u8: np.ndarray, instruction_u8: np.ndarray) -> np.ndarra
     return np.concatenate([to_unit_range(image_u8), to_unit_range(instruction_u8)], axis=-3)
 
 
+def shift_vertical(arr: np.ndarray, dy_px: int, replicate: bool = True) -> np.ndarray:
+    """Shift an (H, W, ...) array down by ``dy_px`` (up if negative), keeping its size; the
+    uncovered rows repeat the edge row (``replicate``) or are 0."""
+    return np.swapaxes(shift_horizontal(np.swapaxes(arr, 0, 1), dy_px, replicate), 0, 1)
+
+
 def shift_horizontal(arr: np.ndarray, dx_px: int, replicate: bool = True) -> np.ndarray:
     """Shift an (H, W, ...) array right by ``dx_px`` (left if negative), keeping its size.
 

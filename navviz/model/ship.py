@@ -188,16 +188,19 @@ def simulate_missing(sessions_dir: Path, drives: tuple[Drive, ...] = TRAIN_DRIVE
 
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
              epochs_decay: int | None = None, seed: int = 0, style: str = "ahead", max_steps: int = 0,
-             layout: str = "grid-v1", drive_frames: int = 0, max_offset_rate: float | None = None) -> Path:
+             layout: str = "grid-v1", drive_frames: int = 0, max_offset_rate: float | None = None,
+             along_offset_rate: float | None = None) -> Path:
     """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given; instructions in
     ``style``; ``max_steps`` > 0 stops early, for a smoke test; ``max_offset_rate``: the largest
     random instruction offset of the ``rand_*`` recipes, as a share of the input width, instead
-    of the recipe's 0.15), then export it."""
+    of the recipe's 0.15; ``along_offset_rate``: the same along the route, as a share of the
+    input height, instead of 0), then export it."""
     from dataclasses import replace
 
     cfg = model_config(name, epochs, epochs_decay, () if name in PAPER_RECIPES else row_weight(folders), seed)
     cfg = replace(cfg, max_steps=max_steps) if max_steps else cfg
     cfg = cfg if max_offset_rate is None else replace(cfg, max_offset_rate=max_offset_rate)
+    cfg = cfg if along_offset_rate is None else replace(cfg, along_offset_rate=along_offset_rate)
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP, style=style), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
              "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads(), "instruction_style": style,
@@ -212,6 +215,7 @@ def _command(name: str, cfg: TrainConfig, extra: dict) -> str:
     cmd = f"python -m navviz.model.ship --only {name} --epochs {cfg.epochs} --epochs-decay {cfg.epochs_decay}"
     cmd += f" --seed {cfg.seed}" if cfg.seed else ""
     cmd += f" --max-offset-rate {cfg.max_offset_rate:g}" if cfg.max_offset_rate != TrainConfig().max_offset_rate else ""
+    cmd += f" --along-offset-rate {cfg.along_offset_rate:g}" if cfg.along_offset_rate else ""
     if extra.get("layout", "grid-v1") != "grid-v1":
         cmd += f" --layout {extra['layout']} --sessions-dir sessions/proc"
     cmd += f" --style {extra['instruction_style']}" if extra.get("instruction_style", "ahead") != "ahead" else ""
@@ -273,6 +277,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-offset-rate", type=float, default=None, metavar="R",
                     help="largest random instruction offset of the rand_* recipes, as a share of the input width "
                          "(default: the recipe's 0.15)")
+    ap.add_argument("--along-offset-rate", type=float, default=None, metavar="A",
+                    help="largest random instruction offset of the rand_* recipes along the route (vertical), "
+                         "as a share of the input height (default 0: horizontal offsets only, as in the paper)")
     ap.add_argument("--export-only", action="store_true",
                     help="no training: export the checkpoints already in --work-dir")
     args = ap.parse_args(argv)
@@ -289,7 +296,8 @@ def main(argv: list[str] | None = None) -> int:
         return _parallel(args)
     for name in args.only:
         ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay, args.seed,
-                 args.style, args.max_steps, args.layout, args.drive_frames, args.max_offset_rate)
+                 args.style, args.max_steps, args.layout, args.drive_frames, args.max_offset_rate,
+                 args.along_offset_rate)
     return 0
 
 
@@ -305,6 +313,7 @@ def _parallel(args: argparse.Namespace) -> int:
             cmd += [] if args.epochs_decay is None else ["--epochs-decay", str(args.epochs_decay)]
             cmd += ["--seed", str(args.seed)] if args.seed else []
             cmd += [] if args.max_offset_rate is None else ["--max-offset-rate", str(args.max_offset_rate)]
+            cmd += [] if args.along_offset_rate is None else ["--along-offset-rate", str(args.along_offset_rate)]
             cmd += ["--layout", args.layout, "--style", args.style, "--max-steps", str(args.max_steps),
                     "--drives", str(args.drives), "--drive-frames", str(args.drive_frames)]
             running.append((name, subprocess.Popen(cmd)))

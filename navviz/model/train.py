@@ -236,7 +236,7 @@ def train(samples: SampleArrays, gen_cfg: GeneratorConfig, cfg: TrainConfig, out
             raise ModelConfigError(f"batch_size {cfg.batch_size} is not divisible by {world} processes")
         nets = _build(gen_cfg, disc_cfg, cfg, device, world)
         epoch, step = _resume(nets, Path(resume), cfg, gen_cfg) if resume else (0, 0)
-        ds = PathDataset(samples, cfg.recipe, cfg.max_offset_rate, cfg.seed, cfg.flip_prob)
+        ds = PathDataset(samples, cfg.recipe, cfg.max_offset_rate, cfg.seed, cfg.flip_prob, cfg.along_offset_rate)
         extra = dict(extra or {}, world_size=world)
         history: list[dict[str, float]] = []
         while epoch < cfg.total_epochs and not (cfg.max_steps and step >= cfg.max_steps):

@@ -114,3 +114,31 @@ def test_oversample_turns_repeats_only_bending_paths() -> None:
     out = oversample_turns(samples, 4)
     assert len(out) == 3 + 3 and (np.asarray(out.masks)[3:] == masks[1]).all()
     assert len(oversample_turns(samples, 1)) == 3
+
+
+def test_along_offsets_move_the_instruction_vertically_and_leave_old_draws_alone(samples):
+    """``along_offset_rate``: the instruction of rand_navi also moves along the route (rows),
+    within [-a H, a H]; the horizontal offsets and flips are the ones drawn without it, and
+    ``basic`` never moves."""
+    from navviz.model.preprocess import shift_vertical
+
+    plain = PathDataset(samples, "rand_navi", 0.2, seed=3, flip_prob=0.5)
+    along = PathDataset(samples, "rand_navi", 0.2, seed=3, flip_prob=0.5, along_offset_rate=0.2)
+    max_px = round(0.2 * samples.input_hw[0])
+    seen = []
+    for i in range(len(along)):
+        a, p = along.sample(i), plain.sample(i)
+        assert (a.instruction_offset_px, a.flipped) == (p.instruction_offset_px, p.flipped) and p.instruction_along_px == 0
+        assert abs(a.instruction_along_px) <= max_px
+        assert np.array_equal(a.instruction, shift_vertical(p.instruction, a.instruction_along_px))
+        assert np.array_equal(a.image, p.image) and np.array_equal(a.mask, p.mask)
+        seen.append(a.instruction_along_px)
+    assert len(set(seen)) > 1 and any(seen)
+    d = next(v for v in seen if v > 0)
+    k = seen.index(d)
+    a, p = along.sample(k), plain.sample(k)
+    assert np.array_equal(a.instruction[d:], p.instruction[:-d]) and (a.instruction[:d] == p.instruction[:1]).all()
+    assert not any(PathDataset(samples, "basic", 0.2, along_offset_rate=0.2).sample(i).instruction_along_px
+                   for i in range(len(samples)))
+    with pytest.raises(ModelConfigError):
+        PathDataset(samples, "rand_navi", 0.2, along_offset_rate=0.5)
