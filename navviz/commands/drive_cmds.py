@@ -90,6 +90,13 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--unseen-p", type=float, default=DriveConfig.unseen_p, metavar="P",
                    help=f"the planner's prior for cost-map cells nobody has seen (default {DriveConfig.unseen_p}; "
                         "the frame-by-frame evaluation's cost map uses 0.5)")
+    p.add_argument("--heading", choices=("compass", "route"), default=DriveConfig.heading,
+                   help="turn the instruction to the vehicle's low-cost compass (default) or to the drawn "
+                        "route's heading at the progress estimate (the reports before 2026-12-24)")
+    p.add_argument("--compass-bias-deg", type=float, default=DriveConfig.compass_bias_deg, metavar="DEG",
+                   help="the compass's drifting bias, standard deviation (default %(default)s)")
+    p.add_argument("--compass-noise-deg", type=float, default=DriveConfig.compass_noise_deg, metavar="DEG",
+                   help="the compass's white noise per step (default %(default)s)")
 
 
 def config_from(args: argparse.Namespace, **over) -> DriveConfig:
@@ -99,7 +106,8 @@ def config_from(args: argparse.Namespace, **over) -> DriveConfig:
 
     kw = dict(world_seed=args.world_seed, layout=args.layout, localization=args.localization, max_s=args.max_s,
               image_hw=tuple(args.image_hw), rate_hz=args.rate_hz, laser_azimuth_steps=args.laser_azimuth,
-              unseen_p=args.unseen_p)
+              unseen_p=args.unseen_p, heading=args.heading, compass_bias_deg=args.compass_bias_deg,
+              compass_noise_deg=args.compass_noise_deg)
     kw |= over
     model = str(kw.get("model", DriveConfig.model))
     weights = None if model in BASELINES else args.weights
@@ -185,7 +193,10 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
     notes = [f"GPS bias: the drifting bias of the low-cost GPS, standard deviation per axis (plus "
              f"{DriveConfig.gps_noise_m:g} m white noise, fixes at {DriveConfig.gps_rate_hz:g} Hz); camera "
              f"{args.image_hw[0]}x{args.image_hw[1]}, control at {args.rate_hz:g} Hz, localization "
-             f"`{args.localization}`, time limit {args.max_s:g} s per run; weights "
+             f"`{args.localization}`, instruction turned to the "
+             + (f"compass ({args.compass_bias_deg:g} deg drifting bias, {args.compass_noise_deg:g} deg noise)"
+                if args.heading == "compass" else "route's heading at the progress estimate")
+             + f", time limit {args.max_s:g} s per run; weights "
              f"{'`' + args.weights + '`' if args.weights else 'shipped (navviz/weights)'}, instruction style "
              f"{args.style or 'each model its own'}."]
 

@@ -10,6 +10,10 @@ from navviz.route.instruction import STYLES
 from navviz.sim.config import LAYOUTS
 
 Localization = Literal["gps", "pose"]
+# what the instruction is turned to: the vehicle's heading as its low-cost compass measures it,
+# or the drawn route's heading at the progress estimate
+HeadingSource = Literal["compass", "route"]
+HEADING_SOURCES: tuple[str, ...] = ("compass", "route")
 # the planners that are not a shipped model: the route placed by the pose estimate, the
 # true lane path at the precise pose (upper bound), and no path at all (lower bound)
 BASELINES: tuple[str, ...] = ("geometric", "oracle", "blank")
@@ -34,6 +38,15 @@ class DriveConfig:
     gps_noise_m: float = 0.5  # GPS white noise per axis, metres
     gps_rate_hz: float = 2.0  # low-cost GPS fix rate
     gps_tau_s: float = 120.0  # time constant of the bias drift
+    # The instruction is turned to this heading. "route" (the reports before 2026-12-24's third
+    # session): the drawn route's heading at the progress estimate; a few metres of error along
+    # the road, or a corner of the hand-drawn route, turns the whole crop by up to the turn's
+    # angle near a junction. "compass": the vehicle's heading from a low-cost compass / IMU,
+    # with the drifting bias and noise below (validation worlds 2000-2002, shipped rand_navi:
+    # 29 of 30 runs completed against 24 with "route", perfect heading)
+    heading: HeadingSource = "compass"
+    compass_bias_deg: float = 3.0  # drifting compass bias, stationary standard deviation (time constant gps_tau_s)
+    compass_noise_deg: float = 1.0  # compass white noise per control step
     seed: int = 0  # traffic, appearance, GPS noise, route drawing
     max_s: float = 600.0  # stop after this many simulated seconds (the result is marked partial)
     rate_hz: float = 10.0  # simulator, sensor and control rate
@@ -65,12 +78,14 @@ class DriveConfig:
             raise DriveError(f"style: expected one of {', '.join(STYLES)}, got {self.style!r}")
         if self.localization not in ("gps", "pose"):
             raise DriveError(f"localization: expected gps or pose, got {self.localization!r}")
+        if self.heading not in HEADING_SOURCES:
+            raise DriveError(f"heading: expected one of {', '.join(HEADING_SOURCES)}, got {self.heading!r}")
         for name in ("max_s", "rate_hz", "gps_rate_hz", "gps_tau_s", "cruise_mps", "lost_m", "stuck_s",
                      "off_road_reset_s"):
             if not getattr(self, name) > 0:
                 raise DriveError(f"{name}: must be positive, got {getattr(self, name)}")
-        for name in ("gps_bias_m", "gps_noise_m", "route_error_m", "start_m", "end_margin_m", "cars", "cyclists",
-                     "pedestrians", "crossers"):
+        for name in ("gps_bias_m", "gps_noise_m", "compass_bias_deg", "compass_noise_deg", "route_error_m", "start_m",
+                     "end_margin_m", "cars", "cyclists", "pedestrians", "crossers"):
             if getattr(self, name) < 0:
                 raise DriveError(f"{name}: must not be negative, got {getattr(self, name)}")
         if not 0.0 <= self.unseen_p <= 1.0:
@@ -95,6 +110,8 @@ class DriveConfig:
             raise DriveError(f"drive config: unknown keys {sorted(unknown)}")
         d = dict(d)
         d.setdefault("unseen_p", 0.5)  # runs recorded before the field existed used the evaluation's prior
+        if "heading" not in d:  # ... and turned the instruction to the route's heading, with no compass
+            d.update(heading="route", compass_bias_deg=0.0, compass_noise_deg=0.0)
         if "image_hw" in d:
             d["image_hw"] = tuple(d["image_hw"])
         return cls(**d)

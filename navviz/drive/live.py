@@ -13,8 +13,9 @@ What the live session holds, and what it means there:
 - GPS: the fixes so far (``gps_stamp_s``, ``gps_enu_m``: the ``gps_only`` condition's track);
 - ``gps_at_frames``: the vehicle's position estimate at each frame (the last fix advanced by
   odometry), not an interpolation: no later fix exists yet;
-- the alignment: the online progress estimate along the drawn route (``s_m``, ``heading_rad``),
-  in place of the DTW alignment of a whole logged drive.
+- the alignment: the online progress estimate along the drawn route (``s_m``) and the heading
+  the instruction is turned to (``heading_rad``: ``DriveConfig.heading``), in place of the DTW
+  alignment of a whole logged drive.
 """
 
 from __future__ import annotations
@@ -114,20 +115,21 @@ class LiveSession(Session):
 @dataclass
 class LiveStages:
     """The live session, its ``FrameStages`` and the per-frame arrays the loop fills: the
-    progress estimate (the alignment's ``s_m`` and ``heading_rad``) and the true progress on
-    the lane path (the oracle's route position)."""
+    progress estimate (the alignment's ``s_m``), the heading the instruction is turned to (its
+    ``heading_rad``: the compass, or the route's at the estimate) and the true progress on the
+    lane path (the oracle's route position)."""
 
     session: LiveSession
     stages: FrameStages
     truth_s_m: np.ndarray  # (capacity,) arc length on the lane path at each frame
 
     def add(self, t_s: float, image: np.ndarray, scan: LaserScan, pose_xyyaw: np.ndarray, estimate_xy_m: np.ndarray,
-            route_s_m: float, route_heading_rad: float, truth_s_m: float) -> int:
+            route_s_m: float, heading_rad: float, truth_s_m: float) -> int:
         """Append one step's frame and what the vehicle (and the truth) says of it; its index."""
         x, y, yaw = (float(v) for v in pose_xyyaw)
         i = self.session.add_frame(t_s, image, scan, np.array([x, y, 0.0, yaw]), estimate_xy_m)
         a = self.stages.alignment
-        a.s_m[i], a.heading_rad[i], self.truth_s_m[i] = route_s_m, route_heading_rad, truth_s_m
+        a.s_m[i], a.heading_rad[i], self.truth_s_m[i] = route_s_m, heading_rad, truth_s_m
         return i
 
 

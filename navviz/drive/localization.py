@@ -1,8 +1,9 @@
 """What the vehicle knows of where it is, without precise localization: a low-cost GPS fix
-(drifting bias plus noise, at its own rate) and its progress along the route, estimated
-online from the fixes, its own speed and the route (no alignment of a whole drive).
+(drifting bias plus noise, at its own rate), the heading of a low-cost compass (the same kind
+of error, in degrees), and its progress along the route, estimated online from the fixes, its
+own speed and the route (no alignment of a whole drive).
 
-The bias is the simulator's own OU process (``navviz.sim.gps.ou_bias``), drawn once per run.
+The biases are the simulator's own OU process (``navviz.sim.gps.ou_bias``), drawn once per run.
 """
 
 from __future__ import annotations
@@ -45,6 +46,29 @@ def run_gps(config: DriveConfig) -> OnlineGps:
     a 2.5-sigma draw, for every run.)"""
     rng = np.random.default_rng([config.seed, config.world_seed, zlib.crc32(config.route.encode()), 17])
     return OnlineGps(config.gps_bias_m, config.gps_noise_m, config.gps_rate_hz, config.gps_tau_s, config.max_s, rng)
+
+
+class OnlineCompass:
+    """Headings of a low-cost compass / IMU: ``heading(k, true_yaw)`` at control step ``k`` is the
+    true yaw plus a drifting bias (OU, stationary sigma ``bias_sigma_deg``, time constant
+    ``tau_s``) and white noise (``noise_sigma_deg``), radians."""
+
+    def __init__(self, bias_sigma_deg: float, noise_sigma_deg: float, dt_s: float, tau_s: float, max_s: float,
+                 rng: np.random.Generator) -> None:
+        n = int(np.ceil(max_s / dt_s)) + 2
+        bias = ou_bias(n, dt_s, bias_sigma_deg, tau_s, rng)[:, 0] if bias_sigma_deg > 0 else np.zeros(n)
+        noise = rng.normal(0.0, noise_sigma_deg, n) if noise_sigma_deg > 0 else np.zeros(n)
+        self.error_rad = np.radians(bias + noise)
+
+    def heading(self, k: int, true_yaw_rad: float) -> float:
+        return float(true_yaw_rad + self.error_rad[min(max(k, 0), len(self.error_rad) - 1)])
+
+
+def run_compass(config: DriveConfig) -> OnlineCompass:
+    """The compass of a run, drawn for this (seed, world, route) apart from its GPS."""
+    rng = np.random.default_rng([config.seed, config.world_seed, zlib.crc32(config.route.encode()), 29])
+    return OnlineCompass(config.compass_bias_deg, config.compass_noise_deg, config.dt_s, config.gps_tau_s,
+                         config.max_s, rng)
 
 
 @dataclass

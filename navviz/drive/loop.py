@@ -24,7 +24,7 @@ from navviz.drive.config import DriveConfig, DriveError
 from navviz.drive.control import ControlConfig, command, move
 from navviz.drive.decide import check_model, drive_probe
 from navviz.drive.live import LiveSession, LiveStages, live_stages
-from navviz.drive.localization import ProgressTracker, run_gps
+from navviz.drive.localization import ProgressTracker, run_compass, run_gps
 from navviz.drive.record import RunRecorder
 from navviz.drive.routes import plan_route, road_graph
 from navviz.drive.score import DriveScore, StepTruth, contacts, footprint, left_of_centre, score_trace
@@ -96,6 +96,7 @@ class ClosedLoop:
         self.probe = drive_probe(config)
         self.last: FrameProducts | None = None
         self.gps = run_gps(config)
+        self.compass = run_compass(config)
         self.tracker = ProgressTracker(rp)
         self.control = ControlConfig(cruise_mps=config.cruise_mps)
         xy, yaw = self.path.at(config.start_m)
@@ -161,11 +162,15 @@ class ClosedLoop:
 
     def decide(self, t_s: float, sensed: Sensed) -> FrameProducts:
         """The step's frame into the live session, then through the one per-frame pipeline:
-        instruction -> path -> cost map -> the planner's path."""
+        instruction (centred on the position estimate, turned to the compass or the route's
+        heading at the progress estimate: ``DriveConfig.heading``) -> path -> cost map -> the
+        planner's path."""
         e, tr = self.ego, self.tracker
         assert tr.position_xy_m is not None  # localize() ran first
+        k = int(round(t_s / self.config.dt_s))
+        heading = tr.heading_rad if self.config.heading == "route" else self.compass.heading(k, e.yaw_rad)
         i = self.live.add(t_s, sensed.image, sensed.scan, np.array([*e.xy_m, e.yaw_rad]), tr.position_xy_m,
-                          tr.s_m, tr.heading_rad, e.s_m)
+                          tr.s_m, heading, e.s_m)
         self.last = run_frame(self.live.stages, i, self.probe)
         return self.last
 

@@ -139,3 +139,29 @@ def test_runs_recorded_before_the_prior_existed_read_back_with_the_old_prior() -
     old = tiny().to_dict()
     del old["unseen_p"]
     assert type(tiny()).from_dict(old).unseen_p == 0.5
+
+
+def test_the_instruction_is_turned_to_the_compass_or_to_the_route() -> None:
+    """``heading``: "compass" turns the instruction to the vehicle's yaw plus the compass error,
+    "route" to the drawn route's heading at the progress estimate (the earlier reports')."""
+    loop = ClosedLoop(tiny(model="oracle", heading="compass", compass_bias_deg=5.0))
+    route = ClosedLoop(tiny(model="oracle", heading="route"))
+    for lp in (loop, route):
+        for i in range(12):
+            lp.step(i, None)
+    a = loop.live.stages.alignment
+    poses = loop.live.session.pose_buffer
+    err = np.angle(np.exp(1j * (a.heading_rad[:12] - poses[:12, 3])))
+    assert np.allclose(err, loop.compass.error_rad[:12], atol=1e-9) and np.abs(err).max() > 0
+    assert route.last is not None and route.last.instruction.heading_rad == pytest.approx(route.tracker.heading_rad)
+    assert loop.last is not None and loop.last.instruction.heading_rad == pytest.approx(a.heading_rad[11])
+    with pytest.raises(DriveError, match="heading"):
+        tiny(heading="north")
+
+
+def test_runs_recorded_before_the_compass_read_back_with_the_route_heading() -> None:
+    old = tiny().to_dict()
+    for k in ("heading", "compass_bias_deg", "compass_noise_deg"):
+        del old[k]
+    cfg = type(tiny()).from_dict(old)
+    assert (cfg.heading, cfg.compass_bias_deg, cfg.compass_noise_deg) == ("route", 0.0, 0.0)
