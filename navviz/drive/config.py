@@ -38,12 +38,13 @@ class DriveConfig:
     gps_noise_m: float = 0.5  # GPS white noise per axis, metres
     gps_rate_hz: float = 2.0  # low-cost GPS fix rate
     gps_tau_s: float = 120.0  # time constant of the bias drift
-    # The instruction is turned to this heading. "route" (the reports before 2026-12-24's third
-    # session): the drawn route's heading at the progress estimate; a few metres of error along
-    # the road, or a corner of the hand-drawn route, turns the whole crop by up to the turn's
-    # angle near a junction. "compass": the vehicle's heading from a low-cost compass / IMU,
-    # with the drifting bias and noise below (validation worlds 2000-2002, shipped rand_navi:
-    # 29 of 30 runs completed against 24 with "route", perfect heading)
+    # The ``ahead`` instruction is turned to this heading (the ``whole`` style keeps the GPS
+    # track's). "route" (the reports before 2026-12-24's third session): the drawn route's
+    # heading at the progress estimate; a few metres of error along the road, or a corner of
+    # the hand-drawn route, turns the whole crop by up to the turn's angle near a junction.
+    # "compass": the vehicle's heading from a low-cost compass / IMU, with the drifting bias
+    # and noise below. Validation worlds 2000-2002, shipped rand_navi: 28 of 30 runs completed
+    # with this compass, 29 with a perfect heading, 24 with "route"
     heading: HeadingSource = "compass"
     compass_bias_deg: float = 3.0  # drifting compass bias, stationary standard deviation (time constant gps_tau_s)
     compass_noise_deg: float = 1.0  # compass white noise per control step
