@@ -153,7 +153,10 @@ def test_the_instruction_is_turned_to_the_compass_or_to_the_route() -> None:
     poses = loop.live.session.pose_buffer
     err = np.angle(np.exp(1j * (a.heading_rad[:12] - poses[:12, 3])))
     assert np.allclose(err, loop.compass.error_rad[:12], atol=1e-9) and np.abs(err).max() > 0
-    assert route.last is not None and route.last.instruction.heading_rad == pytest.approx(route.tracker.heading_rad)
+    ra, rp = route.live.stages.alignment, route.tracker.route
+    k = np.clip(np.searchsorted(rp.s_m, ra.s_m[:12], side="right") - 1, 0, len(rp) - 1)
+    assert np.allclose(ra.heading_rad[:12], rp.heading_rad[k])  # the route's heading at each step's estimate
+    assert route.last is not None and route.last.instruction.heading_rad == pytest.approx(ra.heading_rad[11])
     assert loop.last is not None and loop.last.instruction.heading_rad == pytest.approx(a.heading_rad[11])
     with pytest.raises(DriveError, match="heading"):
         tiny(heading="north")
