@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from navviz.drive.config import BASELINES, DriveConfig, DriveError
+from navviz.drive.config import BASELINES, HEADING_SOURCES, DriveConfig, DriveError
 
 MODEL_HELP = "a shipped model (basic, rand_navi, rand_per, ...), or geometric | oracle | blank"
 
@@ -90,7 +90,7 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--unseen-p", type=float, default=DriveConfig.unseen_p, metavar="P",
                    help=f"the planner's prior for cost-map cells nobody has seen (default {DriveConfig.unseen_p}; "
                         "the frame-by-frame evaluation's cost map uses 0.5)")
-    p.add_argument("--heading", choices=("compass", "route"), default=DriveConfig.heading,
+    p.add_argument("--heading", choices=HEADING_SOURCES, default=DriveConfig.heading,
                    help="turn the instruction to the vehicle's low-cost compass (default) or to the drawn "
                         "route's heading at the progress estimate (the reports before 2026-12-24)")
     p.add_argument("--compass-bias-deg", type=float, default=DriveConfig.compass_bias_deg, metavar="DEG",

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 from navviz.errors import NavvizError
 from navviz.route.instruction import STYLES
@@ -13,7 +13,7 @@ Localization = Literal["gps", "pose"]
 # what the instruction is turned to: the vehicle's heading as its low-cost compass measures it,
 # or the drawn route's heading at the progress estimate
 HeadingSource = Literal["compass", "route"]
-HEADING_SOURCES: tuple[str, ...] = ("compass", "route")
+HEADING_SOURCES: tuple[str, ...] = get_args(HeadingSource)
 # the planners that are not a shipped model: the route placed by the pose estimate, the
 # true lane path at the precise pose (upper bound), and no path at all (lower bound)
 BASELINES: tuple[str, ...] = ("geometric", "oracle", "blank")

@@ -160,18 +160,17 @@ class ClosedLoop:
         else:
             self.tracker.correct(fix)
 
-    def decide(self, t_s: float, sensed: Sensed) -> FrameProducts:
+    def decide(self, i: int, sensed: Sensed) -> FrameProducts:
         """The step's frame into the live session, then through the one per-frame pipeline:
         instruction (centred on the position estimate, turned to the compass or the route's
         heading at the progress estimate: ``DriveConfig.heading``) -> path -> cost map -> the
-        planner's path."""
+        planner's path. ``i`` is the control step."""
         e, tr = self.ego, self.tracker
         assert tr.position_xy_m is not None  # localize() ran first
-        k = int(round(t_s / self.config.dt_s))
-        heading = tr.heading_rad if self.config.heading == "route" else self.compass.heading(k, e.yaw_rad)
-        i = self.live.add(t_s, sensed.image, sensed.scan, np.array([*e.xy_m, e.yaw_rad]), tr.position_xy_m,
-                          tr.s_m, heading, e.s_m)
-        self.last = run_frame(self.live.stages, i, self.probe)
+        heading = tr.heading_rad if self.config.heading == "route" else self.compass.heading(i, e.yaw_rad)
+        frame = self.live.add(i * self.config.dt_s, sensed.image, sensed.scan, np.array([*e.xy_m, e.yaw_rad]),
+                              tr.position_xy_m, tr.s_m, heading, e.s_m)
+        self.last = run_frame(self.live.stages, frame, self.probe)
         return self.last
 
     def step(self, i: int, recorder: RunRecorder | None) -> StepTruth:
@@ -180,7 +179,7 @@ class ClosedLoop:
         t = i * c.dt_s
         self.localize(t, i == 0, recorder)
         sensed = self.sim.sense(e.xy_m, e.yaw_rad)
-        decision = self.decide(t, sensed)
+        decision = self.decide(i, sensed)
         assert decision.plan is not None  # run_frame plans by default
         cmd = command(decision.plan, e.v_mps, self.control)
         st = self.truth(t)
