@@ -165,12 +165,21 @@ def model_config(name: str, epochs: int | None = None, epochs_decay: int | None 
                        seed=seed)
 
 
+# Training layouts: the campus grid, the procedural worlds, or both (the campus drives teach
+# the instruction at grid junctions, the procedural tours roundabouts, bends and wide roads).
+LAYOUT_DRIVES = {"grid-v1": (TRAIN_DRIVES,), "proc-v1": (PROC_TRAIN_DRIVES,), "both": (TRAIN_DRIVES, PROC_TRAIN_DRIVES)}
+# Where ``make weights*`` keeps each layout's drives (the reproduce command names it).
+LAYOUT_SESSIONS = {"grid-v1": "sessions", "proc-v1": "sessions/proc", "both": "sessions/both"}
+
+
 def training_drives(layout: str = "grid-v1", first: int = 0, frames: int = 0) -> tuple[Drive, ...]:
-    """The training drives of ``layout`` (only the ``first`` N and capped at ``frames`` when > 0)."""
+    """The training drives of ``layout`` (only the ``first`` N of each layout's list and capped
+    at ``frames`` when > 0)."""
     from dataclasses import replace
 
-    drives = PROC_TRAIN_DRIVES if layout == "proc-v1" else TRAIN_DRIVES
-    drives = drives[:first] if first > 0 else drives
+    if layout not in LAYOUT_DRIVES:
+        raise NavvizError(f"unknown training layout {layout!r}: one of {', '.join(LAYOUT_DRIVES)}")
+    drives = tuple(d for group in LAYOUT_DRIVES[layout] for d in (group[:first] if first > 0 else group))
     return tuple(replace(d, frames=frames) for d in drives) if frames > 0 else drives
 
 
@@ -189,7 +198,7 @@ def simulate_missing(sessions_dir: Path, drives: tuple[Drive, ...] = TRAIN_DRIVE
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
              epochs_decay: int | None = None, seed: int = 0, style: str = "ahead", max_steps: int = 0,
              layout: str = "grid-v1", drive_frames: int = 0, max_offset_rate: float | None = None,
-             along_offset_rate: float | None = None) -> Path:
+             along_offset_rate: float | None = None, drives: int = 0) -> Path:
     """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given; instructions in
     ``style``; ``max_steps`` > 0 stops early, for a smoke test; ``max_offset_rate``: the largest
     random instruction offset of the ``rand_*`` recipes, as a share of the input width, instead
@@ -204,7 +213,7 @@ def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epoc
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP, style=style), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
              "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads(), "instruction_style": style,
-             "layout": layout, "drive_frames": drive_frames}
+             "layout": layout, "drive_frames": drive_frames, "drives": drives}
     res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR, extra=extra)
     print(f"{name}: {res.steps} steps in {res.wall_s:.0f} s", flush=True)
     return export_one(name, work_dir, out_dir, res.epoch_losses)
@@ -217,7 +226,8 @@ def _command(name: str, cfg: TrainConfig, extra: dict) -> str:
     cmd += f" --max-offset-rate {cfg.max_offset_rate:g}" if cfg.max_offset_rate != TrainConfig().max_offset_rate else ""
     cmd += f" --along-offset-rate {cfg.along_offset_rate:g}" if cfg.along_offset_rate else ""
     if extra.get("layout", "grid-v1") != "grid-v1":
-        cmd += f" --layout {extra['layout']} --sessions-dir sessions/proc"
+        cmd += f" --layout {extra['layout']} --sessions-dir {LAYOUT_SESSIONS[extra['layout']]}"
+    cmd += f" --drives {extra['drives']}" if extra.get("drives") else ""
     cmd += f" --style {extra['instruction_style']}" if extra.get("instruction_style", "ahead") != "ahead" else ""
     return cmd + (f" --drive-frames {extra['drive_frames']}" if extra.get("drive_frames") else "")
 
@@ -255,13 +265,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default=str(WEIGHTS_DIR), help="where the shipped weights go")
     ap.add_argument("--only", nargs="+", choices=TRAINABLE, default=list(SHIPPED),
                     help="models to train (default: the shipped five; 'paper' = cGAN + 100 L1 at lr 2e-4)")
-    ap.add_argument("--layout", choices=("grid-v1", "proc-v1"), default="grid-v1",
-                    help="training worlds: grid-v1 (the shipped weights' drives) or proc-v1 (the procedural "
-                    "training worlds, PROC_TRAIN_DRIVES)")
+    ap.add_argument("--layout", choices=tuple(LAYOUT_DRIVES), default="grid-v1",
+                    help="training worlds: grid-v1 (the shipped weights' drives), proc-v1 (the procedural "
+                    "training worlds, PROC_TRAIN_DRIVES) or both (the two lists, in one --sessions-dir)")
     ap.add_argument("--style", choices=("ahead", "whole"), default="ahead",
                     help="instruction style of the training samples (shipped weights: ahead)")
     ap.add_argument("--max-steps", type=int, default=0, help="stop each training after this many steps (smoke test)")
-    ap.add_argument("--drives", type=int, default=0, help="use only the first N training drives (smoke test; 0: all)")
+    ap.add_argument("--drives", type=int, default=0,
+                    help="use only the first N training drives of each layout (0: all)")
     ap.add_argument("--drive-frames", type=int, default=0, help="cap every training drive at F frames (smoke test)")
     ap.add_argument("--jobs", type=int, default=1, help="train this many models at once (one process each)")
     ap.add_argument("--threads", type=int, default=0, help="torch threads per training (0: torch's default)")
@@ -297,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.only:
         ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay, args.seed,
                  args.style, args.max_steps, args.layout, args.drive_frames, args.max_offset_rate,
-                 args.along_offset_rate)
+                 args.along_offset_rate, args.drives)
     return 0
 
 

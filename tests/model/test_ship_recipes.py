@@ -42,3 +42,20 @@ def test_a_larger_instruction_offset_is_written_into_the_reproduce_command() -> 
     assert "--max-offset-rate" not in _command("rand_navi", cfg, extra)
     wide = replace(cfg, max_offset_rate=0.3)
     assert "--max-offset-rate 0.3" in _command("rand_navi", wide, extra)
+
+
+def test_both_layouts_train_on_the_campus_and_the_procedural_drives_with_distinct_folders() -> None:
+    import pytest
+
+    from navviz.errors import NavvizError
+    from navviz.model.ship import PROC_TRAIN_DRIVES, TRAIN_DRIVES, _command
+
+    both = training_drives("both")
+    assert both == TRAIN_DRIVES + PROC_TRAIN_DRIVES and len({d.name for d in both}) == len(both)
+    first = training_drives("both", first=2)  # the first N of each layout
+    assert [d.layout for d in first] == ["grid-v1", "grid-v1", "proc-v1", "proc-v1"]
+    extra = {"layout": "both", "instruction_style": "ahead", "drives": 8}
+    cmd = _command("rand_navi", model_config("rand_navi"), extra)
+    assert "--layout both --sessions-dir sessions/both --drives 8" in cmd
+    with pytest.raises(NavvizError, match="unknown training layout 'moon'"):
+        training_drives("moon")
