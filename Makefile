@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint typecheck readme check bench demo weights weights-proc evaluate evaluate-honest evaluate-proc clean-demo
+.PHONY: run test lint typecheck readme check bench demo weights weights-proc weights-navi-proc evaluate evaluate-honest evaluate-proc clean-demo
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -50,6 +50,12 @@ weights-proc: $(STAMP)
 	$(BIN)/python -m navviz.model.ship --layout proc-v1 --style whole --jobs 4 --threads 1 \
 		--only basic rand_navi rand_per l1_only bce_only paper --sessions-dir sessions/proc \
 		--work-dir artifacts/ship-proc --out artifacts/weights-proc
+
+# rand_navi_proc (navviz/weights): rand_navi's recipe on the first 8 whole procedural training
+# tours; half of rand_navi_ens, the closed loop's default (docs/training.md).
+weights-navi-proc: $(STAMP)
+	$(BIN)/python -m navviz.model.ship --layout proc-v1 --drives 8 --only rand_navi --as rand_navi_proc \
+		--threads 2 --sessions-dir sessions/proc_full --work-dir artifacts/ship-proc-ahead --out navviz/weights
 
 sessions/test_0/manifest.json: | $(STAMP)
 	$(BIN)/navviz simulate --route test --world-seed 0 --drive-seed 100 --out sessions/test_0

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from navviz.drive.config import BASELINES, HEADING_SOURCES, DriveConfig, DriveError
 
-MODEL_HELP = "a shipped model (basic, rand_navi, rand_per, ...), or geometric | oracle | blank"
+MODEL_HELP = ("a shipped model (rand_navi_ens: the mean of rand_navi and rand_navi_proc; basic, rand_navi, "
+              "rand_per, ...), or geometric | oracle | blank")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -26,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_run_flags(p)
     p.add_argument("--route", default="test", help="a named route (test, demo, ...) or nodes 'i,j;i,j;...' (default test)")
-    p.add_argument("--model", default="rand_navi", help=f"{MODEL_HELP} (default rand_navi)")
+    p.add_argument("--model", default=DriveConfig.model, help=f"{MODEL_HELP} (default %(default)s)")
     p.add_argument("--gps-bias", type=float, default=DriveConfig.gps_bias_m, metavar="M",
                    help="drifting GPS bias, standard deviation per axis, metres (default %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="traffic, GPS noise, route drawing (default 0)")
@@ -49,7 +50,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--world-seeds", type=int, nargs="+", default=[8, 9], help="worlds to drive in (default 8 9)")
     p.add_argument("--route", default="test", help="the named route whose legs are driven (default test)")
     p.add_argument("--leg-nodes", type=int, default=3, help="road-grid nodes per leg (default 3; 0: the whole route)")
-    p.add_argument("--models", nargs="+", default=["rand_navi", "geometric", "oracle"], help=MODEL_HELP)
+    p.add_argument("--models", nargs="+", default=[DriveConfig.model, "geometric", "oracle"],
+                   help=f"{MODEL_HELP} (default %(default)s)")
     p.add_argument("--gps-bias", type=float, nargs="+", default=[0.0, 2.5, 5.0], metavar="M",
                    help="GPS bias levels, standard deviation per axis, metres (default 0 2.5 5)")
     p.add_argument("--seed", type=int, default=0, help="traffic, GPS noise, route drawing (default 0)")

@@ -30,7 +30,9 @@ class DriveConfig:
     world_seed: int = 0  # the campus
     layout: str = "grid-v1"  # navviz.sim.layout: grid-v1 (what the shipped weights know) or proc-v1
     route: str = "test"  # a named route of navviz.sim.routes, or nodes "i,j;i,j;..." of the road grid
-    model: str = "rand_navi"  # a shipped variant (or a checkpoint in ``weights``), or one of BASELINES
+    # a shipped network or ensemble (or a checkpoint in ``weights``), or one of BASELINES; the
+    # default is the ensemble navviz.model.ENSEMBLES says was chosen on validation
+    model: str = "rand_navi_ens"
     weights: str | None = None  # a folder of <model>.safetensors instead of the shipped weights
     style: str = "ahead"  # instruction style the model knows: ahead (the shipped weights) or whole (navviz.route)
     localization: Localization = "gps"  # where the instruction is centred: the GPS estimate, or the precise pose

@@ -4,7 +4,7 @@ The loop's per-step work (instruction -> path probability -> cost map -> the pla
 is ``navviz.frame.run_frame`` on the run's live session (``navviz.drive.live``); this module
 only says which predictor and probe a ``DriveConfig`` asks for:
 
-- a network: a shipped model, or ``<weights>/<model>.safetensors`` (``--weights``), with the
+- a network: a shipped model or ensemble, or ``<weights>/<model>.safetensors`` (``--weights``), with the
   instruction cropped at the position estimate (``--localization gps``) or the precise pose;
 - ``geometric``: the drawn route placed at the position estimate with the vehicle's heading
   (``navviz.frame.predictors``: what a precise-localization stack does with bad localization);
@@ -33,14 +33,21 @@ def check_model(name: str, weights: str | None = None) -> None:
     (with ``weights``) a checkpoint in that folder."""
     if name in BASELINES:
         return
+    if name in _model.ENSEMBLES:
+        if weights is not None:
+            raise DriveError(f"--model {name!r} is an ensemble of the shipped {', '.join(_model.ENSEMBLES[name])}: "
+                             "it takes no --weights (name one network of the folder instead)")
+        for member in _model.ENSEMBLES[name]:
+            _model.shipped_weights(member)  # raises CheckpointError naming the missing file
+        return
     path = weights_path(name, weights)
     if path is not None:
         if not path.is_file():
             raise DriveError(f"{path}: no weights for model {name!r}")
         return
-    if name not in _model.SHIPPED:
+    if name not in _model.MODELS:
         raise DriveError(f"--model {name!r} is not a shipped model; choose one of "
-                         f"{', '.join((*_model.SHIPPED, *BASELINES))}")
+                         f"{', '.join((*_model.MODELS, *BASELINES))}")
     _model.shipped_weights(name)  # raises CheckpointError naming the missing file
 
 
@@ -50,6 +57,11 @@ def model_style(name: str, weights: str | None) -> str:
     the baselines draw no instruction of their own)."""
     if name in BASELINES:
         return "ahead"
+    if name in _model.ENSEMBLES:
+        styles = {model_style(m, None) for m in _model.ENSEMBLES[name]}
+        if len(styles) > 1:
+            raise DriveError(f"ensemble {name!r}: its members know different instruction styles {sorted(styles)}")
+        return styles.pop()
     path = weights_path(name, weights) or (_model.WEIGHTS_DIR / f"{name}.safetensors")
     meta = path.with_suffix(".json")
     try:

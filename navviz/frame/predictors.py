@@ -100,10 +100,12 @@ class Predictors:
 
     def names(self) -> list[str]:
         """The models given or shipped with weights present, then the baselines."""
-        from navviz.model import SHIPPED, WEIGHTS_DIR
+        from navviz.model import ENSEMBLES, MODELS, WEIGHTS_DIR
 
-        shipped = [v for v in SHIPPED if (WEIGHTS_DIR / f"{v}.safetensors").is_file()]
-        return list(dict.fromkeys([*self._loaded, *shipped, *BASELINES]))
+        def present(v: str) -> bool:
+            return all((WEIGHTS_DIR / f"{m}.safetensors").is_file() for m in ENSEMBLES.get(v, (v,)))
+
+        return list(dict.fromkeys([*self._loaded, *filter(present, MODELS), *BASELINES]))
 
     def default(self) -> str:
         """The shipped default model if its weights are present, else the first name."""
@@ -117,17 +119,24 @@ class Predictors:
         if is_baseline(name):
             raise NavvizError(f"{name!r} is a baseline, not a model")
         with self._lock:
-            if name not in self._loaded:
-                from navviz.model import Predictor, shipped_weights
+            return self._load(name)
 
-                if name.endswith(".safetensors"):
-                    path = Path(name)
-                    if not path.is_file():
-                        raise NavvizError(f"{path}: no such checkpoint")
-                else:
-                    path = shipped_weights(name)
-                self._loaded[name] = Predictor.load(path)
-            return self._loaded[name]
+    def _load(self, name: str) -> Predictor:
+        """``model`` under the lock: an ensemble loads (and shares) its members."""
+        if name not in self._loaded:
+            from navviz.model import ENSEMBLES, MeanPredictor, Predictor, shipped_weights
+
+            if name in ENSEMBLES:
+                self._loaded[name] = MeanPredictor([self._load(m) for m in ENSEMBLES[name]])
+                return self._loaded[name]
+            if name.endswith(".safetensors"):
+                path = Path(name)
+                if not path.is_file():
+                    raise NavvizError(f"{path}: no such checkpoint")
+            else:
+                path = shipped_weights(name)
+            self._loaded[name] = Predictor.load(path)
+        return self._loaded[name]
 
     def display_name(self, name: str) -> str:
         """What a report or a recording calls ``name`` (a checkpoint by its file stem)."""

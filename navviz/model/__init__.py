@@ -31,7 +31,7 @@ _LAZY = {
     "read_info": "checkpoint", "save_checkpoint": "checkpoint",
     "RECIPE_OFFSETS": "dataset", "PathDataset": "dataset", "Sample": "dataset", "SampleArrays": "dataset",
     "build_discriminator": "networks", "build_generator": "networks", "count_parameters": "networks",
-    "Predictor": "predictor", "InputError": "preprocess", "TrainResult": "train",
+    "Predictor": "predictor", "MeanPredictor": "predictor", "InputError": "preprocess", "TrainResult": "train",
 }
 
 
@@ -64,10 +64,25 @@ SHIPPED = ("basic", "rand_navi", "rand_per", *ABLATIONS)
 DEFAULT_VARIANT = "rand_navi"
 
 
+# Shipped networks trained on the procedural worlds (``make weights-navi-proc``), not by
+# ``make weights``: ``rand_navi_proc`` is rand_navi's recipe on 8 whole procedural training
+# tours (docs/training.md); it drives roundabouts, bends and wide roads the campus never had.
+SHIPPED_PROC = ("rand_navi_proc",)
+# Ensembles: the mean path probability of shipped networks (``navviz.model.MeanPredictor``).
+# ``rand_navi_ens``, the closed loop's default (``navviz drive``): the campus-trained rand_navi
+# and rand_navi_proc. Chosen on the validation worlds (reports/validation/closed_loop_val20.md):
+# 55 of 60 runs completed against 53 for rand_navi and 52 for rand_navi_proc.
+ENSEMBLES = {"rand_navi_ens": ("rand_navi", "rand_navi_proc")}
+# Every network that loads by name, without a path: what the web tool's dropdown offers.
+MODELS = (*SHIPPED, *SHIPPED_PROC, *ENSEMBLES)
+
+
 def shipped_weights(name: str = DEFAULT_VARIANT) -> Path:
     """Path of the shipped generator ``navviz/weights/<name>.safetensors``."""
-    if name not in SHIPPED:
-        raise NavvizError(f"no shipped model {name!r}; choose one of {SHIPPED}")
+    if name in ENSEMBLES:
+        raise NavvizError(f"{name!r} is an ensemble of {', '.join(ENSEMBLES[name])}: it has no weights of its own")
+    if name not in (*SHIPPED, *SHIPPED_PROC):
+        raise NavvizError(f"no shipped model {name!r}; choose one of {MODELS}")
     path = WEIGHTS_DIR / f"{name}.safetensors"
     if not path.is_file():
         from navviz.model.checkpoint import CheckpointError
@@ -77,10 +92,11 @@ def shipped_weights(name: str = DEFAULT_VARIANT) -> Path:
 
 
 __all__ = [
-    "ABLATIONS", "DEFAULT_VARIANT", "RECIPES", "RECIPE_OFFSETS", "TRAINABLE_ONLY", "TRIVIAL_BASELINES", "SHIPPED", "WEIGHTS_DIR",
+    "ABLATIONS", "DEFAULT_VARIANT", "ENSEMBLES", "MODELS", "RECIPES", "RECIPE_OFFSETS", "TRAINABLE_ONLY",
+    "TRIVIAL_BASELINES", "SHIPPED", "SHIPPED_PROC", "WEIGHTS_DIR",
     "CheckpointError",
     "CheckpointInfo", "DiscriminatorConfig", "GeneratorConfig", "InputError", "ModelConfigError", "PathDataset",
-    "Predictor", "Sample", "SampleArrays", "TrainConfig", "TrainResult", "Recipe", "build_discriminator",
+    "MeanPredictor", "Predictor", "Sample", "SampleArrays", "TrainConfig", "TrainResult", "Recipe", "build_discriminator",
     "build_generator", "count_parameters", "load_networks", "read_info", "save_checkpoint", "shipped_weights",
     "unet_256",
 ]

@@ -127,3 +127,21 @@ class Predictor:
         t = torch.from_numpy(np.ascontiguousarray(x, np.float32)).contiguous(memory_format=torch.channels_last)
         with self._lock, torch.inference_mode():
             return self._net(t).contiguous().numpy()
+
+
+class MeanPredictor(Predictor):
+    """The mean path probability of several networks of one input size (an ensemble): each
+    member's raw output on the same input, averaged, then the ``Predictor``'s post-processing."""
+
+    def __init__(self, members: Sequence[Predictor]) -> None:  # no generator of its own
+        if not members:
+            raise InputError("MeanPredictor: needs at least one member")
+        sizes = {m.input_hw for m in members}
+        if len(sizes) > 1:
+            raise InputError(f"MeanPredictor: members of different input sizes {sorted(sizes)}")
+        self.members = tuple(members)
+        self.cfg = members[0].cfg
+        self.info = None
+
+    def forward(self, x: np.ndarray) -> np.ndarray:
+        return np.stack([m.forward(x) for m in self.members]).mean(axis=0, dtype=np.float32)

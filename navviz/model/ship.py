@@ -198,12 +198,13 @@ def simulate_missing(sessions_dir: Path, drives: tuple[Drive, ...] = TRAIN_DRIVE
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
              epochs_decay: int | None = None, seed: int = 0, style: str = "ahead", max_steps: int = 0,
              layout: str = "grid-v1", drive_frames: int = 0, max_offset_rate: float | None = None,
-             along_offset_rate: float | None = None, drives: int = 0) -> Path:
+             along_offset_rate: float | None = None, drives: int = 0, as_name: str | None = None,
+             sessions_dir: Path | None = None) -> Path:
     """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given; instructions in
     ``style``; ``max_steps`` > 0 stops early, for a smoke test; ``max_offset_rate``: the largest
     random instruction offset of the ``rand_*`` recipes, as a share of the input width, instead
     of the recipe's 0.15; ``along_offset_rate``: the same along the route, as a share of the
-    input height, instead of 0), then export it."""
+    input height, instead of 0), then export it (as ``as_name`` when given)."""
     from dataclasses import replace
 
     cfg = model_config(name, epochs, epochs_decay, () if name in PAPER_RECIPES else row_weight(folders), seed)
@@ -213,32 +214,45 @@ def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epoc
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP, style=style), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
              "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads(), "instruction_style": style,
-             "layout": layout, "drive_frames": drive_frames, "drives": drives}
+             "layout": layout, "drive_frames": drive_frames, "drives": drives,
+             "sessions_dir": None if sessions_dir is None else str(sessions_dir)}
     res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR, extra=extra)
     print(f"{name}: {res.steps} steps in {res.wall_s:.0f} s", flush=True)
-    return export_one(name, work_dir, out_dir, res.epoch_losses)
+    return export_one(name, work_dir, out_dir, res.epoch_losses, as_name)
 
 
-def _command(name: str, cfg: TrainConfig, extra: dict) -> str:
-    """The ``ship`` command line that trains model ``name`` again the same way."""
+def _command(name: str, cfg: TrainConfig, extra: dict, as_name: str | None = None,
+             sessions_dir: str | None = None) -> str:
+    """The ``ship`` command line that trains model ``name`` again the same way (written as
+    ``as_name``; its drives in ``sessions_dir``, else the folder it was trained from, else the
+    layout's usual one)."""
     cmd = f"python -m navviz.model.ship --only {name} --epochs {cfg.epochs} --epochs-decay {cfg.epochs_decay}"
+    cmd += f" --as {as_name}" if as_name and as_name != name else ""
     cmd += f" --seed {cfg.seed}" if cfg.seed else ""
     cmd += f" --max-offset-rate {cfg.max_offset_rate:g}" if cfg.max_offset_rate != TrainConfig().max_offset_rate else ""
     cmd += f" --along-offset-rate {cfg.along_offset_rate:g}" if cfg.along_offset_rate else ""
-    if extra.get("layout", "grid-v1") != "grid-v1":
-        cmd += f" --layout {extra['layout']} --sessions-dir {LAYOUT_SESSIONS[extra['layout']]}"
-    cmd += f" --drives {extra['drives']}" if extra.get("drives") else ""
+    layout = extra.get("layout", "grid-v1")
+    cmd += f" --layout {layout}" if layout != "grid-v1" else ""
+    folder = sessions_dir or extra.get("sessions_dir") or LAYOUT_SESSIONS[layout]
+    cmd += f" --sessions-dir {folder}" if folder != LAYOUT_SESSIONS["grid-v1"] else ""
+    # the first N drives of each layout: recorded since --layout both; before, read off the drives used
+    drives = extra.get("drives") or len(extra.get("sessions", ())) // len(LAYOUT_DRIVES[layout])
+    cmd += f" --drives {drives}" if 0 < drives < min(map(len, LAYOUT_DRIVES[layout])) else ""
     cmd += f" --style {extra['instruction_style']}" if extra.get("instruction_style", "ahead") != "ahead" else ""
     return cmd + (f" --drive-frames {extra['drive_frames']}" if extra.get("drive_frames") else "")
 
 
-def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | None = None) -> Path:
-    """Write the generator of ``<work_dir>/<name>/checkpoint.safetensors`` as float16 weights + json."""
+def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | None = None,
+               as_name: str | None = None, sessions_dir: str | None = None) -> Path:
+    """Write the generator of ``<work_dir>/<name>/checkpoint.safetensors`` as float16 weights +
+    json, named ``as_name`` (default ``name``); ``sessions_dir``: where its drives are, for the
+    reproduce command, when the checkpoint does not say."""
+    out_name = as_name or name
     gen, _, info = load_networks(work_dir / name / CHECKPOINT_NAME)
     cfg = info.train
     if cfg is None:
         raise NavvizError(f"{work_dir / name / CHECKPOINT_NAME}: a training checkpoint without its train config")
-    prov = {"model": name, "train_config": cfg.to_dict(), "generator_config": info.generator.to_dict(),
+    prov = {"model": out_name, "recipe_model": name, "train_config": cfg.to_dict(), "generator_config": info.generator.to_dict(),
             "discriminator_config": info.discriminator.to_dict() if info.discriminator else None,
             "drives": [d.__dict__ for d in training_drives(info.extra.get("layout", "grid-v1"), 0,
                                                            int(info.extra.get("drive_frames") or 0))
@@ -250,17 +264,19 @@ def export_one(name: str, work_dir: Path, out_dir: Path, epoch_losses: list | No
             "steps": info.step, "train_wall_s": round(float(info.extra.get("wall_s", 0.0)), 1),
             "epoch_losses": epoch_losses or info.extra.get("epoch_losses"),
             "torch": torch.__version__, "threads": info.extra.get("threads", torch.get_num_threads()),
-            "machine": f"{platform.machine()} x{os.cpu_count()}", "command": _command(name, cfg, info.extra)}
-    path = save_checkpoint(out_dir / f"{name}.safetensors", gen, train=cfg, epoch=info.epoch, step=info.step,
+            "machine": f"{platform.machine()} x{os.cpu_count()}", "command": _command(name, cfg, info.extra, out_name, sessions_dir)}
+    path = save_checkpoint(out_dir / f"{out_name}.safetensors", gen, train=cfg, epoch=info.epoch, step=info.step,
                            extra=prov, half=True)
-    (out_dir / f"{name}.json").write_text(json.dumps(prov, indent=1) + "\n")
-    print(f"{name}: epoch {info.epoch}/{cfg.total_epochs}, step {info.step} -> {path}", flush=True)
+    (out_dir / f"{out_name}.json").write_text(json.dumps(prov, indent=1) + "\n")
+    print(f"{out_name}: epoch {info.epoch}/{cfg.total_epochs}, step {info.step} -> {path}", flush=True)
     return path
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Simulate the training drives and train the shipped models.")
-    ap.add_argument("--sessions-dir", default="sessions", help="where the training drives are (or go)")
+    ap.add_argument("--sessions-dir", default=None,
+                    help="where the training drives are (or go); default: the layout's "
+                         f"({', '.join(f'{k} {v}' for k, v in LAYOUT_SESSIONS.items())})")
     ap.add_argument("--work-dir", default="artifacts/ship", help="full checkpoints (not shipped)")
     ap.add_argument("--out", default=str(WEIGHTS_DIR), help="where the shipped weights go")
     ap.add_argument("--only", nargs="+", choices=TRAINABLE, default=list(SHIPPED),
@@ -293,11 +309,17 @@ def main(argv: list[str] | None = None) -> int:
                          "as a share of the input height (default 0: horizontal offsets only, as in the paper)")
     ap.add_argument("--export-only", action="store_true",
                     help="no training: export the checkpoints already in --work-dir")
+    ap.add_argument("--as", dest="as_name", default=None, metavar="NAME",
+                    help="write the weights as NAME.safetensors (one --only model; e.g. rand_navi_proc, "
+                         "rand_navi's recipe on the procedural worlds)")
     args = ap.parse_args(argv)
+    if args.as_name and len(args.only) != 1:
+        ap.error("--as names the weights of one model: give one --only")
     if args.export_only:
         for name in args.only:
-            export_one(name, Path(args.work_dir), Path(args.out))
+            export_one(name, Path(args.work_dir), Path(args.out), None, args.as_name, args.sessions_dir)
         return 0
+    args.sessions_dir = args.sessions_dir or LAYOUT_SESSIONS[args.layout]
     if args.threads:
         torch.set_num_threads(args.threads)
     folders = simulate_missing(Path(args.sessions_dir), training_drives(args.layout, args.drives, args.drive_frames))
@@ -308,7 +330,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.only:
         ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay, args.seed,
                  args.style, args.max_steps, args.layout, args.drive_frames, args.max_offset_rate,
-                 args.along_offset_rate, args.drives)
+                 args.along_offset_rate, args.drives, args.as_name, Path(args.sessions_dir))
     return 0
 
 

@@ -168,3 +168,26 @@ def test_runs_recorded_before_the_compass_read_back_with_the_route_heading() -> 
         del old[k]
     cfg = type(tiny()).from_dict(old)
     assert (cfg.heading, cfg.compass_bias_deg, cfg.compass_noise_deg) == ("route", 0.0, 0.0)
+
+
+def test_the_default_model_drives_on_the_mean_path_of_its_two_networks() -> None:
+    """``rand_navi_ens`` (the default): each step's path probability is the mean of what
+    rand_navi and rand_navi_proc predict from the step's own image and instruction."""
+    from navviz.model import ENSEMBLES, Predictor, shipped_weights
+
+    cfg = tiny()
+    assert cfg.model == "rand_navi_ens"
+    loop = ClosedLoop(cfg)
+    for i in range(3):
+        loop.step(i, None)
+    last = loop.last
+    assert last is not None and last.path_prob is not None
+    members = [Predictor.load(shipped_weights(m)) for m in ENSEMBLES[cfg.model]]
+    each = [m.predict(last.inputs.image, last.instruction.image) for m in members]
+    assert np.abs(each[0] - each[1]).mean() > 1e-3  # two different networks
+    np.testing.assert_allclose(last.path_prob, (each[0] + each[1]) / 2, atol=2e-3)
+
+
+def test_an_ensemble_takes_no_weights_folder(tmp_path) -> None:
+    with pytest.raises(DriveError, match="ensemble of the shipped rand_navi, rand_navi_proc"):
+        ClosedLoop(tiny(weights=str(tmp_path)))

@@ -148,3 +148,39 @@ def test_checkpoints_written_before_the_recipe_rename_still_load(tmp_path):
     ckpt = save_checkpoint(tmp_path / "new.safetensors", build_generator(GeneratorConfig((32, 64), ngf=4, depth=5)),
                            train=cfg)
     assert read_info(ckpt).train == cfg
+
+
+def test_an_ensemble_predicts_the_mean_of_its_members_and_rejects_a_mix_of_sizes():
+    from navviz.model import MeanPredictor
+
+    rng = np.random.default_rng(3)
+    images, instructions = _inputs(rng)
+    a, b = Predictor(_trained_like_generator(0)), Predictor(_trained_like_generator(1))
+    pa, pb = a.predict_batch(images, instructions), b.predict_batch(images, instructions)
+    assert np.abs(pa - pb).mean() > 1e-3  # two different networks
+    mean = MeanPredictor([a, b]).predict_batch(images, instructions)
+    assert mean.shape == pa.shape and mean.dtype == np.float32
+    np.testing.assert_allclose(mean, (pa + pb) / 2, atol=2e-3)  # bilinear upsampling is linear; clip is a no-op here
+    np.testing.assert_allclose(MeanPredictor([a]).predict_batch(images, instructions), pa, atol=1e-6)
+    with pytest.raises(InputError, match="at least one"):
+        MeanPredictor([])
+    other = Predictor(build_generator(GeneratorConfig((64, 128), ngf=4, depth=5)))
+    with pytest.raises(InputError, match="different input sizes"):
+        MeanPredictor([a, other])
+
+
+def test_the_procedural_network_and_the_ensemble_ship_by_name():
+    from navviz.frame import Predictors
+    from navviz.model import ENSEMBLES, MODELS, SHIPPED_PROC, MeanPredictor
+
+    for name in SHIPPED_PROC:  # rand_navi_proc: rand_navi's recipe on the procedural worlds
+        info = read_info(shipped_weights(name))
+        assert info.extra["model"] == name and info.extra["layout"] == "proc-v1" and info.train.recipe == "rand_navi"
+        assert f"--as {name}" in info.extra["command"]
+    preds = Predictors()
+    assert set(MODELS) <= set(preds.names())
+    for name, members in ENSEMBLES.items():
+        ens = preds.model(name)
+        assert isinstance(ens, MeanPredictor) and ens.members == tuple(preds.model(m) for m in members)  # shared
+        with pytest.raises(NavvizError, match="is an ensemble"):
+            shipped_weights(name)

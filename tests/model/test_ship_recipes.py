@@ -59,3 +59,20 @@ def test_both_layouts_train_on_the_campus_and_the_procedural_drives_with_distinc
     assert "--layout both --sessions-dir sessions/both --drives 8" in cmd
     with pytest.raises(NavvizError, match="unknown training layout 'moon'"):
         training_drives("moon")
+
+
+def test_the_reproduce_command_names_the_weights_the_folder_and_the_drives_used() -> None:
+    from navviz.model.ship import _command
+
+    cfg = model_config("rand_navi")
+    # a checkpoint trained before --drives was recorded: the count is read off the drives it used
+    old = {"layout": "proc-v1", "instruction_style": "ahead", "sessions": [f"proc_train_{k}" for k in range(8)]}
+    cmd = _command("rand_navi", cfg, old, "rand_navi_proc", "sessions/proc_full")
+    assert cmd.startswith("python -m navviz.model.ship --only rand_navi ")
+    assert "--as rand_navi_proc --layout proc-v1 --sessions-dir sessions/proc_full --drives 8" in cmd
+    new = {"layout": "proc-v1", "instruction_style": "ahead", "drives": 0, "sessions_dir": "sessions/x",
+           "sessions": [f"proc_train_{k}" for k in range(12)]}
+    cmd = _command("rand_navi", cfg, new)
+    assert "--sessions-dir sessions/x" in cmd and "--drives" not in cmd and "--as" not in cmd
+    grid = _command("basic", model_config("basic"), {"sessions": [f"train_{k}" for k in range(12)]})
+    assert "--layout" not in grid and "--sessions-dir" not in grid and "--drives" not in grid
