@@ -17,6 +17,9 @@ DOCS = Path(__file__).resolve().parents[2] / "docs"
 def test_drive_mode_steps_the_closed_loop(app, browser) -> None:  # noqa: F811
     pg, page = open_page(browser, app, 1280, 1500)
     pg.get_by_text("Drive (closed loop)", exact=True).click()
+    from navviz.drive import DriveConfig
+
+    assert page.drive.model.value == DriveConfig.model == "rand_navi_ens"  # the closed loop's default first
     choose(pg, "Drive model", "oracle")
     pg.get_by_role("button", name="Start drive", exact=True).click()
     pg.get_by_text(re.compile("Press Step or Play")).wait_for(timeout=240_000)  # the world is built

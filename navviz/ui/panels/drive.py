@@ -76,7 +76,8 @@ def build(client: Any, state: AppState, predictors: Predictors, order: int = 6) 
     gui = client.gui
     names = [n for n in predictors.names() if n not in ("geometric",)] + list(BASELINES)
     with gui.add_folder("Drive (closed loop)", order=order, expand_by_default=False):
-        model = gui.add_dropdown("Drive model", names, initial_value=names[0])
+        first = DriveConfig.model if DriveConfig.model in names else names[0]  # the closed loop's default
+        model = gui.add_dropdown("Drive model", names, initial_value=first)
         bias = gui.add_number("GPS bias (m)", 2.5, step=0.5, min=0.0, max=10.0,
                               hint="drifting GPS bias, standard deviation per axis")
         start = gui.add_button("Start drive")
