@@ -22,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--weights", type=Path, default=None, help="folder of <variant>.safetensors (default: shipped)")
     p.add_argument("--models", nargs="+", default=None,
                    help="model names to evaluate (default: basic rand_navi rand_per and the baselines "
-                        "l1_only bce_only, those present)")
+                        "l1_only bce_only, those present; also rand_navi_proc and the ensemble rand_navi_ens)")
     p.add_argument("--stride", type=int, default=10, help="evaluate every K-th frame (default 10)")
     p.add_argument("--max-frames", type=int, default=None, help="cap evaluated frames per session")
     p.add_argument("--seed", type=int, default=0, help="seed of the sampled offsets")
@@ -42,11 +42,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _load_models(weights: Path | None, names: list[str] | None) -> dict:
-    from navviz.model import ABLATIONS, SHIPPED, Predictor, shipped_weights
+    from navviz.model import ABLATIONS, ENSEMBLES, SHIPPED, MeanPredictor, Predictor, shipped_weights
 
     names = names or list(SHIPPED)
-    models = {}
+    models: dict = {}
     for n in names:
+        if n in ENSEMBLES and weights is None:  # the mean of shipped networks (their weights loaded once)
+            members = _load_models(None, [m for m in ENSEMBLES[n] if m not in models])
+            models[n] = MeanPredictor([models[m] if m in models else members[m] for m in ENSEMBLES[n]])
+            continue
         path = (weights / f"{n}.safetensors") if weights else shipped_weights(n)
         if path.is_file():
             models[n] = Predictor.load(path)

@@ -115,3 +115,14 @@ def test_frames_of_two_drives_are_counted_apart(tiny_drive: Path, tmp_path: Path
     both = tables(evaluate_sessions([tiny_drive, other], {"tiny": _tiny_model()}, cfg), cfg)
     assert one["frames"] == 5 and both["frames"] == 5 + 3, (one["frames"], both["frames"])
     assert both["sessions"] == ["tiny_demo", "other_demo"]
+
+
+def test_the_ensemble_is_evaluated_as_the_mean_of_its_shipped_networks() -> None:
+    from navviz.commands.evaluate_cmds import _load_models
+    from navviz.model import ENSEMBLES, MeanPredictor
+
+    models = _load_models(None, ["rand_navi", "rand_navi_ens"])
+    ens = models["rand_navi_ens"]
+    assert isinstance(ens, MeanPredictor) and list(models) == ["rand_navi", "rand_navi_ens"]
+    assert ens.members[0] is models["rand_navi"]  # a member already loaded is shared
+    assert len(ens.members) == len(ENSEMBLES["rand_navi_ens"])
