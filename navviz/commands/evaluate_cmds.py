@@ -42,14 +42,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _load_models(weights: Path | None, names: list[str] | None) -> dict:
-    from navviz.model import ABLATIONS, ENSEMBLES, SHIPPED, MeanPredictor, Predictor, shipped_weights
+    from navviz.frame import Predictors
+    from navviz.model import ABLATIONS, ENSEMBLES, SHIPPED, Predictor, shipped_weights
 
     names = names or list(SHIPPED)
     models: dict = {}
     for n in names:
-        if n in ENSEMBLES and weights is None:  # the mean of shipped networks (their weights loaded once)
-            members = _load_models(None, [m for m in ENSEMBLES[n] if m not in models])
-            models[n] = MeanPredictor([models[m] if m in models else members[m] for m in ENSEMBLES[n]])
+        if n in ENSEMBLES and weights is None:  # the mean of shipped networks, sharing those loaded here
+            models[n] = Predictors(models).model(n)
             continue
         path = (weights / f"{n}.safetensors") if weights else shipped_weights(n)
         if path.is_file():

@@ -198,7 +198,7 @@ def simulate_missing(sessions_dir: Path, drives: tuple[Drive, ...] = TRAIN_DRIVE
 def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epochs: int | None = None,
              epochs_decay: int | None = None, seed: int = 0, style: str = "ahead", max_steps: int = 0,
              layout: str = "grid-v1", drive_frames: int = 0, max_offset_rate: float | None = None,
-             along_offset_rate: float | None = None, drives: int = 0, as_name: str | None = None,
+             along_offset_rate: float | None = None, as_name: str | None = None,
              sessions_dir: Path | None = None) -> Path:
     """Train shipped model ``name`` (epochs: its own, ``epochs_of``, unless given; instructions in
     ``style``; ``max_steps`` > 0 stops early, for a smoke test; ``max_offset_rate``: the largest
@@ -214,7 +214,7 @@ def ship_one(name: str, folders: list[Path], work_dir: Path, out_dir: Path, epoc
     samples = oversample_turns(sessions_samples(folders, GENERATOR.input_hw, FRAME_STEP, style=style), TURN_OVERSAMPLE)
     extra = {"sessions": [f.name for f in folders], "frame_step": FRAME_STEP, "samples": len(samples),
              "turn_oversample": TURN_OVERSAMPLE, "threads": torch.get_num_threads(), "instruction_style": style,
-             "layout": layout, "drive_frames": drive_frames, "drives": drives,
+             "layout": layout, "drive_frames": drive_frames,
              "sessions_dir": None if sessions_dir is None else str(sessions_dir)}
     res = train(samples, GENERATOR, cfg, work_dir / name, disc_cfg=DISCRIMINATOR, extra=extra)
     print(f"{name}: {res.steps} steps in {res.wall_s:.0f} s", flush=True)
@@ -235,8 +235,7 @@ def _command(name: str, cfg: TrainConfig, extra: dict, as_name: str | None = Non
     cmd += f" --layout {layout}" if layout != "grid-v1" else ""
     folder = sessions_dir or extra.get("sessions_dir") or LAYOUT_SESSIONS[layout]
     cmd += f" --sessions-dir {folder}" if folder != LAYOUT_SESSIONS["grid-v1"] else ""
-    # the first N drives of each layout: recorded since --layout both; before, read off the drives used
-    drives = extra.get("drives") or len(extra.get("sessions", ())) // len(LAYOUT_DRIVES[layout])
+    drives = len(extra.get("sessions", ())) // len(LAYOUT_DRIVES[layout])  # the first N of each layout's list
     cmd += f" --drives {drives}" if 0 < drives < min(map(len, LAYOUT_DRIVES[layout])) else ""
     cmd += f" --style {extra['instruction_style']}" if extra.get("instruction_style", "ahead") != "ahead" else ""
     return cmd + (f" --drive-frames {extra['drive_frames']}" if extra.get("drive_frames") else "")
@@ -330,7 +329,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.only:
         ship_one(name, folders, Path(args.work_dir), Path(args.out), args.epochs, args.epochs_decay, args.seed,
                  args.style, args.max_steps, args.layout, args.drive_frames, args.max_offset_rate,
-                 args.along_offset_rate, args.drives, args.as_name, Path(args.sessions_dir))
+                 args.along_offset_rate, args.as_name, Path(args.sessions_dir))
     return 0
 
 

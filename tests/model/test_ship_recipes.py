@@ -54,7 +54,7 @@ def test_both_layouts_train_on_the_campus_and_the_procedural_drives_with_distinc
     assert both == TRAIN_DRIVES + PROC_TRAIN_DRIVES and len({d.name for d in both}) == len(both)
     first = training_drives("both", first=2)  # the first N of each layout
     assert [d.layout for d in first] == ["grid-v1", "grid-v1", "proc-v1", "proc-v1"]
-    extra = {"layout": "both", "instruction_style": "ahead", "drives": 8}
+    extra = {"layout": "both", "instruction_style": "ahead", "sessions": [d.name for d in training_drives("both", 8)]}
     cmd = _command("rand_navi", model_config("rand_navi"), extra)
     assert "--layout both --sessions-dir sessions/both --drives 8" in cmd
     with pytest.raises(NavvizError, match="unknown training layout 'moon'"):
@@ -65,12 +65,12 @@ def test_the_reproduce_command_names_the_weights_the_folder_and_the_drives_used(
     from navviz.model.ship import _command
 
     cfg = model_config("rand_navi")
-    # a checkpoint trained before --drives was recorded: the count is read off the drives it used
+    # the count of --drives is read off the drives a checkpoint used
     old = {"layout": "proc-v1", "instruction_style": "ahead", "sessions": [f"proc_train_{k}" for k in range(8)]}
     cmd = _command("rand_navi", cfg, old, "rand_navi_proc", "sessions/proc_full")
     assert cmd.startswith("python -m navviz.model.ship --only rand_navi ")
     assert "--as rand_navi_proc --layout proc-v1 --sessions-dir sessions/proc_full --drives 8" in cmd
-    new = {"layout": "proc-v1", "instruction_style": "ahead", "drives": 0, "sessions_dir": "sessions/x",
+    new = {"layout": "proc-v1", "instruction_style": "ahead", "sessions_dir": "sessions/x",
            "sessions": [f"proc_train_{k}" for k in range(12)]}
     cmd = _command("rand_navi", cfg, new)
     assert "--sessions-dir sessions/x" in cmd and "--drives" not in cmd and "--as" not in cmd
