@@ -200,6 +200,8 @@ def main() -> int:
         n0, t0, c0 = page.meter.frames_played, time.time(), len(page.meter.redraw_cpu_ms)
         comp0, push0, hits0, proc0 = len(page.meter.compute_cpu_ms), len(page.meter.push_cpu_ms), page.meter.prefetch_hits, time.process_time()
         pg.get_by_role("button", name="Play").click()
+        while not page.state.playing and time.time() - t0 < 5.0:  # the click reaches the server
+            time.sleep(0.01)
         while page.state.playing and time.time() - t0 < args.play_s:  # a short drive ends before play_s
             time.sleep(0.02)
         dt = time.time() - t0
