@@ -64,11 +64,20 @@ def _painted(pg) -> list[float]:  # noqa: ANN001
     return list(pg.evaluate("() => window.__nv.painted"))
 
 
+def _rewind_if_near_end(page, frames_needed: int) -> None:  # noqa: ANN001
+    """Move back so ``frames_needed`` frames lie ahead: "step" on the last frame changes nothing."""
+    last = page.state.ctx.session.num_frames - 1
+    if page.state.frame + frames_needed > last:
+        page.state.set(frame=max(0, last - frames_needed))  # (the bench's own position, not a user action)
+        assert page.refresher.wait_drawn(page.state.revision, 60)
+
+
 def click_to_paint(pg, page, n: int, timeout_s: float = 30.0) -> list[float]:  # noqa: ANN001
     """Press "step ▶" ``n`` times; ms from each press to the first camera image painted after it."""
     out = []
     button = pg.get_by_role("button", name="step ▶")
-    for _ in range(n):
+    _rewind_if_near_end(page, n + 1)
+    for k in range(n):
         pressed = len(pg.evaluate("() => window.__nv.presses"))
         button.click()
         t0 = time.time()
@@ -80,6 +89,9 @@ def click_to_paint(pg, page, n: int, timeout_s: float = 30.0) -> list[float]:  #
                     out.append(after[0] - presses[pressed])
                     break
             time.sleep(0.01)
+        else:
+            raise RuntimeError(f"press {k + 1} of 'step' at frame {page.state.frame}: no camera image "
+                               f"painted within {timeout_s:.0f} s")
         assert page.refresher.wait_drawn(page.state.revision, 60)
         time.sleep(0.15)  # let the page settle between presses
     return out
@@ -87,16 +99,23 @@ def click_to_paint(pg, page, n: int, timeout_s: float = 30.0) -> list[float]:  #
 
 def playback_rates(pg, page, speed: str, seconds: float) -> tuple[float, float]:  # noqa: ANN001
     """(camera images painted per second, frames the server drew per second) while playing at ``speed``
-    (above navviz.ui.state.MAX_PUSH_HZ frames a second, playback draws every k-th frame)."""
+    (above navviz.ui.state.MAX_PUSH_HZ frames a second, playback draws every k-th frame). Timing
+    stops early when the drive ends."""
     from uihelpers import choose
 
     choose(pg, "Speed", speed)
+    page.state.set(frame=0)  # the whole drive ahead (the bench's own position, not a user action)
+    assert page.refresher.wait_drawn(page.state.revision, 60)
     n0, k0 = page.meter.frames_played, len(_painted(pg))
     t0 = time.time()
     pg.get_by_role("button", name="Play").click()
-    time.sleep(seconds)
-    pg.get_by_role("button", name="Pause").click()
+    while not page.state.playing and time.time() - t0 < 5.0:  # the click reaches the server
+        time.sleep(0.01)
+    while page.state.playing and time.time() - t0 < seconds:
+        time.sleep(0.02)
     dt = time.time() - t0
+    if page.state.playing:
+        pg.get_by_role("button", name="Pause").click()
     painted = len(_painted(pg)) - k0
     server = page.meter.frames_played - n0
     assert page.refresher.wait_drawn(page.state.revision, 60)
@@ -113,6 +132,4 @@ def report(pg, page, steps: int = 20, seconds: float = 8.0) -> list[str]:  # noq
         painted, server = playback_rates(pg, page, speed, seconds)
         lines.append(f"in the page: playback {speed}: {painted:.1f} images painted/s, server drew {server:.1f} "
                      f"frames/s (target >= 10 painted/s at 1x)")
-        page.state.set(frame=max(0, page.state.frame - int(server * seconds) - 1))
-        assert page.refresher.wait_drawn(page.state.revision, 60)
     return lines
