@@ -197,16 +197,9 @@ def main() -> int:
         choose(pg, "Speed", "8x")
         page.player.max_push_hz = float("inf")  # every frame pushed: how fast the server draws (the
         # browser's playback skips frames above navviz.ui.state.MAX_PUSH_HZ; measured in the page below)
-        n0, t0, c0 = page.meter.frames_played, time.time(), len(page.meter.redraw_cpu_ms)
+        n0, c0 = page.meter.frames_played, len(page.meter.redraw_cpu_ms)
         comp0, push0, hits0, proc0 = len(page.meter.compute_cpu_ms), len(page.meter.push_cpu_ms), page.meter.prefetch_hits, time.process_time()
-        pg.get_by_role("button", name="Play").click()
-        while not page.state.playing and time.time() - t0 < 5.0:  # the click reaches the server
-            time.sleep(0.01)
-        while page.state.playing and time.time() - t0 < args.play_s:  # a short drive ends before play_s
-            time.sleep(0.02)
-        dt = time.time() - t0
-        if page.state.playing:
-            pg.get_by_role("button", name="Pause").click()
+        dt = painted.play_for(pg, page, args.play_s)
         frames = page.meter.frames_played - n0
         fps = frames / dt
         proc = time.process_time() - proc0

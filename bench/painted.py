@@ -97,6 +97,21 @@ def click_to_paint(pg, page, n: int, timeout_s: float = 30.0) -> list[float]:  #
     return out
 
 
+def play_for(pg, page, seconds: float) -> float:  # noqa: ANN001
+    """Press Play, wait ``seconds`` or until the drive ends, then Pause (if still playing);
+    the seconds it played, counted from the press."""
+    t0 = time.time()
+    pg.get_by_role("button", name="Play").click()
+    while not page.state.playing and time.time() - t0 < 5.0:  # the click reaches the server
+        time.sleep(0.01)
+    while page.state.playing and time.time() - t0 < seconds:  # a short drive ends first
+        time.sleep(0.02)
+    dt = time.time() - t0
+    if page.state.playing:
+        pg.get_by_role("button", name="Pause").click()
+    return dt
+
+
 def playback_rates(pg, page, speed: str, seconds: float) -> tuple[float, float]:  # noqa: ANN001
     """(camera images painted per second, frames the server drew per second) while playing at ``speed``
     (above navviz.ui.state.MAX_PUSH_HZ frames a second, playback draws every k-th frame). Timing
@@ -107,15 +122,7 @@ def playback_rates(pg, page, speed: str, seconds: float) -> tuple[float, float]:
     page.state.set(frame=0)  # the whole drive ahead (the bench's own position, not a user action)
     assert page.refresher.wait_drawn(page.state.revision, 60)
     n0, k0 = page.meter.frames_played, len(_painted(pg))
-    t0 = time.time()
-    pg.get_by_role("button", name="Play").click()
-    while not page.state.playing and time.time() - t0 < 5.0:  # the click reaches the server
-        time.sleep(0.01)
-    while page.state.playing and time.time() - t0 < seconds:
-        time.sleep(0.02)
-    dt = time.time() - t0
-    if page.state.playing:
-        pg.get_by_role("button", name="Pause").click()
+    dt = play_for(pg, page, seconds)
     painted = len(_painted(pg)) - k0
     server = page.meter.frames_played - n0
     assert page.refresher.wait_drawn(page.state.revision, 60)
