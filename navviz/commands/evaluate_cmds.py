@@ -46,14 +46,15 @@ def _load_models(weights: Path | None, names: list[str] | None) -> dict:
     from navviz.model import ABLATIONS, ENSEMBLES, SHIPPED, Predictor, shipped_weights
 
     names = names or list(SHIPPED)
+    shipped = Predictors()  # loads each shipped network once: an ensemble shares its members with their own rows
     models: dict = {}
     for n in names:
-        if n in ENSEMBLES and weights is None:  # the mean of shipped networks, sharing those loaded here
-            models[n] = Predictors(models).model(n)
+        if n in ENSEMBLES and weights is None:
+            models[n] = shipped.model(n)
             continue
         path = (weights / f"{n}.safetensors") if weights else shipped_weights(n)
         if path.is_file():
-            models[n] = Predictor.load(path)
+            models[n] = Predictor.load(path) if weights else shipped.model(n)
         elif weights is not None or n not in ABLATIONS:  # a shipped baseline may be absent: skipped
             raise NavvizError(f"{path}: no weights for model {n!r}")
     return models
