@@ -1,6 +1,7 @@
 """The web tool in a real browser (issue 21, item 9): at 1280 x 800, the car in the 3D view is
 not hidden behind a panel (with the controls floating, they covered the middle of the 3D
-canvas, where the chase view puts the car).
+canvas, where the chase view puts the car), and compare mode's tiles are as wide as the camera
+view (side by side, they were a strip a third as wide).
 
 One tab of Debian's Chromium (Playwright) on a drive written here.
 """
@@ -56,3 +57,27 @@ def test_the_car_is_not_hidden_behind_a_panel_at_1280x800(app, browser) -> None:
             return e ? e.tagName + (e.closest('.mantine-Paper-root, [class*=Panel]') ? ' in a panel' : '') : 'none';
         })""", [[float(x), float(y)] for x, y in [*corners, centre]])
         assert all(h == "CANVAS" for h in hits), f"car corners at {np.round(corners).tolist()}: {hits}"
+
+
+def test_each_compare_tile_is_as_wide_as_the_camera_view(app, browser) -> None:  # noqa: ANN001, F811
+    """Item 9's other half: compare mode's three tiles (go straight, left, right) stacked, each as
+    wide as the camera view above them (side by side, they were a strip a third as wide)."""
+    with geometric_tab(browser, app) as (pg, page):
+        pg.get_by_label("Compare straight / left / right", exact=True).check()
+        h, w = page.state.ctx.session.manifest.calibration.image_hw
+        box = pg.wait_for_function("""([w, h]) => {
+            const label = [...document.querySelectorAll('*')].find(e => e.childElementCount === 0 &&
+                e.textContent.startsWith('Compare, top to bottom'));
+            if (!label) return null;
+            const imgs = [...document.querySelectorAll('img')];
+            const after = imgs.filter(i => label.compareDocumentPosition(i) & Node.DOCUMENT_POSITION_FOLLOWING);
+            const cmp = after[0], cam = imgs.find(i => i.naturalWidth === w && i.naturalHeight === h);
+            if (!cam || !cmp || !cmp.complete || cmp.naturalWidth < 2 || cmp.getBoundingClientRect().width < 1) return null;
+            const r = (i) => ({w: i.getBoundingClientRect().width, nw: i.naturalWidth, nh: i.naturalHeight});
+            return {cmp: r(cmp), cam: r(cam)};
+        }""", arg=[int(w), int(h)], timeout=60_000).json_value()
+        cmp, cam = box["cmp"], box["cam"]
+        q = (cmp["nw"] / cmp["nh"]) / (w / h)  # tile columns / tile rows of the compare image
+        columns = round(float(np.sqrt(3 * q)))  # columns x rows = 3 tiles
+        assert columns * round(3 / columns) == 3
+        assert cmp["w"] / columns >= 0.9 * cam["w"], f"a tile is {cmp['w'] / columns:.0f} px wide, the camera {cam['w']:.0f}"
