@@ -95,3 +95,26 @@ def test_laser_overlay_keeps_returns_that_round_off_the_image() -> None:
                          scan=scan)
     assert out[157, 324].any(), "the return in the middle is drawn"
     assert not out[313, 647].any() and not out[157, 0].any(), "the ones rounding off the image are not"
+
+
+def test_scale_bar_is_its_length_on_the_ground_and_the_north_arrow_points_north() -> None:
+    """Issue 21 (what a researcher misses): the instruction's scale bar and north arrow."""
+    grey = np.full((192, 192, 3), 128, np.uint8)
+    mpp = 22.0 / 192  # the instruction's 22 m crop, upscaled to 192 px
+    for north in (0.0, np.pi / 2, np.pi, -np.pi / 4):
+        out = render.scale_and_north(grey, mpp, north)
+        black = np.all(out < 40, axis=-1)
+        # the bar: its two end ticks (the rows just below the bar, where only they are black) lie 5 m apart
+        spans = []
+        for y in range(144, 192):
+            cols = np.flatnonzero(black[y, : 192 // 2])
+            groups = np.split(cols, np.flatnonzero(np.diff(cols) > 1) + 1) if len(cols) else []
+            if len(groups) == 2:
+                spans.append(float(groups[1].mean() - groups[0].mean()))
+        assert spans and all(abs(d - 5.0 / mpp) <= 1.0 for d in spans), (spans, 5.0 / mpp)
+        # the arrow: its black pixels in the top-right disc lie on the side north points to
+        ys, xs = np.nonzero(black[:96, 96:])
+        centre = np.array([192 - 96 - max(6, 192 // 40) - max(10, 192 // 14), max(6, 192 // 40) + max(10, 192 // 14)])
+        d = np.array([-np.sin(north), -np.cos(north)])  # picture x right, y down
+        offset = np.array([xs.mean(), ys.mean()]) - centre
+        assert offset @ d > 1.0, (north, offset)
