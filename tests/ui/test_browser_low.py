@@ -67,3 +67,25 @@ def test_rescan_lists_a_drive_added_after_the_page_opened(app, browser, sessions
         pg.get_by_role("option", name=re.compile(r"^added_later")).wait_for()
         pg.keyboard.press("Escape")
         assert page.state.session_name == "drive", "the open drive stays chosen"
+
+
+def test_cost_map_top_view_is_shown_beside_the_3d_one(app, browser) -> None:  # noqa: ANN001, F811
+    """What a researcher misses: a flat top view of the cost map, drawn when paused."""
+    from navviz.ui import seams
+
+    with geometric_tab(browser, app) as (pg, page):
+        page.state.set(frame=8)
+        assert page.refresher.wait_drawn(page.state.revision, 60)
+        res = page.last_result
+        assert res is not None and res.frame == 8 and res.cost_map is not None
+        want = seams.cost_map_top_view(res.cost_map, res.future_vehicle_xy_m, res.planned_vehicle_xy_m)
+        assert want is not None
+        size = pg.wait_for_function("""([w, h]) => {
+            const label = [...document.querySelectorAll('*')].find(e => e.childElementCount === 0 &&
+                e.textContent.startsWith('Cost map, top view'));
+            const img = label && [...document.querySelectorAll('img')].find(i =>
+                label.compareDocumentPosition(i) & Node.DOCUMENT_POSITION_FOLLOWING);
+            return img && img.complete && img.naturalWidth === w && img.naturalHeight === h
+                && img.getBoundingClientRect().width > 100 ? [img.naturalWidth, img.naturalHeight] : null;
+        }""", arg=[int(want.shape[1]), int(want.shape[0])], timeout=60_000).json_value()
+        assert size == [want.shape[1], want.shape[0]]
