@@ -43,7 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _load_models(weights: Path | None, names: list[str] | None) -> dict:
     from navviz.frame import Predictors
-    from navviz.model import ABLATIONS, ENSEMBLES, SHIPPED, Predictor, shipped_weights
+    from navviz.model import ABLATIONS, ENSEMBLES, SHIPPED, WEIGHTS_DIR, Predictor, shipped_weights
 
     names = names or list(SHIPPED)
     shipped = Predictors()  # loads each shipped network once: an ensemble shares its members with their own rows
@@ -52,10 +52,12 @@ def _load_models(weights: Path | None, names: list[str] | None) -> dict:
         if n in ENSEMBLES and weights is None:
             models[n] = shipped.model(n)
             continue
+        if weights is None and n in ABLATIONS and not (WEIGHTS_DIR / f"{n}.safetensors").is_file():
+            continue  # a shipped ablation may be absent: skipped (shipped_weights would raise)
         path = (weights / f"{n}.safetensors") if weights else shipped_weights(n)
         if path.is_file():
             models[n] = Predictor.load(path) if weights else shipped.model(n)
-        elif weights is not None or n not in ABLATIONS:  # a shipped baseline may be absent: skipped
+        else:
             raise NavvizError(f"{path}: no weights for model {n!r}")
     return models
 

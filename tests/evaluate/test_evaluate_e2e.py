@@ -126,3 +126,22 @@ def test_the_ensemble_is_evaluated_as_the_mean_of_its_shipped_networks() -> None
     assert isinstance(ens, MeanPredictor) and list(models) == ["rand_navi", "rand_navi_ens"]
     assert ens.members[0] is models["rand_navi"]  # a member already loaded is shared
     assert len(ens.members) == len(ENSEMBLES["rand_navi_ens"])
+
+
+def test_an_absent_shipped_ablation_is_skipped_and_an_absent_shipped_model_is_an_error(tmp_path, monkeypatch) -> None:  # noqa: ANN001
+    """The default --models list skips a shipped ablation whose weights are absent (it raised
+    the missing-weights error instead); a missing non-ablation still names its file."""
+    import shutil
+
+    import navviz.model
+    from navviz.commands.evaluate_cmds import _load_models
+    from navviz.model import WEIGHTS_DIR, CheckpointError
+
+    for name in ("rand_navi", "bce_only"):
+        for ext in (".safetensors", ".json"):
+            shutil.copy(WEIGHTS_DIR / f"{name}{ext}", tmp_path / f"{name}{ext}")
+    monkeypatch.setattr(navviz.model, "WEIGHTS_DIR", tmp_path)
+    models = _load_models(None, ["rand_navi", "l1_only", "bce_only"])
+    assert list(models) == ["rand_navi", "bce_only"]
+    with pytest.raises(CheckpointError, match="basic.safetensors"):
+        _load_models(None, ["basic"])
