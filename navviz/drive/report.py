@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from navviz.evaluate.metrics import wilson_interval
 from navviz.session import atomic_write_bytes
 
 FIGURES = ("completion_pct", "wrong_turns", "collisions_vehicle", "collisions_pedestrian", "collisions_building",
@@ -21,8 +22,8 @@ def model_label(config: dict) -> str:
 
 
 def aggregate(rows: list[dict]) -> dict[tuple[str, float], dict]:
-    """Per (model, GPS bias): runs, failed runs, routes completed (no intervention) %, mean
-    completion %, sums of wrong turns and collisions, means of the times and speed, and
+    """Per (model, GPS bias): runs, failed runs, routes completed (no intervention) % with its
+    95 % Wilson interval (10 routes leave a wide one: 7 of 10 is 40-89 %), mean completion %, sums of wrong turns and collisions, means of the times and speed, and
     interventions per km over all the km driven."""
     groups: dict[tuple[str, float], list[dict]] = {}
     for r in rows:
@@ -35,8 +36,10 @@ def aggregate(rows: list[dict]) -> dict[tuple[str, float], dict]:
         if ok:
             col = {f: np.array([s[f] for s in ok], float) for f in FIGURES}
             km = col["driven_km"].sum()
+            hits = sum(bool(s["completed"]) for s in ok)
             agg |= {
-                "completed_pct": 100.0 * np.mean([s["completed"] for s in ok]),
+                "completed_pct": 100.0 * hits / len(ok),
+                "completed_ci_pct": tuple(100.0 * v for v in wilson_interval(hits, len(ok))),
                 "completion_pct": float(col["completion_pct"].mean()),
                 "wrong_turns": int(col["wrong_turns"].sum()),
                 "collisions": (int(col["collisions_vehicle"].sum()), int(col["collisions_pedestrian"].sum()),
@@ -53,16 +56,19 @@ def aggregate(rows: list[dict]) -> dict[tuple[str, float], dict]:
 
 def table(agg: dict[tuple[str, float], dict]) -> list[str]:
     """The Markdown table of ``aggregate``."""
-    head = ("| model | GPS bias m | runs | routes completed % | completion % | wrong turns | collisions veh / ped / bldg "
-            "| off-road s / run | left of centre s / run | mean speed m/s | interventions / km | km |")
-    lines = [head, "|" + "---|" * head.count("|")[:-1] if False else "|" + "---|" * (head.count("|") - 1)]
+    head = ("| model | GPS bias m | runs | routes completed % | 95 % interval | completion % | wrong turns "
+            "| collisions veh / ped / bldg | off-road s / run | left of centre s / run | mean speed m/s "
+            "| interventions / km | km |")
+    columns = head.count("|") - 1
+    lines = [head, "|" + "---|" * columns]
     for (model, bias), a in agg.items():
         if "completion_pct" not in a:
-            lines.append(f"| {model} | {bias:g} | {a['runs']} ({a['failed']} failed) | - | - | - | - | - | - | - | - | - |")
+            lines.append(f"| {model} | {bias:g} | {a['runs']} ({a['failed']} failed) |" + " - |" * (columns - 3))
             continue
         runs = f"{a['runs']}" + (f" ({a['failed']} failed)" if a["failed"] else "")
         v, p, b = a["collisions"]
-        lines.append(f"| {model} | {bias:g} | {runs} | {a['completed_pct']:.0f} | {a['completion_pct']:.1f} | "
+        lo, hi = a["completed_ci_pct"]
+        lines.append(f"| {model} | {bias:g} | {runs} | {a['completed_pct']:.0f} | {lo:.0f}-{hi:.0f} | {a['completion_pct']:.1f} | "
                      f"{a['wrong_turns']} | {v} / {p} / {b} | {a['off_road_s']:.1f} | {a['left_of_centre_s']:.1f} | "
                      f"{a['mean_speed_mps']:.1f} | {a['interventions_per_km']:.1f} | {a['km']:.2f} |")
     return lines

@@ -28,6 +28,8 @@ def test_aggregate_per_model_and_bias() -> None:
     a = agg[("rand_navi", 5.0)]
     assert a["runs"] == 3 and a["failed"] == 1
     assert a["completed_pct"] == pytest.approx(50.0) and a["completion_pct"] == pytest.approx(80.0)
+    lo, hi = a["completed_ci_pct"]  # 1 of 2: the Wilson interval is wide, and holds the rate
+    assert 0.0 < lo < 50.0 < hi < 100.0 and hi - lo > 70.0
     assert a["collisions"] == (0, 1, 0)
     assert a["interventions_per_km"] == pytest.approx(2 / 0.5)  # over all the km driven, not a mean of rates
     assert agg[("geometric", 5.0)]["completion_pct"] == pytest.approx(40.0)
@@ -39,7 +41,7 @@ def test_write_report_files(tmp_path) -> None:
     out = tmp_path / "closed_loop.md"
     write_report(rows, out, "navviz drive-bench ...", 120.0, ["a note"], jobs=2)
     md = out.read_text()
-    assert "| rand_navi | 5 | 1 | 0 | 75.0 |" in md and "a note" in md
+    assert "| rand_navi | 5 | 1 | 0 | 0-79 | 75.0 |" in md and "a note" in md  # 0 of 1: Wilson 0-79 %
     assert "sum to 4.0 min (2.0 min on 2 parallel jobs)" in md
     img = cv2.imread(str(tmp_path / "closed_loop.png"))
     assert img is not None and img.shape[0] > 200
