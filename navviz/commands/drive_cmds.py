@@ -92,6 +92,10 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--unseen-p", type=float, default=DriveConfig.unseen_p, metavar="P",
                    help=f"the planner's prior for cost-map cells nobody has seen (default {DriveConfig.unseen_p}; "
                         "the frame-by-frame evaluation's cost map uses 0.5)")
+    p.add_argument("--stop-cost", type=float, default=DriveConfig.stop_cost_per_m, metavar="C",
+                   help=f"the planner's cost of each metre not driven after a stop before an obstacle (default "
+                        f"{DriveConfig.stop_cost_per_m:g}; the web tool's planner uses 5: it then stops rather than "
+                        "drive on ground of path probability below e^-1)")
     p.add_argument("--heading", choices=HEADING_SOURCES, default=DriveConfig.heading,
                    help="turn the instruction to the vehicle's low-cost compass (default) or to the drawn "
                         "route's heading at the progress estimate (the reports before 2026-12-24)")
@@ -108,7 +112,8 @@ def config_from(args: argparse.Namespace, **over) -> DriveConfig:
 
     kw = dict(world_seed=args.world_seed, layout=args.layout, localization=args.localization, max_s=args.max_s,
               image_hw=tuple(args.image_hw), rate_hz=args.rate_hz, laser_azimuth_steps=args.laser_azimuth,
-              unseen_p=args.unseen_p, heading=args.heading, compass_bias_deg=args.compass_bias_deg,
+              unseen_p=args.unseen_p, stop_cost_per_m=args.stop_cost, heading=args.heading,
+              compass_bias_deg=args.compass_bias_deg,
               compass_noise_deg=args.compass_noise_deg)
     kw |= over
     model = str(kw.get("model", DriveConfig.model))
@@ -198,7 +203,7 @@ def run_bench_cmd(args: argparse.Namespace) -> int:
              f"`{args.localization}`, instruction turned to the "
              + (f"compass ({args.compass_bias_deg:g} deg drifting bias, {args.compass_noise_deg:g} deg noise)"
                 if args.heading == "compass" else "route's heading at the progress estimate")
-             + f", time limit {args.max_s:g} s per run; weights "
+             + f", planner stop cost {args.stop_cost:g} per metre not driven, time limit {args.max_s:g} s per run; weights "
              f"{'`' + args.weights + '`' if args.weights else 'shipped (navviz/weights)'}, instruction style "
              f"{args.style or 'each model its own'}."]
 

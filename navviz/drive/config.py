@@ -63,6 +63,13 @@ class DriveConfig:
     # seen cell off the path, and the planner cut sharp turns through their unseen inside, off
     # the road (validation worlds 2000-2002, 30 runs: 21 completed at 0.5, 24 at 0.2 and at 0.05)
     unseen_p: float = 0.2
+    # the planner's cost of each metre it does not drive after stopping before an obstacle
+    # (PlannerConfig.stop_cost_per_m, 5 in the web tool): at 5 a stop before any obstacle in reach
+    # beat driving on ground of path probability below e^-1 = 0.37, and the car stood behind a
+    # parked car it had touched, or before a junction where the path faded. At 10 (e^-2 = 0.14),
+    # validation worlds 2000-2002, 20 routes x 3 biases x 2 seeds: 113 of 120 runs completed
+    # against 110, and 3 runs touched a vehicle against 7 (reports/validation/closed_loop_val_notes.md)
+    stop_cost_per_m: float = 10.0
     route_error_m: float = 2.0  # RMS lateral error of the hand-drawn route
     cars: int = 8  # moving traffic, as in the simulator
     cyclists: int = 3
@@ -91,6 +98,8 @@ class DriveConfig:
                      "end_margin_m", "cars", "cyclists", "pedestrians", "crossers"):
             if getattr(self, name) < 0:
                 raise DriveError(f"{name}: must not be negative, got {getattr(self, name)}")
+        if not self.stop_cost_per_m >= 0.0:
+            raise DriveError(f"stop_cost_per_m: must not be negative, got {self.stop_cost_per_m}")
         if not 0.0 <= self.unseen_p <= 1.0:
             raise DriveError(f"unseen_p: must be in [0, 1], got {self.unseen_p}")
         h, w = self.image_hw
@@ -113,6 +122,7 @@ class DriveConfig:
             raise DriveError(f"drive config: unknown keys {sorted(unknown)}")
         d = dict(d)
         d.setdefault("unseen_p", 0.5)  # runs recorded before the field existed used the evaluation's prior
+        d.setdefault("stop_cost_per_m", 5.0)  # ... and the planner's default stop cost
         if "heading" not in d:  # ... and turned the instruction to the route's heading, with no compass
             d.update(heading="route", compass_bias_deg=0.0, compass_noise_deg=0.0)
         if "image_hw" in d:

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from navviz.costmap import CostMapBuilder, CostMapConfig
+from navviz.costmap import CostMapBuilder, CostMapConfig, PlannerConfig
 from navviz.frame import FrameCache, FrameStages, Predictors
 from navviz.route import Alignment, InstructionConfig, InstructionRenderer, RoutePoints
 from navviz.session import Calibration, Georef, LaserScan, Session
@@ -135,11 +135,11 @@ class LiveStages:
 
 def live_stages(session: LiveSession, route: RoutePoints, instruction: InstructionConfig,
                 predictors: Predictors, lane_xy_m: np.ndarray | None = None,
-                costmap: CostMapConfig | None = None) -> LiveStages:
+                costmap: CostMapConfig | None = None, planner: PlannerConfig | None = None) -> LiveStages:
     """``FrameStages`` over ``session``: the drawn ``route``'s points, instructions of the given
-    style, the cost map of ``costmap`` (default: the evaluation's) and the default planner;
-    ``lane_xy_m`` (the true lane path) is the route the geometric predictor places when given
-    (the oracle), else the drawn route."""
+    style, the cost map of ``costmap`` (default: the evaluation's) and the planner of ``planner``
+    (default: the web tool's); ``lane_xy_m`` (the true lane path) is the route the geometric
+    predictor places when given (the oracle), else the drawn route."""
     n = session.capacity
     alignment = Alignment(np.zeros(n, np.int64), np.zeros(n), np.zeros(n), np.zeros((n, 2)))
     renderer = InstructionRenderer(session.map_image, session.manifest.georef, route, instruction)
@@ -147,6 +147,6 @@ def live_stages(session: LiveSession, route: RoutePoints, instruction: Instructi
     builder = CostMapBuilder(session.manifest.calibration, costmap or CostMapConfig())
     stages = FrameStages(session, alignment, route, renderer, builder,
                          predictors, pose_xyzyaw=session.pose_buffer, gps_xy_m=session.estimate_buffer,
-                         cache=FrameCache(capacity=4),
+                         cache=FrameCache(capacity=4), planner=planner or PlannerConfig(),
                          geometric_route=None if lane_xy_m is None else (np.asarray(lane_xy_m, float), truth_s))
     return LiveStages(session, stages, truth_s)

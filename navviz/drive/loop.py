@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from navviz.costmap import CostMapConfig
+from navviz.costmap import CostMapConfig, PlannerConfig
 from navviz.drive.config import DriveConfig, DriveError
 from navviz.drive.control import ControlConfig, command, move
 from navviz.drive.decide import check_model, drive_probe
@@ -92,7 +92,8 @@ class ClosedLoop:
                                                  "gps": config.gps_rate_hz, "pose": config.rate_hz},
                         int(round(config.max_s * config.rate_hz)) + 1),
             rp, InstructionConfig(style=config.style), predictors or Predictors(),
-            self.path.xy_m if config.model == "oracle" else None, CostMapConfig(p_unknown=config.unseen_p))
+            self.path.xy_m if config.model == "oracle" else None, CostMapConfig(p_unknown=config.unseen_p),
+            PlannerConfig(stop_cost_per_m=config.stop_cost_per_m))
         self.probe = drive_probe(config)
         self.last: FrameProducts | None = None
         self.gps = run_gps(config)

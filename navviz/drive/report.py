@@ -16,9 +16,15 @@ FIGURES = ("completion_pct", "wrong_turns", "collisions_vehicle", "collisions_pe
 
 
 def model_label(config: dict) -> str:
-    """A run's model as the report names it: with its weights folder when not the shipped weights."""
+    """A run's model as the report names it: with its weights folder when not the shipped
+    weights, and its planner stop cost when not the default (runs recorded before the setting
+    existed used 5), so that a resumed report keeps the older runs as rows of their own."""
+    from navviz.drive.config import DriveConfig
+
     w = config.get("weights")
-    return config["model"] if not w else f"{config['model']} ({Path(w).name})"
+    label = config["model"] if not w else f"{config['model']} ({Path(w).name})"
+    stop = float(config.get("stop_cost_per_m", 5.0))
+    return label if stop == DriveConfig.stop_cost_per_m else f"{label} (stop cost {stop:g})"
 
 
 def aggregate(rows: list[dict]) -> dict[tuple[str, float], dict]:

@@ -85,6 +85,20 @@ def test_the_planner_avoids_a_wall(lattice) -> None:
     assert abs(np.interp(12.0, p.xy_vehicle_m[:, 0], p.xy_vehicle_m[:, 1])) > 1.5 + 0.9 - 0.1
 
 
+def test_the_stop_cost_decides_between_stopping_and_driving_round_on_unlikely_ground() -> None:
+    """Before a wall on a wide road the model calls unlikely (path probability 0.2: a cell
+    costs -log 0.2 = 1.6), the planner stops when a metre not driven costs less than a metre
+    driven there (5 x 0.2 m = 1.0 a point) and drives round it when it costs more (10: 2.0)."""
+    cal = camera()
+    path = 0.2 * path_image(straight(), cal, width_m=8.0)
+    cm = build_cost_map(path, scan(wall(12.0, -1.5, 1.5)), cal)
+    stop = plan_path(cm, config=PlannerConfig(stop_cost_per_m=5.0))
+    assert stop.stop_m is not None and stop.xy_vehicle_m[:, 0].max() < 12.0 - 0.9 + cm.grid.cell_m
+    on = plan_path(cm, config=PlannerConfig(stop_cost_per_m=10.0))
+    assert on.stop_m is None and on.clear and on.min_clearance_m >= 0.9
+    assert abs(np.interp(12.0, on.xy_vehicle_m[:, 0], on.xy_vehicle_m[:, 1])) > 1.5 + 0.9 - 0.1
+
+
 def test_the_planner_turns_the_way_it_is_told(lattice) -> None:
     cal = camera()
     a = np.linspace(0, np.pi / 2, 100)

@@ -141,6 +141,21 @@ def test_runs_recorded_before_the_prior_existed_read_back_with_the_old_prior() -
     assert type(tiny()).from_dict(old).unseen_p == 0.5
 
 
+def test_the_planner_stop_cost_is_the_runs_own() -> None:
+    """``stop_cost_per_m`` reaches the planner of the run's stages and its recorded config;
+    runs recorded before it existed read back with the planner's old 5."""
+    loop = ClosedLoop(tiny(model="oracle", stop_cost_per_m=12.5))
+    assert loop.live.stages.planner.stop_cost_per_m == 12.5
+    loop.step(0, None)
+    assert loop.last is not None and loop.last.plan is not None
+    assert ClosedLoop(tiny(model="oracle")).live.stages.planner.stop_cost_per_m == type(tiny()).stop_cost_per_m
+    old = tiny().to_dict()
+    del old["stop_cost_per_m"]
+    assert type(tiny()).from_dict(old).stop_cost_per_m == 5.0
+    with pytest.raises(DriveError, match="stop_cost_per_m"):
+        tiny(stop_cost_per_m=-1.0)
+
+
 def test_the_instruction_is_turned_to_the_compass_or_to_the_route() -> None:
     """``heading``: "compass" turns the instruction to the vehicle's yaw plus the compass error,
     "route" to the drawn route's heading at the progress estimate (the earlier reports')."""

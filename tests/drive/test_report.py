@@ -35,6 +35,16 @@ def test_aggregate_per_model_and_bias() -> None:
     assert agg[("geometric", 5.0)]["completion_pct"] == pytest.approx(40.0)
 
 
+def test_runs_of_another_stop_cost_are_rows_of_their_own() -> None:
+    """A resumed report keeps runs recorded before the planner's stop cost existed (5) apart
+    from the default's, and names them."""
+    old = row("rand_navi", 5.0, 50.0, False, 1, 0.2)
+    del old["config"]["stop_cost_per_m"]
+    agg = aggregate([row("rand_navi", 5.0, 100.0, True, 0, 0.2), old])
+    assert agg[("rand_navi", 5.0)]["runs"] == 1 and agg[("rand_navi", 5.0)]["completed_pct"] == 100.0
+    assert agg[("rand_navi (stop cost 5)", 5.0)]["completed_pct"] == 0.0
+
+
 def test_write_report_files(tmp_path) -> None:
     rows = [row("rand_navi", b, 100.0 - 5 * b, b == 0, int(b), 0.2) for b in (0.0, 2.5, 5.0)]
     rows.append(row("oracle", 0.0, 100.0, True, 0, 0.2))
