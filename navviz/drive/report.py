@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -88,21 +89,27 @@ def plot(agg: dict[tuple[str, float], dict], png: Path) -> None:
     import matplotlib.pyplot as plt
 
     biases = sorted({b for _, b in agg})
-    fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
-    for model in sorted({m for m, _ in agg}):
+    models = sorted({m for m, _ in agg})
+    bases = sorted({m.split(" (")[0] for m in models})  # a tagged row (other weights, stop cost) keeps its model's colour
+    colour = {b: plt.get_cmap("tab10")(i % 10) for i, b in enumerate(bases)}
+    fig, ax = plt.subplots(figsize=(9, 4.5), dpi=110)
+    for model in models:
         pts = [(b, a["completion_pct"]) for (m, b), a in agg.items() if m == model and "completion_pct" in a]
         if not pts:
             continue
         x, y = zip(*sorted(pts))
+        tagged = " (" in model  # drawn thin: the untagged rows are the report's own runs
+        style: dict[str, Any] = dict(color=colour[model.split(" (")[0]], lw=1.0 if tagged else 2.0,
+                                     alpha=0.45 if tagged else 1.0)
         if len(x) == 1 and len(biases) > 1:
-            ax.plot([biases[0], biases[-1]], [y[0]] * 2, "--", label=f"{model} (no GPS)")
+            ax.plot([biases[0], biases[-1]], [y[0]] * 2, "--", label=f"{model} (no GPS)", **style)
         else:
-            ax.plot(x, y, "o-", label=model)
+            ax.plot(x, y, ":" if tagged else "o-", label=model, **style)
     ax.set_xlabel("GPS bias, standard deviation per axis (m)")
     ax.set_ylabel("route completion (%)")
     ax.set_ylim(0, 105)
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, frameon=False)
     fig.tight_layout()
     png.parent.mkdir(parents=True, exist_ok=True)
     tmp = png.with_name(png.stem + ".tmp.png")
