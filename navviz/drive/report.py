@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from navviz.drive.config import DriveConfig
 from navviz.evaluate.metrics import wilson_interval
 from navviz.session import atomic_write_bytes
 
@@ -20,8 +21,6 @@ def model_label(config: dict) -> str:
     """A run's model as the report names it: with its weights folder when not the shipped
     weights, and its planner stop cost when not the default (runs recorded before the setting
     existed used 5), so that a resumed report keeps the older runs as rows of their own."""
-    from navviz.drive.config import DriveConfig
-
     w = config.get("weights")
     label = config["model"] if not w else f"{config['model']} ({Path(w).name})"
     stop = float(config.get("stop_cost_per_m", 5.0))
