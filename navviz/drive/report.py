@@ -17,20 +17,26 @@ FIGURES = ("completion_pct", "wrong_turns", "collisions_vehicle", "collisions_pe
            "off_road_s", "left_of_centre_s", "mean_speed_mps", "interventions", "driven_km")
 
 
+def label_tags(config: dict) -> list[str]:
+    """What sets a run apart from its model's default: its weights folder when not the shipped
+    weights, and its planner stop cost when not the default (a run recorded before the setting
+    existed reads back with its old value, ``DriveConfig.from_dict``)."""
+    tags = [Path(config["weights"]).name] if config.get("weights") else []
+    stop = DriveConfig.from_dict(config).stop_cost_per_m
+    return tags + ([] if stop == DriveConfig.stop_cost_per_m else [f"stop cost {stop:g}"])
+
+
 def model_label(config: dict) -> str:
-    """A run's model as the report names it: with its weights folder when not the shipped
-    weights, and its planner stop cost when not the default (runs recorded before the setting
-    existed used 5), so that a resumed report keeps the older runs as rows of their own."""
-    w = config.get("weights")
-    label = config["model"] if not w else f"{config['model']} ({Path(w).name})"
-    stop = float(config.get("stop_cost_per_m", 5.0))
-    return label if stop == DriveConfig.stop_cost_per_m else f"{label} (stop cost {stop:g})"
+    """A run's model as the report names it, with its ``label_tags`` in brackets, so that a
+    resumed report keeps runs of another setting as rows of their own."""
+    return " ".join([config["model"], *(f"({t})" for t in label_tags(config))])
 
 
 def aggregate(rows: list[dict]) -> dict[tuple[str, float], dict]:
-    """Per (model, GPS bias): runs, failed runs, routes completed (no intervention) % with its
-    95 % Wilson interval (10 routes leave a wide one: 7 of 10 is 40-89 %), mean completion %, sums of wrong turns and collisions, means of the times and speed, and
-    interventions per km over all the km driven."""
+    """Per (model label, GPS bias): the model and whether its label is tagged (for the plot),
+    runs, failed runs, routes completed (no intervention) % with its 95 % Wilson interval (10
+    routes leave a wide one: 7 of 10 is 40-89 %), mean completion %, sums of wrong turns and
+    collisions, means of the times and speed, and interventions per km over all the km driven."""
     groups: dict[tuple[str, float], list[dict]] = {}
     for r in rows:
         c = r["config"]
@@ -38,7 +44,8 @@ def aggregate(rows: list[dict]) -> dict[tuple[str, float], dict]:
     out = {}
     for key, rs in sorted(groups.items()):
         ok = [r["score"] for r in rs if r["score"] is not None]
-        agg: dict = {"runs": len(rs), "failed": len(rs) - len(ok)}
+        c = rs[0]["config"]
+        agg: dict = {"model": c["model"], "tagged": bool(label_tags(c)), "runs": len(rs), "failed": len(rs) - len(ok)}
         if ok:
             col = {f: np.array([s[f] for s in ok], float) for f in FIGURES}
             km = col["driven_km"].sum()
@@ -88,17 +95,17 @@ def plot(agg: dict[tuple[str, float], dict], png: Path) -> None:
     import matplotlib.pyplot as plt
 
     biases = sorted({b for _, b in agg})
-    models = sorted({m for m, _ in agg})
-    bases = sorted({m.split(" (")[0] for m in models})  # a tagged row (other weights, stop cost) keeps its model's colour
+    first = {m: a for (m, _), a in agg.items()}  # each label's model and tag
+    bases = sorted({a["model"] for a in first.values()})  # a tagged row (other weights, stop cost) keeps its model's colour
     colour = {b: plt.get_cmap("tab10")(i % 10) for i, b in enumerate(bases)}
     fig, ax = plt.subplots(figsize=(9, 4.5), dpi=110)
-    for model in models:
+    for model in sorted(first):
         pts = [(b, a["completion_pct"]) for (m, b), a in agg.items() if m == model and "completion_pct" in a]
         if not pts:
             continue
         x, y = zip(*sorted(pts))
-        tagged = " (" in model  # drawn thin: the untagged rows are the report's own runs
-        style: dict[str, Any] = dict(color=colour[model.split(" (")[0]], lw=1.0 if tagged else 2.0,
+        tagged = first[model]["tagged"]  # drawn thin: the untagged rows are the report's own runs
+        style: dict[str, Any] = dict(color=colour[first[model]["model"]], lw=1.0 if tagged else 2.0,
                                      alpha=0.45 if tagged else 1.0)
         if len(x) == 1 and len(biases) > 1:
             ax.plot([biases[0], biases[-1]], [y[0]] * 2, "--", label=f"{model} (no GPS)", **style)
